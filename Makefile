@@ -1,0 +1,49 @@
+# Two commands on a fresh machine: `make demo` (the main job on the sample logs) and `make test`.
+# Both create the virtual environment first; nothing else to set up.
+VENV ?= .venv
+PY := $(VENV)/bin/python
+BREC := $(VENV)/bin/brec-inspect
+# On this kind of machine the CPU build of torch lies on disk; constraints/cpu.txt makes pip take it
+# instead of a multi-GB CUDA build. Set CONSTRAINTS= to let pip choose (e.g. for a GPU build elsewhere).
+CONSTRAINTS ?= -c constraints/cpu.txt
+
+.PHONY: install demo test lint browser library samples figures bench clean
+
+$(VENV)/.installed: pyproject.toml constraints/cpu.txt
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q $(CONSTRAINTS) -e '.[dev]'
+	touch $@
+
+install: $(VENV)/.installed
+
+demo: install
+	$(BREC) sample_logs/l_demonstration.csv
+
+# Debian's chromium, for the tests that open the viewer and the reports in a real headless browser.
+browser:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	  else echo "chromium missing and not root: browser tests will be skipped"; fi; }
+
+lint: install
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+test: install browser
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/pytest -q
+
+samples: install
+	$(PY) sample_logs/generate.py
+
+library: install
+	$(PY) -m brec_inspect.models.default_library
+
+figures: install
+	$(PY) -m brec_inspect.reports.paper_figures
+
+bench: install
+	for b in bench/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache artifacts

@@ -1,0 +1,3 @@
+from brec_inspect.cli.main import run
+
+run()

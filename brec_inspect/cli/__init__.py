@@ -1,0 +1,1 @@
+"""The command line: thin wiring of importers, models, views, reports and labels."""

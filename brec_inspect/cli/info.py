@@ -1,0 +1,99 @@
+"""`brec-inspect info LOG`: what the importer finds in a log, and the event stream it would build."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from brec_inspect.cli import options as opt
+from brec_inspect.importers import describe_log, load_log
+from brec_inspect.importers.base import LogDescription
+from brec_inspect.stream import EventStream, find_gaps
+
+EXAMPLES = """
+[bold]Examples[/bold]
+
+  brec-inspect info sample_logs/l_demonstration.csv
+
+  brec-inspect info robot.csv --sensors 'prox*' --actions 'motor_l,motor_r' --rate 20
+
+  brec-inspect info run.mcap --sensors /scan --actions /cmd_vel --wheel-base 0.053
+"""
+
+
+def register(app: typer.Typer) -> None:
+    summary = "Show the channels, samples, duration, rate, value ranges and gaps of a log."
+    app.command("info", help=summary + "\n" + EXAMPLES, short_help=summary)(info)
+
+
+def info(
+    log: Annotated[
+        Path, typer.Argument(help="A log: Khepera CSV, ROS1 .bag, ROS2 bag folder/.db3/.mcap, MCAP.")
+    ],
+    sensors: opt.Sensors = None,
+    actions: opt.Actions = None,
+    rate: opt.Rate = None,
+    delimiter: opt.Delimiter = None,
+    time_column: opt.TimeColumn = None,
+    no_header: opt.NoHeader = False,
+    ros_distro: opt.RosDistro = "humble",
+    time_source: opt.TimeSource = "log",
+    wheel_base: opt.WheelBase = None,
+    max_gap: opt.MaxGap = 1.0,
+    channel_map: opt.ChannelMap = None,
+) -> None:
+    options = opt.make_import_options(
+        sensors, actions, rate, delimiter, time_column, no_header, ros_distro, time_source, wheel_base,
+        max_gap, channel_map,
+    )  # fmt: skip
+    description = describe_log(log, options)
+    stream = load_log(log, options)
+    console = Console(highlight=False)
+    print_description(console, description)
+    print_stream(console, stream, options.max_gap_s)
+
+
+def print_description(console: Console, description: LogDescription) -> None:
+    console.print(f"[bold]{description.path}[/bold]  ({description.format})")
+    for note in description.notes:
+        console.print(f"  {note}")
+    table = Table(title="Found in the log (proposed mapping)", title_justify="left")
+    for column in ("topic / column", "type", "messages", "role", "detail"):
+        table.add_column(column, overflow="fold")
+    for topic in description.topics:
+        table.add_row(topic.name, topic.type, str(topic.count), topic.role or "-", topic.detail)
+    console.print(table)
+
+
+def print_stream(console: Console, stream: EventStream, max_gap_s: float) -> None:
+    gaps = find_gaps(stream.time_s, max_gap_s)
+    console.print(
+        f"Event stream: {stream.n_samples} samples, {stream.duration_s:.3f} s, "
+        f"{stream.rate_hz:.3g} Hz (median), {len(stream.sensor_names)} sensors, "
+        f"{len(stream.action_names)} actions"
+    )
+    table = Table(title="Channels", title_justify="left")
+    for column in ("channel", "role", "from", "min", "max", "mean"):
+        table.add_column(column, overflow="fold")
+    for matrix, names, role in ((stream.x, stream.sensor_names, "sensor"), (stream.y, stream.action_names,
+                                                                             "action")):  # fmt: skip
+        for j, name in enumerate(names):
+            values = matrix[:, j]
+            table.add_row(
+                name, role, stream.source.channels.get(name, ""),
+                f"{np.min(values):.6g}", f"{np.max(values):.6g}", f"{np.mean(values):.6g}",
+            )  # fmt: skip
+    console.print(table)
+    if gaps:
+        console.print(f"[yellow]{len(gaps)} gap(s) longer than {max_gap_s:g} s:[/yellow]")
+        for gap in gaps[:20]:
+            console.print(f"  {gap.start_s:.3f} s -> {gap.end_s:.3f} s ({gap.duration_s:.3f} s)")
+        if len(gaps) > 20:
+            console.print(f"  ... and {len(gaps) - 20} more")
+    else:
+        console.print(f"No gaps longer than {max_gap_s:g} s.")

@@ -1,0 +1,153 @@
+"""The log-reading options every command that reads a log shares (`info`, `train`, `segment`, `report`,
+the viewer), declared once so they mean the same thing everywhere."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from brec_inspect.errors import BrecError
+from brec_inspect.importers.base import ImportOptions
+
+_LOG = "Reading the log"
+
+Sensors = Annotated[
+    str | None,
+    typer.Option(
+        "--sensors",
+        help="Sensor channels: CSV column names or globs ('prox*'), or ROS/MCAP topics and fields "
+        "('/proximity', '/odom:twist.twist.angular.z'), comma-separated. Default: auto-detect.",
+        rich_help_panel=_LOG,
+    ),
+]
+Actions = Annotated[
+    str | None,
+    typer.Option(
+        "--actions",
+        help="Action channels, same syntax as --sensors ('motor_l,motor_r', '/cmd_vel'). "
+        "Default: auto-detect.",
+        rich_help_panel=_LOG,
+    ),
+]
+Rate = Annotated[
+    float | None,
+    typer.Option(
+        "--rate",
+        help="Event clock in Hz (default 10, the paper's rate); "
+        "also the clock of CSVs without a time column.",
+        rich_help_panel=_LOG,
+    ),
+]
+Delimiter = Annotated[
+    str | None,
+    typer.Option("--delimiter", help="CSV delimiter (default: sniffed).", rich_help_panel=_LOG),
+]
+TimeColumn = Annotated[
+    str | None,
+    typer.Option(
+        "--time-column",
+        help="CSV column holding time in seconds, or 'none' to use --rate (default: 'time' if present).",
+        rich_help_panel=_LOG,
+    ),
+]
+NoHeader = Annotated[
+    bool,
+    typer.Option(
+        "--no-header", help="The CSV has no header row (columns are named c0, c1, ...).", rich_help_panel=_LOG
+    ),
+]
+RosDistro = Annotated[
+    str,
+    typer.Option(
+        "--ros-distro", help="Typestore for ROS2 bags without message definitions.", rich_help_panel=_LOG
+    ),
+]
+TimeSource = Annotated[
+    str,
+    typer.Option(
+        "--time", help="'log' (bag receive time) or 'header' (header stamps).", rich_help_panel=_LOG
+    ),
+]
+WheelBase = Annotated[
+    float | None,
+    typer.Option(
+        "--wheel-base",
+        help="Wheel base in metres: Twist commands become left/right wheel speeds.",
+        rich_help_panel=_LOG,
+    ),
+]
+MaxGap = Annotated[
+    float,
+    typer.Option(
+        "--max-gap",
+        help="Report holds of the last value longer than this many seconds.",
+        rich_help_panel=_LOG,
+    ),
+]
+ChannelMap = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--map",
+        help="Rename a log channel to fit a skill library: OLD=NEW (repeatable).",
+        rich_help_panel=_LOG,
+    ),
+]
+
+
+def split_list(value: str | None) -> tuple[str, ...] | None:
+    if value is None:
+        return None
+    items = tuple(v.strip() for v in value.split(",") if v.strip())
+    if not items:
+        raise BrecError(f"empty channel list: {value!r}")
+    return items
+
+
+def parse_map(pairs: list[str] | None) -> dict[str, str]:
+    mapping: dict[str, str] = {}
+    for pair in pairs or []:
+        old, sep, new = pair.partition("=")
+        if not sep or not old.strip() or not new.strip():
+            raise BrecError(f"--map takes OLD=NEW, got {pair!r}")
+        mapping[old.strip()] = new.strip()
+    return mapping
+
+
+def make_import_options(
+    sensors: str | None = None,
+    actions: str | None = None,
+    rate: float | None = None,
+    delimiter: str | None = None,
+    time_column: str | None = None,
+    no_header: bool = False,
+    ros_distro: str = "humble",
+    time_source: str = "log",
+    wheel_base: float | None = None,
+    max_gap: float = 1.0,
+    channel_map: list[str] | None = None,
+) -> ImportOptions:
+    if time_source not in ("log", "header"):
+        raise BrecError(f"--time takes 'log' or 'header', got {time_source!r}")
+    if rate is not None and rate <= 0:
+        raise BrecError(f"--rate must be positive, got {rate}")
+    return ImportOptions(
+        sensors=split_list(sensors),
+        actions=split_list(actions),
+        rate_hz=rate,
+        delimiter=delimiter,
+        time_column=time_column,
+        has_header=False if no_header else None,
+        ros_distro=ros_distro,
+        time_source=time_source,  # type: ignore[arg-type]
+        wheel_base_m=wheel_base,
+        max_gap_s=max_gap,
+        channel_map=parse_map(channel_map),
+    )
+
+
+def existing_path(path: Path) -> Path:
+    if not path.exists():
+        raise BrecError(f"{path}: no such file or folder")
+    return path

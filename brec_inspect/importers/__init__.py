@@ -1,0 +1,14 @@
+"""Importers: log files (Khepera CSV, ROS1/ROS2 bags, MCAP) → event streams."""
+
+from brec_inspect.importers.base import ImportOptions, LogDescription, TopicInfo
+from brec_inspect.importers.registry import describe_log, importer_for, load_log, register
+
+__all__ = [
+    "ImportOptions",
+    "LogDescription",
+    "TopicInfo",
+    "describe_log",
+    "importer_for",
+    "load_log",
+    "register",
+]

@@ -1,0 +1,155 @@
+"""What an analysis of one log produces: activity levels, suggested segments, alternative interpretations.
+
+These plain values are all the views (Rerun viewer, reports) and the labels need; they know nothing of
+file formats or of how the recognizers work. `Analysis.to_json` is the `segment` command's JSON contract.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from brec_inspect.stream import EventStream
+
+UNKNOWN_SKILL = "unknown"
+"""The skill of a segment where no skill of the library is active."""
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A contiguous span [start_s, end_s) of the log attributed to one skill (or `unknown`).
+
+    `label` is the user's own name for the span (labeling), None where the user has not named it.
+    """
+
+    start_s: float
+    end_s: float
+    skill: str
+    score: float
+    label: str | None = None
+
+    @property
+    def duration_s(self) -> float:
+        return self.end_s - self.start_s
+
+    def to_dict(self) -> dict:
+        d = {
+            "start_s": float(self.start_s),
+            "end_s": float(self.end_s),
+            "skill": self.skill,
+            "score": float(self.score),
+        }
+        if self.label is not None:
+            d["label"] = self.label
+        return d
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> Segment:
+        return cls(float(d["start_s"]), float(d["end_s"]), str(d["skill"]), float(d["score"]), d.get("label"))
+
+
+@dataclass(frozen=True)
+class Interpretation:
+    """One reading of the whole demonstration: a sequence of segments and how well it fits (higher = better).
+
+    `name` says how it was found (e.g. "fine", "coarse", "without SLALOM"), for people reading a report.
+    """
+
+    score: float
+    segments: tuple[Segment, ...]
+    name: str = ""
+
+    @property
+    def skill_sequence(self) -> tuple[str, ...]:
+        return tuple(s.skill for s in self.segments)
+
+    @property
+    def boundaries_s(self) -> tuple[float, ...]:
+        """The segmentation points: every start time but the first."""
+        return tuple(s.start_s for s in self.segments[1:])
+
+    def to_dict(self) -> dict:
+        d = {"score": float(self.score), "segments": [s.to_dict() for s in self.segments]}
+        if self.name:
+            d["name"] = self.name
+        return d
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> Interpretation:
+        return cls(float(d["score"]), tuple(Segment.from_dict(s) for s in d["segments"]), d.get("name", ""))
+
+
+@dataclass(frozen=True)
+class LibrarySummary:
+    """What a report says about the skill library used: where it is, what it was trained on."""
+
+    path: str
+    skills: tuple[str, ...]
+    training_files: tuple[tuple[str, str, str], ...] = ()  # (skill, file, sha256)
+    version: str = ""
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """The result of scoring one log against a skill library.
+
+    `stream` is the log on the analysis clock (resampled, in the log's own units, for display);
+    `activity[method]` is a T × n_skills matrix of activity levels α_t ∈ [0, 1], columns in `skills` order,
+    rows aligned with `stream.time_s`. `segmenting_method` names the activity the segments came from.
+    `interpretations[0].segments == segments`.
+    """
+
+    log: str
+    stream: EventStream
+    skills: tuple[str, ...]
+    activity: Mapping[str, np.ndarray]
+    segmenting_method: str
+    interpretations: tuple[Interpretation, ...]
+    library: LibrarySummary
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def segments(self) -> tuple[Segment, ...]:
+        return self.interpretations[0].segments if self.interpretations else ()
+
+    @property
+    def time_s(self) -> np.ndarray:
+        return self.stream.time_s
+
+    @property
+    def rate_hz(self) -> float:
+        return self.stream.rate_hz
+
+    def with_labels(self, labeled: Sequence[Segment]) -> Analysis:
+        """The same analysis where each suggested segment carries the label of the labeled span that
+        overlaps it most (labels flow into the JSON, the viewer and the reports)."""
+        from dataclasses import replace
+
+        def label_for(seg: Segment) -> str | None:
+            best, best_overlap = None, 0.0
+            for lab in labeled:
+                overlap = min(seg.end_s, lab.end_s) - max(seg.start_s, lab.start_s)
+                if overlap > best_overlap and lab.label:
+                    best, best_overlap = lab.label, overlap
+            return best
+
+        first = self.interpretations[0]
+        relabeled = replace(first, segments=tuple(replace(s, label=label_for(s)) for s in first.segments))
+        return replace(self, interpretations=(relabeled, *self.interpretations[1:]))
+
+    def to_json(self) -> dict:
+        """The `segment -o OUT.json` contract (see the README)."""
+        return {
+            "log": self.log,
+            "skills": list(self.skills),
+            "rate_hz": float(self.rate_hz),
+            "time_s": [float(t) for t in self.time_s],
+            "activity": {
+                method: {skill: [float(v) for v in levels[:, j]] for j, skill in enumerate(self.skills)}
+                for method, levels in self.activity.items()
+            },
+            "segments": [s.to_dict() for s in self.segments],
+            "interpretations": [i.to_dict() for i in self.interpretations],
+        }

@@ -1,0 +1,57 @@
+"""Shared test fixtures: where the sample and real logs are, and running the real CLI."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SAMPLE_LOGS = REPO / "sample_logs"
+REAL_LOGS = REPO.parent / "shared" / "real_logs"
+ARTIFACTS = REPO / "artifacts"
+
+
+@dataclass(frozen=True)
+class CliResult:
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def run_cli(*args: str | os.PathLike, timeout: float = 120, cwd: Path | None = None,
+            env: dict[str, str] | None = None) -> CliResult:  # fmt: skip
+    """Run `brec-inspect ARGS` as a user would: a new process, the real console script entry point."""
+    full_env = {**os.environ, "COLUMNS": "200", **(env or {})}
+    proc = subprocess.run(
+        [sys.executable, "-m", "brec_inspect", *map(str, args)],
+        capture_output=True, text=True, timeout=timeout, cwd=cwd or REPO, env=full_env,
+    )  # fmt: skip
+    return CliResult(proc.returncode, proc.stdout, proc.stderr)
+
+
+def assert_clean_error(result: CliResult, *needles: str) -> None:
+    """Exit code 2, one line on stderr naming what is wrong, and no traceback."""
+    assert result.returncode == 2, (result.returncode, result.stdout, result.stderr)
+    lines = [ln for ln in result.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])
+
+
+@pytest.fixture
+def real_logs() -> Path:
+    if not REAL_LOGS.is_dir():
+        pytest.skip(f"real logs not found at {REAL_LOGS}")
+    return REAL_LOGS
+
+
+@pytest.fixture
+def artifacts() -> Path:
+    ARTIFACTS.mkdir(exist_ok=True)
+    return ARTIFACTS
