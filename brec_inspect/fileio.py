@@ -23,15 +23,26 @@ def atomic_write_bytes(path: str | Path, data: bytes, keep_backup: bool = False)
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
+            # mkstemp makes the file 0600; give it the mode the old file had, or the user's default.
+            os.fchmod(f.fileno(), _mode_for(path))
             os.fsync(f.fileno())
         if keep_backup and path.exists():
-            shutil.copy2(path, path.with_name(path.name + ".bak"))
+            _replace_backup(path)
         os.replace(tmp, path)
         _fsync_dir(path.parent)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def _mode_for(path: Path) -> int:
+    try:
+        return path.stat().st_mode & 0o777
+    except FileNotFoundError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
 
 
 def atomic_write_text(path: str | Path, text: str, keep_backup: bool = False) -> None:
@@ -48,6 +59,30 @@ def sha256_of(path: str | Path) -> str:
             for block in iter(lambda: f.read(1 << 20), b""):
                 digest.update(block)
     return digest.hexdigest()
+
+
+def _replace_backup(path: Path) -> None:
+    """Make `path.bak` the current `path`, atomically too: a crash mid-backup must not leave a half `.bak`.
+
+    A hard link costs nothing and is whole at once; where links are not supported, a flushed copy is
+    renamed into place instead.
+    """
+    backup = path.with_name(path.name + ".bak")
+    fd, tmp = tempfile.mkstemp(prefix=f".{backup.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        os.unlink(tmp)
+        try:
+            os.link(path, tmp)
+        except OSError:
+            shutil.copy2(path, tmp)
+            with open(tmp, "rb+") as f:
+                os.fsync(f.fileno())
+        os.replace(tmp, backup)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
 
 
 def _fsync_dir(folder: Path) -> None:
