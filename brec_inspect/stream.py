@@ -169,8 +169,22 @@ def resample(
         y=stream.y[index],
         pose=None if stream.pose is None else stream.pose[index],
         start_time_ns=stream.start_time_ns + round(float(stream.time_s[0]) * 1e9),
-        gaps=tuple(find_gaps(t, max_gap_s)),
+        gaps=_merge_gaps(
+            [Gap(g.start_s - float(stream.time_s[0]), g.end_s - float(stream.time_s[0])) for g in stream.gaps]
+            + find_gaps(t, max_gap_s)
+        ),
     )
+
+
+def _merge_gaps(gaps: Sequence[Gap]) -> tuple[Gap, ...]:
+    """Gaps the stream already knew (an importer's stale topics) together with the resampling's own."""
+    out: list[Gap] = []
+    for g in sorted(gaps, key=lambda g: (g.start_s, g.end_s)):
+        if out and g.start_s <= out[-1].end_s:
+            out[-1] = Gap(out[-1].start_s, max(out[-1].end_s, g.end_s))
+        else:
+            out.append(g)
+    return tuple(out)
 
 
 def find_gaps(time_s: np.ndarray, max_gap_s: float) -> list[Gap]:

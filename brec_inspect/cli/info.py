@@ -51,11 +51,10 @@ def info(
         sensors, actions, rate, delimiter, time_column, no_header, ros_distro, time_source, wheel_base,
         max_gap, channel_map,
     )  # fmt: skip
-    description = describe_log(log, options)
-    stream = load_log(log, options)
     console = Console(highlight=False)
-    print_description(console, description)
-    print_stream(console, stream, options.max_gap_s)
+    # The description first: for a log whose stream cannot be built, the topics found still help.
+    print_description(console, describe_log(log, options))
+    print_stream(console, load_log(log, options), options.max_gap_s)
 
 
 def print_description(console: Console, description: LogDescription) -> None:
@@ -71,7 +70,8 @@ def print_description(console: Console, description: LogDescription) -> None:
 
 
 def print_stream(console: Console, stream: EventStream, max_gap_s: float) -> None:
-    gaps = find_gaps(stream.time_s, max_gap_s)
+    # Holds the importer saw (stale topics on the event clock) and gaps between the log's own samples.
+    gaps = sorted({*stream.gaps, *find_gaps(stream.time_s, max_gap_s)}, key=lambda g: g.start_s)
     console.print(
         f"Event stream: {stream.n_samples} samples, {stream.duration_s:.3f} s, "
         f"{stream.rate_hz:.3g} Hz (median), {len(stream.sensor_names)} sensors, "

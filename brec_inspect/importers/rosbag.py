@@ -1,0 +1,406 @@
+"""ROS1 bags and ROS2 bags (folders with metadata.yaml, .db3 files) → event streams, through rosbags.
+
+rosbags' `AnyReader` builds one typestore from every connection's definition when it opens, so a single
+unparsable schema (a service-event bag stores the .srv text) makes the whole bag unreadable. Here the
+same low-level readers (`rosbags.rosbag1.Reader`, `rosbags.rosbag2.Reader`) are used, and each message
+type gets its own typestore, so one bad schema only makes its own topics undecodable. ROS2 bags without
+definitions use the typestore of `--ros-distro`. Databases are opened read-only with `immutable=1`
+(rosbags does this), so a read never writes -shm/-wal files beside the log.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Callable, Collection, Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from rosbags.interfaces import Connection, MessageDefinitionFormat
+from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
+
+from brec_inspect.errors import BrecError, LogReadError
+from brec_inspect.importers.base import ImportOptions, LogDescription
+from brec_inspect.importers.messages import TopicMeta, normalize_type
+from brec_inspect.importers.topic_log import Sink, SourceInfo, describe_topics, read_topics
+from brec_inspect.stream import EventStream
+
+ROS1_MAGIC = b"#ROSBAG"
+SQLITE_MAGIC = b"SQLite format 3\x00"
+
+DISTROS = {
+    s.name.removeprefix("ROS2_").removeprefix("ROS1_").lower(): s for s in Stores if s is not Stores.EMPTY
+}
+"""`--ros-distro` names: humble, jazzy, foxy, ..., noetic, latest."""
+
+
+def _head(path: Path, n: int = 16) -> bytes:
+    try:
+        with path.open("rb") as f:
+            return f.read(n)
+    except OSError:
+        return b""
+
+
+def typestore_for(distro: str):
+    """The rosbags typestore of a ROS distribution named by `--ros-distro`."""
+    key = distro.strip().lower()
+    if key not in DISTROS:
+        raise BrecError(f"--ros-distro {distro!r} is not known; choose one of {', '.join(sorted(DISTROS))}")
+    return get_typestore(DISTROS[key])
+
+
+class _Undecodable(Exception):
+    """A connection's messages cannot be decoded; the text says why (schema, encoding)."""
+
+
+class RosbagSource:
+    """An open ROS1 or ROS2 bag: topics, first messages, and streaming decoded messages."""
+
+    def __init__(
+        self,
+        path: Path,
+        reader: Any,
+        ros1: bool,
+        format: str,
+        options: ImportOptions,
+        notes: list[str] | None = None,
+    ) -> None:
+        self.path = path
+        self.format = format
+        self.label = "ROS1 bag" if ros1 else "ROS2 bag"
+        self.reader = reader
+        self.ros1 = ros1
+        self.distro = options.ros_distro
+        if self.distro.strip().lower() not in DISTROS:
+            typestore_for(self.distro)  # raises the error that lists the known names
+        self._notes = notes or []
+        self._decoders: dict[tuple, Callable[[bytes], Any] | str] = {}
+        self._default_store: Any = None
+        self._info: SourceInfo | None = None
+
+    # ------------------------------------------------------------------------------------------- decoding
+
+    def _decoder(self, conn: Connection) -> Callable[[bytes], Any]:
+        """The deserializer of a connection, built once per message definition; _Undecodable if impossible."""
+        key = (conn.msgtype, conn.msgdef.format, conn.msgdef.data)
+        if key not in self._decoders:
+            try:
+                self._decoders[key] = self._build_decoder(conn)
+            except _Undecodable as err:
+                self._decoders[key] = str(err)
+        found = self._decoders[key]
+        if isinstance(found, str):
+            raise _Undecodable(found)
+        return found
+
+    def _build_decoder(self, conn: Connection) -> Callable[[bytes], Any]:
+        msgtype = conn.msgtype
+        if conn.msgdef.format == MessageDefinitionFormat.NONE or not conn.msgdef.data.strip():
+            if self._default_store is None:
+                self._default_store = typestore_for(self.distro)
+            store = self._default_store
+            if msgtype not in store.fielddefs:
+                raise _Undecodable(
+                    f"the bag has no definition of {msgtype} and the ROS {self.distro} typestore "
+                    f"does not know it "
+                    "(--ros-distro picks another)"
+                )
+        else:
+            fmt = "ros2idl" if conn.msgdef.format == MessageDefinitionFormat.IDL else "msg"
+            try:
+                if conn.msgdef.format == MessageDefinitionFormat.IDL:
+                    types = _idl_types(conn.msgdef.data)
+                else:
+                    types = get_types_from_msg(conn.msgdef.data, msgtype)
+                store = get_typestore(Stores.EMPTY)
+                store.register(types)
+            except Exception as err:  # rosbags' parsers raise several types on bad text
+                if "\n---" in conn.msgdef.data:
+                    raise _Undecodable(
+                        f"its schema {msgtype!r} is a service definition (request --- response), "
+                        "not a message"
+                    ) from None
+                text = " ".join(str(err).split())[:160] or type(err).__name__
+                raise _Undecodable(f"its {fmt} schema {msgtype!r} does not parse: {text}") from None
+            if msgtype not in store.fielddefs:
+                raise _Undecodable(f"its {fmt} schema does not define {msgtype!r}")
+        deserialize = store.deserialize_ros1 if self.ros1 else store.deserialize_cdr
+
+        def decode(raw: bytes, deserialize: Callable = deserialize, msgtype: str = msgtype) -> Any:
+            return deserialize(raw, msgtype)
+
+        return decode
+
+    # ------------------------------------------------------------------------------------------- topics
+
+    def info(self) -> SourceInfo:
+        if self._info is not None:
+            return self._info
+        by_topic: dict[str, list[Connection]] = {}
+        for conn in self.reader.connections:
+            by_topic.setdefault(conn.topic, []).append(conn)
+        topics = []
+        for name, conns in by_topic.items():
+            types = sorted({c.msgtype for c in conns})
+            error = None
+            if len(types) > 1:
+                error = f"the topic carries several types: {', '.join(types)}"
+            else:
+                try:
+                    self._decoder(conns[0])
+                except _Undecodable as err:
+                    error = str(err)
+            # rosbags writes ROS1 types as 'pkg/msg/Name'; show them as the bag has them ('pkg/Name').
+            shown = normalize_type(types[0]) if self.ros1 else types[0]
+            topics.append(
+                TopicMeta(
+                    name, shown, sum(max(c.msgcount, 0) for c in conns), "ros1" if self.ros1 else "cdr", error
+                )
+            )
+        count = sum(t.count or 0 for t in topics)
+        # rosbags' end_time is one nanosecond after the last message; an empty bag has start INT64_MAX.
+        start, end = self.reader.start_time, self.reader.end_time - 1
+        self._info = SourceInfo(topics, start if count else None, end if count else None, list(self._notes))
+        return self._info
+
+    def _connections(self, topics: Iterable[str]) -> list[Connection]:
+        wanted = set(topics)
+        return [c for c in self.reader.connections if c.topic in wanted]
+
+    def first_messages(self, topics: Iterable[str]) -> tuple[dict[str, Any], dict[str, str]]:
+        conns = [c for c in self._connections(topics) if c.msgcount != 0]
+        first: dict[str, Any] = {}
+        errors: dict[str, str] = {}
+        pending = {c.topic for c in conns}
+        for c in conns:
+            try:
+                self._decoder(c)
+            except _Undecodable as err:
+                errors[c.topic] = str(err)
+                pending.discard(c.topic)
+        conns = [c for c in conns if c.topic in pending]
+        if not conns:
+            return first, errors
+        messages = self.reader.messages(connections=conns)
+        try:
+            for conn, _, raw in messages:
+                if conn.topic not in pending:
+                    continue
+                pending.discard(conn.topic)
+                try:
+                    first[conn.topic] = self._decoder(conn)(raw)
+                except Exception as err:
+                    errors[conn.topic] = (
+                        f"the first message does not decode with its definition: {_reason(err)}"
+                    )
+                if not pending:
+                    break
+        except BrecError:
+            raise
+        except Exception as err:
+            raise LogReadError(f"{self.path}: cannot read the {self.label}: {_reason(err)}") from err
+        finally:
+            close = getattr(messages, "close", None)
+            if close:
+                close()
+        return first, errors
+
+    def raw_decoder(self, topic: str) -> Callable[[bytes], Any] | None:
+        """ROS2 bags hand raw CDR bytes of a topic to cdr_fast (its decoder checks and backs them up)."""
+        conns = self._connections([topic])
+        if self.ros1 or not conns:
+            return None
+        try:
+            decoders = {id(self._decoder(c)) for c in conns}
+            return self._decoder(conns[0]) if len(decoders) == 1 else None
+        except _Undecodable:
+            return None
+
+    def stream(self, sinks: Mapping[str, Sink], raw_topics: Collection[str] = ()) -> None:
+        conns = self._connections(sinks)
+        raw_set = set(raw_topics)
+        routes: dict[int, tuple[Callable | None, Sink]] = {}
+        for c in conns:
+            try:
+                routes[c.id] = (None if c.topic in raw_set else self._decoder(c), sinks[c.topic])
+            except _Undecodable as err:
+                raise LogReadError(f"{self.path}: {c.topic}: {err}") from None
+        t0 = self.info().start_ns or 0
+        t = t0
+        try:
+            for conn, t, raw in self.reader.messages(connections=conns):
+                decode, sink = routes[conn.id]
+                if decode is None:
+                    sink(t, raw)
+                    continue
+                try:
+                    msg = decode(raw)
+                except Exception as err:
+                    raise LogReadError(
+                        f"{self.path}: {conn.topic} at t={(t - t0) / 1e9:.3f} s: "
+                        f"cannot decode {conn.msgtype}: "
+                        f"{_reason(err)}"
+                    ) from err
+                sink(t, msg)
+        except BrecError:
+            raise
+        except Exception as err:  # rosbags raises ReaderError, struct/zlib/lz4 errors on damaged data
+            raise LogReadError(
+                f"{self.path}: cannot read the {self.label} after t={(t - t0) / 1e9:.3f} s: {_reason(err)}"
+            ) from err
+
+    def close(self) -> None:
+        # Closing a reader that failed half-way must not hide the real error.
+        with contextlib.suppress(Exception):
+            self.reader.close()
+
+
+def _idl_types(data: str) -> dict:
+    sep = "=" * 80 + "\n"
+    types: dict = {}
+    if data.startswith(f"{sep}IDL: "):
+        for block in data.split(sep)[1:]:
+            _, idl = block.split("\n", 1)
+            types.update(get_types_from_idl(idl))
+    else:
+        types.update(get_types_from_idl(data))
+    return types
+
+
+def _reason(err: BaseException) -> str:
+    text = " ".join(str(err).split())
+    if isinstance(err, AssertionError) or not text:
+        text = "inconsistent data" + (f" ({text})" if text else "")
+    return (
+        f"{type(err).__name__}: {text[:300]}"
+        if type(err).__name__ not in ("ReaderError", "LogReadError")
+        else text
+    )
+
+
+# ------------------------------------------------------------------------------------------------ opening
+
+
+def _open_ros1(path: Path, options: ImportOptions) -> RosbagSource:
+    from rosbags.rosbag1 import Reader
+
+    head = _head(path, 16)
+    if head.startswith(ROS1_MAGIC) and not head.startswith(b"#ROSBAG V2.0"):
+        version = head[len(ROS1_MAGIC) :].split(b"\n")[0].decode("ascii", "replace").strip()
+        raise LogReadError(
+            f"{path}: ROS1 bag format {version} is not supported (only V2.0, ROS Groovy and later)"
+        )
+    reader = Reader(path)
+    try:
+        reader.open()
+    except Exception as err:
+        text = _reason(err)
+        if "not indexed" in text:
+            text = "the bag has no index (the recording was interrupted?); run `rosbag reindex` on it"
+        raise LogReadError(f"{path}: cannot open the ROS1 bag: {text}") from err
+    return RosbagSource(path, reader, ros1=True, format="ros1-bag", options=options)
+
+
+def _open_ros2(path: Path, options: ImportOptions) -> RosbagSource:
+    from rosbags.rosbag2 import Reader
+
+    if path.is_dir() and not (path / "metadata.yaml").is_file():
+        inside = sorted(p.name for p in path.iterdir())[:8]
+        raise LogReadError(
+            f"{path}: a folder, but not a ROS2 bag: it has no metadata.yaml"
+            + (f" (it holds {', '.join(inside)})" if inside else " (it is empty)")
+        )
+    reader = _open_reader(Reader, path)
+    notes: list[str] = []
+    if path.is_dir():
+        unmatched, files = _unmatched_connections(reader)
+        if unmatched and len(files) == 1:
+            # rosbags pairs metadata.yaml's topics with the storage's by type and QoS; when the two disagree
+            # (ros2/rosbag2's talker test bag) it silently yields nothing. The storage file alone is complete.
+            reader.close()
+            reader = _open_reader(Reader, files[0])
+            notes.append(
+                f"metadata.yaml does not match {files[0].name} for {', '.join(sorted(unmatched))} "
+                f"(QoS or type): "
+                f"read {files[0].name} directly"
+            )
+        elif unmatched:
+            reader.close()
+            raise LogReadError(
+                f"{path}: metadata.yaml does not match the storage files for {', '.join(sorted(unmatched))}; "
+                "open one storage file directly"
+            )
+    return RosbagSource(path, reader, ros1=False, format="ros2-bag", options=options, notes=notes)
+
+
+def _open_reader(reader_class: Any, path: Path) -> Any:
+    try:
+        reader = reader_class(path)
+        reader.open()
+    except Exception as err:  # ReaderError, FileNotFoundError, YAML and sqlite errors
+        raise LogReadError(f"{path}: cannot open the ROS2 bag: {_reason(err)}") from err
+    return reader
+
+
+def _unmatched_connections(reader: Any) -> tuple[set[str], list[Path]]:
+    """Topics of metadata.yaml (with messages) that no storage file connection matches the way rosbags
+    matches them (topic, type, ext), and the storage files."""
+    directory = getattr(reader, "storage", None)
+    storages = getattr(directory, "storages", None)
+    if storages is None:
+        return set(), []
+    files = [Path(s.path) for s in storages if hasattr(s, "path")]
+    have = [c for s in storages for c in s.connections]
+    unmatched = set()
+    for conn in reader.connections:
+        if conn.msgcount == 0:
+            continue
+        if not any(c.topic == conn.topic and c.msgtype == conn.msgtype and c.ext == conn.ext for c in have):
+            unmatched.add(conn.topic)
+    return unmatched, files
+
+
+def _guarded(
+    open_source: Callable[[Path, ImportOptions], RosbagSource],
+    path: Path,
+    options: ImportOptions,
+    work: Callable[[RosbagSource], Any],
+) -> Any:
+    source = open_source(path, options)
+    try:
+        return work(source)
+    finally:
+        source.close()
+
+
+class Ros1BagImporter:
+    """ROS1 bag files (format 2.0, any chunk compression rosbags reads: none, bz2, lz4)."""
+
+    name = "ros1-bag"
+    extensions = (".bag",)
+
+    def sniff(self, path: Path) -> bool:
+        return path.is_file() and _head(path, len(ROS1_MAGIC)) == ROS1_MAGIC
+
+    def describe(self, path: Path, options: ImportOptions) -> LogDescription:
+        return _guarded(_open_ros1, path, options, lambda s: describe_topics(s, options))
+
+    def read(self, path: Path, options: ImportOptions) -> EventStream:
+        return _guarded(_open_ros1, path, options, lambda s: read_topics(s, options))
+
+
+class Ros2BagImporter:
+    """ROS2 bags: a folder with metadata.yaml (sqlite3 or mcap storage), or one .db3 file."""
+
+    name = "ros2-bag"
+    extensions = (".db3",)
+
+    def sniff(self, path: Path) -> bool:
+        # The only importer for folders: a folder that is not a bag gets this importer's clear error.
+        return path.is_dir() or (path.is_file() and _head(path, len(SQLITE_MAGIC)) == SQLITE_MAGIC)
+
+    def describe(self, path: Path, options: ImportOptions) -> LogDescription:
+        return _guarded(_open_ros2, path, options, lambda s: describe_topics(s, options))
+
+    def read(self, path: Path, options: ImportOptions) -> EventStream:
+        return _guarded(_open_ros2, path, options, lambda s: read_topics(s, options))
