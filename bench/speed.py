@@ -1,0 +1,156 @@
+"""Speed of the recognizers, measured side by side in one run.
+
+1. S-Comparison recognition of a 100,000-sample stream against the five-skill default library: the
+   vectorized tree recursion (brec_inspect.models.s_comparison.similarity_max) against the straightforward
+   reference kept here (a loop over t and patterns, summing each pattern over its |ρ| most recent events).
+   The reference runs on the first REFERENCE_SAMPLES samples only (it would take the better part of an hour
+   on all of them); its cost is per sample and grows only with t up to the deepest pattern, so the ratio is
+   taken per sample: (reference s / reference samples) / (vectorized s / 100,000 samples). Both give the
+   same activities there (max abs difference printed, must be < 1e-6). Target: >= 50x.
+2. Training time of the whole default library on the sample skill demonstrations (target <= 30 s).
+3. `brec-inspect segment` on the L-demonstration and on the 100,000-sample stream: in-process `analyse`
+   and the command end to end (a fresh process: imports, reading the CSV, scoring, segmenting, writing the
+   JSON) (target <= 20 s for the 100k stream end to end).
+
+Run: .venv/bin/python bench/speed.py [--reference-samples N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from brec_inspect.importers import load_log  # noqa: E402
+from brec_inspect.models.default_library import build, sample_skill_paths  # noqa: E402
+from brec_inspect.models.library import SkillLibrary, default_library_path  # noqa: E402
+from brec_inspect.models.s_comparison import SComparison, activity_from_similarity  # noqa: E402
+from brec_inspect.stream import EventStream, StreamSource, resample  # noqa: E402
+
+N_STREAM = 100_000
+REFERENCE_SAMPLES = 400
+SAMPLES = ROOT / "sample_logs"
+
+
+def reference_s_activity(model: SComparison, events: np.ndarray) -> np.ndarray:
+    """The plain definition: at every t, every pattern against its |ρ| most recent events, summed."""
+    sigma = model.error_tolerance
+    d = events.shape[1]
+    out = np.zeros((len(events), len(model.libraries_)))
+    for j, lib in enumerate(model.libraries_):
+        patterns = [lib.pattern(i) for i in range(lib.n_patterns)]
+        for t in range(len(events)):
+            best = -np.inf
+            for p in patterns:
+                m = len(p)
+                if m <= t + 1:
+                    delta = np.sum(1.0 - np.abs(p - events[t + 1 - m : t + 1]) / sigma)
+                    best = max(best, delta)
+            out[t, j] = activity_from_similarity(np.array([best]), d)[0]
+    return out
+
+
+def long_stream(n: int) -> EventStream:
+    """n samples at 10 Hz: the held-out demonstrations (L, Slalom, composite tasks) one after another.
+
+    Composite tasks come from the simulator (new geometry and noise, never used for training) where it
+    offers them; the sample logs alone are repeated otherwise.
+    """
+    paper = ("l_demonstration.csv", "slalom_demonstration.csv")
+    pieces = [resample(load_log(SAMPLES / f), 10.0) for f in paper]
+    try:
+        from brec_inspect.simulator import simulate_composite_task
+
+        skills = ("FLW", "FRW", "AVOID", "CORRIDOR", "SLALOM")
+        for seed in range(3):
+            order = [skills[(seed + k * 2) % 5] for k in range(4)]
+            pieces.append(resample(simulate_composite_task(order, seed=100 + seed).to_stream(), 10.0))
+    except (ImportError, TypeError, AttributeError) as err:
+        print(f"  (no composite tasks from the simulator: {err}; repeating the sample demonstrations)")
+    x = np.vstack([p.x for p in pieces])
+    y = np.vstack([p.y for p in pieces])
+    reps = int(np.ceil(n / len(x)))
+    x, y = np.tile(x, (reps, 1))[:n], np.tile(y, (reps, 1))[:n]
+    first = pieces[0]
+    return EventStream(
+        np.arange(n) / 10.0, x, y, first.sensor_names, first.action_names, StreamSource("bench-100k", "bench")
+    )
+
+
+def write_csv(stream: EventStream, path: Path) -> None:
+    header = ",".join(("time", *stream.sensor_names, *stream.action_names))
+    np.savetxt(path, np.column_stack([stream.time_s, stream.x, stream.y]), delimiter=",", header=header,
+               comments="", fmt="%.6g")  # fmt: skip
+
+
+def timed(fn, *args, **kwargs):
+    start = time.perf_counter()
+    result = fn(*args, **kwargs)
+    return result, time.perf_counter() - start
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description="brec-inspect speed benchmark")
+    parser.add_argument("--reference-samples", type=int, default=REFERENCE_SAMPLES)
+    args = parser.parse_args()
+    sample_skill_paths()  # a clear error if the sample logs are missing
+
+    print("== training the whole five-skill library on sample_logs/skills/*.csv")
+    trained, train_s = timed(build, progress=False)
+    print(f"  training: {train_s:.1f} s (target <= 30 s)")
+    trees = trained.recognizers["s"].libraries_
+    patterns = {skill: lib.n_patterns for skill, lib in zip(trained.skills, trees, strict=True)}
+    print(f"  S-Comparison patterns per skill: {patterns}")
+    library = SkillLibrary.load(default_library_path()) if default_library_path().exists() else trained
+
+    print(f"== S-Comparison recognition, {N_STREAM:,} samples x {len(library.skills)} skills")
+    stream = long_stream(N_STREAM)
+    scaled, _ = library.scale(stream)
+    model = library.recognizers["s"]
+    fast, fast_s = timed(model.activity, scaled)
+    n_ref = min(args.reference_samples, N_STREAM)
+    events = np.asarray(scaled.events, dtype=np.float64)
+    slow, slow_s = timed(reference_s_activity, model, events[:n_ref])
+    diff = float(np.max(np.abs(fast[:n_ref] - slow)))
+    ratio = (slow_s / n_ref) / (fast_s / N_STREAM)
+    print(f"  vectorized: {fast_s:.2f} s for {N_STREAM:,} samples ({fast_s / N_STREAM * 1e6:.1f} us/sample)")
+    print(f"  reference:  {slow_s:.2f} s for the first {n_ref} samples ({slow_s / n_ref * 1e6:.0f} us/sample)"
+          )  # fmt: skip
+    print(f"  same values: max abs difference {diff:.2e} (must be < 1e-6)")
+    print(f"  speed-up per sample: {ratio:.0f}x (target >= 50x; reference extrapolated from {n_ref} samples)")
+
+    print("== segment (analyse: resample, three recognizers, combination, segments, interpretations)")
+    try:
+        from brec_inspect.analysis import analyse
+    except ImportError as err:
+        print(f"  brec_inspect.analysis not available: {err}")
+        return 0 if diff < 1e-6 else 1
+    l_demo = load_log(SAMPLES / "l_demonstration.csv")
+    _, l_s = timed(analyse, l_demo, library)
+    _, big_s = timed(analyse, stream, library)
+    print(f"  in-process analyse: L-demonstration {l_s:.2f} s, {N_STREAM:,}-sample stream {big_s:.2f} s")
+    with tempfile.TemporaryDirectory() as tmp:
+        big_csv = Path(tmp) / "stream100k.csv"
+        write_csv(stream, big_csv)
+        exe = str(Path(sys.executable).with_name("brec-inspect"))
+        for log in (SAMPLES / "l_demonstration.csv", big_csv):
+            out = Path(tmp) / "out.json"
+            start = time.perf_counter()
+            done = subprocess.run([exe, "segment", str(log), "-o", str(out)], capture_output=True, text=True)
+            wall = time.perf_counter() - start
+            status = "ok" if done.returncode == 0 else f"FAILED ({done.stderr.strip()[-200:]})"
+            print(f"  `brec-inspect segment {log.name} -o out.json` end to end: {wall:.2f} s {status}")
+    print("  (target <= 20 s for the 100k stream end to end)")
+    return 0 if diff < 1e-6 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

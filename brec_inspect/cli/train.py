@@ -1,0 +1,150 @@
+"""`brec-inspect train -o skills.brec NAME=LOG ...`: learn a skill library from demonstrations of skills."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+from brec_inspect.cli import options as opt
+from brec_inspect.errors import BrecError
+from brec_inspect.models import defaults
+from brec_inspect.stream import DEFAULT_RATE_HZ
+
+EXAMPLES = """
+[bold]Examples[/bold]
+
+  brec-inspect train -o skills.brec FLW=flw.csv FRW=frw.csv AVOID=avoid.csv
+
+  brec-inspect train -o skills.brec FLW=flw1.csv FLW=flw2.csv CORRIDOR=corr.bag --epochs 150
+
+  brec-inspect segment demo.csv --skills skills.brec
+
+  brec-inspect train -o mine.brec --from-labels run1.csv run2.csv     one skill per label name
+
+  brec-inspect train -o more.brec --from-labels run1.csv --base skills.brec
+"""
+
+_MODEL = "Recognizers"
+
+
+def register(app: typer.Typer) -> None:
+    summary = "Train a skill library (β-, AANN- and S-Comparison) from demonstrations of each skill."
+    app.command("train", help=summary + "\n" + EXAMPLES, short_help=summary)(train)
+
+
+def parse_demonstrations(pairs: list[str]) -> list[tuple[str, Path]]:
+    """NAME=PATH arguments, in order; the same NAME may appear several times (several demonstrations)."""
+    demos = []
+    for pair in pairs:
+        name, sep, path = pair.partition("=")
+        name, path = name.strip(), path.strip()
+        if not sep or not name or not path:
+            raise BrecError(f"a demonstration is given as SKILL=LOG (e.g. FLW=flw.csv), got {pair!r}")
+        demos.append((name, Path(path)))
+    return demos
+
+
+def train(
+    demonstrations: Annotated[
+        list[str],
+        typer.Argument(
+            help="SKILL=LOG pairs; repeat a SKILL for several demonstrations of it. "
+            "With --from-labels: labeled LOGs."
+        ),
+    ],
+    output: Annotated[Path, typer.Option("-o", "--output", help="The skill library file to write (.brec).")],
+    hidden: Annotated[
+        int,
+        typer.Option("--hidden", help="Hidden nodes of the β controllers and AANNs.", rich_help_panel=_MODEL),
+    ] = defaults.HIDDEN,
+    epochs: Annotated[
+        int, typer.Option("--epochs", help="Training epochs of the networks.", rich_help_panel=_MODEL)
+    ] = defaults.EPOCHS,
+    creation_threshold: Annotated[
+        float,
+        typer.Option(
+            "--creation-threshold",
+            help="S-Comparison's creation threshold H (measured default).",
+            rich_help_panel=_MODEL,
+        ),
+    ] = defaults.CREATION_THRESHOLD,
+    error_tolerance: Annotated[
+        float,
+        typer.Option(
+            "--error-tolerance",
+            help="S-Comparison's error tolerance σ (measured default).",
+            rich_help_panel=_MODEL,
+        ),
+    ] = defaults.ERROR_TOLERANCE,
+    seed: Annotated[
+        int, typer.Option("--seed", help="Seed of all random initialisation.", rich_help_panel=_MODEL)
+    ] = 0,
+    device: Annotated[
+        str,
+        typer.Option(
+            "--device", help="Where the networks train: cpu, cuda, cuda:1, mps.", rich_help_panel=_MODEL
+        ),
+    ] = "cpu",
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bars.")] = False,
+    from_labels: Annotated[
+        bool,
+        typer.Option(
+            "--from-labels",
+            help="The arguments are logs labeled with `brec-inspect label`: learn one skill per label name "
+            "from the labeled spans of all of them.",
+        ),
+    ] = False,
+    base: Annotated[
+        Path | None,
+        typer.Option("--base", help="Add the new skills to this library (its own skills stay as they are)."),
+    ] = None,
+    sensors: opt.Sensors = None,
+    actions: opt.Actions = None,
+    rate: opt.Rate = None,
+    delimiter: opt.Delimiter = None,
+    time_column: opt.TimeColumn = None,
+    no_header: opt.NoHeader = False,
+    ros_distro: opt.RosDistro = "humble",
+    time_source: opt.TimeSource = "log",
+    wheel_base: opt.WheelBase = None,
+    max_gap: opt.MaxGap = 1.0,
+    channel_map: opt.ChannelMap = None,
+) -> None:
+    # Imported here: torch is only paid for by the commands that need it.
+    from brec_inspect.importers import load_log
+    from brec_inspect.models.library import SkillLibrary, TrainingParams
+
+    options = opt.make_import_options(
+        sensors, actions, rate, delimiter, time_column, no_header, ros_distro, time_source, wheel_base,
+        max_gap, channel_map,
+    )  # fmt: skip
+    params = TrainingParams(
+        hidden=hidden,
+        epochs=epochs,
+        rate_hz=rate or DEFAULT_RATE_HZ,
+        seed=seed,
+        device=device,
+        creation_threshold=creation_threshold,
+        error_tolerance=error_tolerance,
+    )
+    console = Console(stderr=True, highlight=False)
+    demos: dict[str, list] = {}
+    if from_labels:
+        from brec_inspect.labels.training import demos_from_labels
+
+        demos = demos_from_labels([opt.existing_path(Path(log)) for log in demonstrations], options)
+    else:
+        for skill, path in parse_demonstrations(demonstrations):
+            demos.setdefault(skill, []).append(load_log(opt.existing_path(path), options))
+    if base is not None:
+        from brec_inspect.labels.training import extend_library
+
+        library = extend_library(SkillLibrary.load(opt.existing_path(base)), demos, progress=not quiet)
+    else:
+        library = SkillLibrary.train(demos, params, progress=not quiet)
+    library.save(output)
+    counts = ", ".join(f"{skill} ({len(streams)})" for skill, streams in demos.items())
+    console.print(f"wrote {output}: {len(demos)} skills: {counts}")

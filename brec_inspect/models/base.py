@@ -1,0 +1,59 @@
+"""The protocol the three recognizers share, so that a fourth one is one new module.
+
+Each recognizer holds one model per skill and works on whole libraries at once (its networks or pattern
+trees for all skills are trained and evaluated together, which is where the speed comes from):
+
+    recognizer.fit({skill: [scaled demonstration, ...]}) -> recognizer
+    recognizer.activity(scaled_stream) -> ndarray (T, n_skills), α_t ∈ [0, 1], columns in skill order
+
+Column j of `activity` is the paper's f_β(θ, t) (eq. 3) for the j-th skill. Streams given to a recognizer
+are already on the library clock and scaled to [0, 1] by the library's ChannelScaler (paper §IV: "all
+values were rescaled to a number between 0 and 1"); `SkillLibrary` does that, and stores what was learned
+through `state_arrays()` / `from_state(...)` (plain arrays, no pickle).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import ClassVar, Protocol
+
+import numpy as np
+
+from brec_inspect.stream import EventStream
+
+ProgressFn = Callable[[int, int], None]
+"""Called as progress(done, total) while a recognizer trains (epochs, or skills)."""
+
+
+class Recognizer(Protocol):
+    """What the library, the CLI and the views rely on; nothing else of a recognizer is public to them."""
+
+    name: ClassVar[str]
+    """The method name used on the command line and in the segment JSON: "beta", "aann", "s"."""
+
+    skills_: tuple[str, ...]
+    """The skills learned by `fit`, in column order."""
+
+    def fit(
+        self, demonstrations: Mapping[str, Sequence[EventStream]], progress: ProgressFn | None = None
+    ) -> Recognizer:
+        """Learn one model per skill from its scaled demonstrations θ_β."""
+        ...
+
+    def activity(self, stream: EventStream) -> np.ndarray:
+        """α_t for every sample and skill, shape (T, n_skills), values in [0, 1]."""
+        ...
+
+    def state_arrays(self) -> dict[str, np.ndarray]:
+        """What was learned, as named numeric arrays (saved in the library file)."""
+        ...
+
+
+def events_of(stream: EventStream) -> np.ndarray:
+    """e_t = (x_t, y_t) as float64 (T, d) (paper, eq. 1)."""
+    return np.ascontiguousarray(stream.events, dtype=np.float64)
+
+
+def demonstration_events(streams: Sequence[EventStream]) -> list[np.ndarray]:
+    """The events of every demonstration of one skill, each kept whole (patterns must not span two)."""
+    return [events_of(s) for s in streams]

@@ -1,0 +1,113 @@
+"""β-Comparison (paper §III-A, eq. 5 and 8): does the skill's controller do what the demonstrator did?
+
+Per skill a controller β: x → y, a network with one hidden layer of 5 nodes (paper §IV) trained on that
+skill's demonstrations (sensors in, actions out, all scaled to [0, 1]). The activity is
+
+    f_β(θ, t) = 1 − d(β(x_t), y_t)                                         (eq. 5)
+
+clipped to [0, 1]. For a two-wheeled robot d is the absolute difference in turning rate (eq. 8):
+d = |w_t − v_t| with w_t = right − left of β(x_t) and v_t = right − left of y_t, on the scaled wheel
+speeds (so d ∈ [0, 2] and f hits 0 once the turning rates differ by one scaled unit). Swapping the two
+wheels leaves d unchanged, so only the pair has to be found, not which is which.
+
+Robots whose actions are not a left/right wheel pair (e.g. a Twist, an arm) have no turning rate; there
+d falls back to the mean absolute difference over all scaled action channels, d = mean_j |β(x_t)_j − y_t,j|,
+which is also in [0, 1] and 0 only for identical actions.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from brec_inspect.errors import BrecError
+from brec_inspect.models.nets import NetTask, NetWeights, predict
+from brec_inspect.models.network_recognizer import NetworkRecognizer
+from brec_inspect.stream import EventStream
+
+_LEFT = re.compile(r"left|(^|[^a-z])l($|[^a-z])|^l(?=wheel|motor|_)", re.IGNORECASE)
+_RIGHT = re.compile(r"right|(^|[^a-z])r($|[^a-z])|^r(?=wheel|motor|_)", re.IGNORECASE)
+
+
+def wheel_pair(action_names: Sequence[str]) -> tuple[int, int] | None:
+    """(left, right) column indices when the actions are exactly a left and a right wheel, else None.
+
+    Recognizes 'left'/'right', 'wheel_left', 'motor_l'/'motor_r', 'l_speed', ... by name.
+    """
+    if len(action_names) != 2:
+        return None
+    left = [i for i, n in enumerate(action_names) if _LEFT.search(n) and not _RIGHT.search(n)]
+    right = [i for i, n in enumerate(action_names) if _RIGHT.search(n) and not _LEFT.search(n)]
+    if len(left) == 1 and len(right) == 1 and left != right:
+        return left[0], right[0]
+    return None
+
+
+def action_distance(predicted: np.ndarray, observed: np.ndarray, pair: tuple[int, int] | None) -> np.ndarray:
+    """d(β(x_t), y_t) per sample: |turning-rate difference| for a wheel pair (eq. 8), else the mean
+    absolute difference of the action vectors."""
+    if pair is not None:
+        left, right = pair
+        w = predicted[:, right] - predicted[:, left]
+        v = observed[:, right] - observed[:, left]
+        return np.abs(w - v)
+    return np.abs(predicted - observed).mean(axis=1)
+
+
+class BetaComparison(NetworkRecognizer):
+    """β-Comparison for every skill of a library: fit(demonstrations) → self, activity(stream) → (T, K)."""
+
+    name = "beta"
+
+    def network_tasks(self, demonstrations: Mapping[str, Sequence[EventStream]]) -> list[NetTask]:
+        tasks = []
+        for skill, streams in demonstrations.items():
+            if not streams:
+                raise BrecError(f"skill {skill!r} has no demonstrations")
+            x = np.vstack([s.x for s in streams])
+            y = np.vstack([s.y for s in streams])
+            tasks.append(NetTask(x, y, self._seed_for(skill)))
+        return tasks
+
+    def adopt_networks(
+        self, demonstrations: Mapping[str, Sequence[EventStream]], weights: Sequence[NetWeights]
+    ) -> None:
+        self.skills_ = tuple(demonstrations)
+        self.controllers_ = list(weights)
+        first = next(iter(demonstrations.values()))[0]
+        self.action_names_ = first.action_names
+        self.wheels_ = wheel_pair(first.action_names)
+
+    def controller(self, skill: str, x: np.ndarray, device: str | None = None) -> np.ndarray:
+        """β(x) of one skill: the scaled actions its controller proposes for scaled sensors x (T, n_x)."""
+        return predict(self.controllers_[self.skills_.index(skill)], x, device or self.device)
+
+    def activity(self, stream: EventStream, device: str | None = None) -> np.ndarray:
+        """f = clip(1 − d(β(x_t), y_t), 0, 1) per skill, shape (T, K), for a scaled stream."""
+        columns = []
+        for net in self.controllers_:
+            proposed = predict(net, stream.x, device or self.device)
+            columns.append(1.0 - action_distance(proposed, stream.y, self.wheels_))
+        if not columns:
+            return np.zeros((stream.n_samples, 0))
+        return np.clip(np.column_stack(columns), 0.0, 1.0)
+
+    def state_arrays(self) -> dict[str, np.ndarray]:
+        arrays: dict[str, np.ndarray] = {}
+        for skill, net in zip(self.skills_, self.controllers_, strict=True):
+            arrays.update(net.arrays(f"beta/{skill}"))
+        return arrays
+
+    @classmethod
+    def from_state(
+        cls, skills: Sequence[str], action_names: Sequence[str], arrays: Mapping[str, np.ndarray],
+        **hyper: int | float | str,
+    ) -> BetaComparison:  # fmt: skip
+        model = cls(**hyper)  # type: ignore[arg-type]
+        model.skills_ = tuple(skills)
+        model.controllers_ = [NetWeights.from_arrays(dict(arrays), f"beta/{s}") for s in skills]
+        model.action_names_ = tuple(action_names)
+        model.wheels_ = wheel_pair(action_names)
+        return model

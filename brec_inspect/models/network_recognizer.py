@@ -1,0 +1,97 @@
+"""What β- and AANN-Comparison share: one small network per skill, trained with brec_inspect.models.nets.
+
+A recognizer of this kind says which nets it needs (`network_tasks`) and what to do once they are trained
+(`adopt_networks`); `fit` does both. A skill library trains the nets of both recognizers in one batched
+run (`fit_jointly`), which costs about as much as training one of them.
+"""
+
+from __future__ import annotations
+
+import zlib
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from brec_inspect.models import defaults
+from brec_inspect.models.base import ProgressFn
+from brec_inspect.models.nets import BATCH_SIZE, LEARNING_RATE, NetTask, NetWeights, train_networks
+from brec_inspect.stream import EventStream
+
+
+def net_seed(seed: int, method: str, skill: str) -> int:
+    """A seed per (library seed, recognizer, skill), so each net's training is independent of the others
+    and of the order of the skills."""
+    words = [int(seed) & 0xFFFFFFFF, zlib.crc32(method.encode()), zlib.crc32(skill.encode())]
+    return int(np.random.SeedSequence(words).generate_state(1)[0])
+
+
+class NetworkRecognizer:
+    """Base for recognizers built on one network per skill (β controllers, AANNs)."""
+
+    name = ""
+
+    def __init__(
+        self, hidden: int = defaults.HIDDEN, epochs: int = defaults.EPOCHS, seed: int = 0,
+        device: str = "cpu", batch_size: int = BATCH_SIZE, learning_rate: float = LEARNING_RATE,
+    ) -> None:  # fmt: skip
+        self.hidden = hidden
+        self.epochs = epochs
+        self.seed = seed
+        self.device = device
+        self.batch_size = batch_size
+        self.learning_rate = learning_rate
+
+    # What a subclass defines -------------------------------------------------------------------------
+    def network_tasks(self, demonstrations: Mapping[str, Sequence[EventStream]]) -> list[NetTask]:
+        raise NotImplementedError
+
+    def adopt_networks(
+        self, demonstrations: Mapping[str, Sequence[EventStream]], weights: Sequence[NetWeights]
+    ) -> None:
+        """Keep the trained nets (one per skill, in skill order) and whatever is derived from them."""
+        raise NotImplementedError
+
+    # The shared protocol -----------------------------------------------------------------------------
+    def fit(
+        self, demonstrations: Mapping[str, Sequence[EventStream]], progress: ProgressFn | None = None
+    ) -> NetworkRecognizer:
+        fit_jointly([self], demonstrations, progress)
+        return self
+
+    def hyper_parameters(self) -> dict[str, float | int]:
+        return {
+            "hidden": self.hidden,
+            "epochs": self.epochs,
+            "seed": self.seed,
+            "batch_size": self.batch_size,
+            "learning_rate": self.learning_rate,
+        }
+
+    def _seed_for(self, skill: str) -> int:
+        return net_seed(self.seed, self.name, skill)
+
+
+def fit_jointly(
+    recognizers: Sequence[NetworkRecognizer],
+    demonstrations: Mapping[str, Sequence[EventStream]],
+    progress: ProgressFn | None = None,
+) -> None:
+    """Train the nets of several recognizers in one batched run (they must agree on the training settings)."""
+    if not recognizers:
+        return
+    first = recognizers[0]
+    settings = (first.hidden, first.epochs, first.device, first.batch_size, first.learning_rate)
+    for r in recognizers[1:]:
+        if (r.hidden, r.epochs, r.device, r.batch_size, r.learning_rate) != settings:
+            raise ValueError(
+                "recognizers trained jointly must share hidden, epochs, device and batch settings"
+            )
+    per_recognizer = [r.network_tasks(demonstrations) for r in recognizers]
+    tasks = [t for group in per_recognizer for t in group]
+    weights = train_networks(
+        tasks, first.hidden, first.epochs, first.device, first.batch_size, first.learning_rate, progress
+    )
+    start = 0
+    for r, group in zip(recognizers, per_recognizer, strict=True):
+        r.adopt_networks(demonstrations, weights[start : start + len(group)])
+        start += len(group)

@@ -1,0 +1,285 @@
+"""S-Comparison (paper §III-C, Algorithm 1, eq. 7): how well the recent past matches a skill's patterns.
+
+Training (Algorithm 1) builds a pattern library λ per skill from its demonstrations θ_β. Starting from the
+front of θ, every pattern ρ ∈ λ is compared with the first |ρ| events of what is left of θ,
+
+    δ(ρ, θ) = Σ_{k=1}^{|ρ|} Σ_{dims} (1 − |ρ(k) − θ(k)| / σ),
+
+and the best pattern ρ_max with δ > H (the creation threshold) is extended by the next event of θ:
+ρ_new = ρ_max ‖ θ(|ρ_max| + 1); without such a pattern ρ_new = θ(1) starts a new one. ρ_new is added to λ
+and its |ρ_new| events are removed from θ, until θ is used up. The error tolerance σ is how far apart two
+values may be and still count as alike (each dimension adds 1 − |Δ|/σ, positive only for |Δ| < σ).
+
+Because every new pattern is an old one plus one event, λ is a tree: each pattern is stored as its parent
+and its last element. At recognition time each pattern is compared with the most recent |ρ| events ending
+at t, and then
+
+    δ_ρ(t) = δ_parent(ρ)(t − 1) + Σ_{dims} (1 − |ρ(|ρ|) − e_t| / σ),
+
+so δ of all patterns of one tree level over all t is one distance matrix plus one shifted row gather of
+the level above: a few NumPy operations per level instead of re-summing every pattern at every t.
+Activity (eq. 7): α_t = (2/π) · arctan(δ_max(t) / d) where δ_max(t) > 0, else 0; d is the number of
+dimensions of e_t. A pattern needs |ρ| events of history, so it is not compared before t = |ρ| − 1.
+
+Defaults H = 5 and σ = 0.025 were chosen by measurement; the table and the reasoning are in
+brec_inspect.models.defaults (`bench/tune_recognizers.py` reproduces them).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.distance import cdist
+
+from brec_inspect.errors import BrecError
+from brec_inspect.models import defaults
+from brec_inspect.models.base import ProgressFn, demonstration_events, events_of
+from brec_inspect.stream import EventStream
+
+DEFAULT_CREATION_THRESHOLD = defaults.CREATION_THRESHOLD
+DEFAULT_ERROR_TOLERANCE = defaults.ERROR_TOLERANCE
+
+RECOGNITION_CHUNK = 2048
+"""Samples scored at once; bounds memory to (patterns of one level) × chunk floats (measured: 2048 is a
+little faster than 512 or 8192, the arrays staying nearer the cache)."""
+
+
+@dataclass(frozen=True)
+class PatternLibrary:
+    """λ for one skill, as a tree: pattern i is pattern parent[i] followed by element[i].
+
+    parent[i] = -1 marks a pattern of one element (its parent is the empty pattern); parents always
+    come before their children, and depth[i] = |ρ_i|.
+    """
+
+    parent: np.ndarray  # (n,) int64
+    element: np.ndarray  # (n, d) float64
+
+    def __post_init__(self) -> None:
+        if self.parent.ndim != 1 or self.element.ndim != 2 or len(self.parent) != len(self.element):
+            raise BrecError(
+                f"a pattern library needs parent (n,) and element (n, d); got {self.parent.shape} "
+                f"and {self.element.shape}"
+            )
+        if len(self.parent) and np.any(self.parent >= np.arange(len(self.parent))):
+            raise BrecError("a pattern library lists a pattern before its parent")
+
+    @property
+    def n_patterns(self) -> int:
+        return len(self.parent)
+
+    @property
+    def depth(self) -> np.ndarray:
+        depth = np.zeros(self.n_patterns, dtype=np.int64)
+        for i, p in enumerate(self.parent):
+            depth[i] = 1 if p < 0 else depth[p] + 1
+        return depth
+
+    def pattern(self, i: int) -> np.ndarray:
+        """ρ_i as a (|ρ_i|, d) array, first element first."""
+        chain = []
+        while i >= 0:
+            chain.append(i)
+            i = int(self.parent[i])
+        return self.element[chain[::-1]]
+
+    def levels(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per depth L = 1, 2, ...: the pattern indices at that depth, and for each the position of its
+        parent in the previous level's index array (unused, all -1, at L = 1)."""
+        depth = self.depth
+        out: list[tuple[np.ndarray, np.ndarray]] = []
+        position = np.full(self.n_patterns, -1, dtype=np.int64)
+        for level in range(1, int(depth.max(initial=0)) + 1):
+            members = np.flatnonzero(depth == level)
+            position[members] = np.arange(len(members))
+            parents = self.parent[members]
+            out.append((members, position[parents] if level > 1 else np.full(len(members), -1)))
+        return out
+
+
+def train_pattern_library(
+    demonstrations: Sequence[np.ndarray], creation_threshold: float, error_tolerance: float
+) -> PatternLibrary:
+    """Algorithm 1 over every demonstration (events (N, d), scaled) in turn, one shared λ.
+
+    A pattern never spans two demonstrations. Patterns are compared in the order they were created and
+    the first one with the highest δ wins, exactly as the algorithm's loop over λ does. The empty pattern
+    of step 1 has δ = 0, so H < 0 behaves as H = 0.
+    """
+    _check_tolerance(error_tolerance)
+    d = demonstrations[0].shape[1]
+    capacity = 256
+    parent = np.empty(capacity, dtype=np.int64)
+    element = np.empty((capacity, d))
+    depth = np.empty(capacity, dtype=np.int64)
+    # path[i, k] = index of pattern i's k-th prefix (its ancestor at depth k + 1), -1 past its depth.
+    path = np.full((capacity, 8), -1, dtype=np.int64)
+    n = 0
+    threshold = max(float(creation_threshold), 0.0)
+    for theta in demonstrations:
+        if theta.shape[1] != d:
+            raise BrecError(f"demonstrations have {d} and {theta.shape[1]} dimensions")
+        pos = 0
+        total = len(theta)
+        while pos < total:
+            remaining = total - pos
+            best = -1
+            if n:
+                # δ of every pattern against θ's next events: the term of each pattern's own last element,
+                # summed along its path from the root. Patterns too long for what is left are skipped.
+                dep = depth[:n]
+                usable = dep < remaining
+                at = pos + np.minimum(dep, remaining) - 1
+                terms = d - np.abs(element[:n] - theta[at]).sum(axis=1) / error_tolerance
+                padded = np.append(np.where(usable, terms, 0.0), 0.0)  # index -1 -> 0
+                delta = padded[path[:n, : int(dep.max())]].sum(axis=1)
+                delta[~usable] = -np.inf
+                i = int(np.argmax(delta))
+                if delta[i] > threshold:
+                    best = i
+            if n == capacity:
+                capacity *= 2
+                parent, element, depth = (
+                    _grow(parent, capacity),
+                    _grow(element, capacity),
+                    _grow(depth, capacity),
+                )
+                path = _grow(path, capacity, fill=-1)
+            new_depth = 1 if best < 0 else int(depth[best]) + 1
+            if new_depth > path.shape[1]:
+                path = np.hstack([path, np.full((capacity, path.shape[1]), -1, dtype=np.int64)])
+            parent[n] = best
+            element[n] = theta[pos + new_depth - 1]
+            depth[n] = new_depth
+            if best >= 0:
+                path[n, : new_depth - 1] = path[best, : new_depth - 1]
+            path[n, new_depth - 1] = n
+            n += 1
+            pos += new_depth
+    return PatternLibrary(parent[:n].copy(), element[:n].copy())
+
+
+def similarity_max(
+    library: PatternLibrary, events: np.ndarray, error_tolerance: float, chunk: int = RECOGNITION_CHUNK
+) -> np.ndarray:
+    """δ_max(t) over all patterns of λ, each compared with the most recent |ρ| events ending at t.
+
+    -inf where no pattern fits into the history yet (only before the first event). Vectorized per tree
+    level: δ_level(t) = δ_parent(t − 1) + term(t), over a chunk of t at a time (with enough history
+    before the chunk for the deepest pattern).
+    """
+    _check_tolerance(error_tolerance)
+    n_t, d = events.shape
+    out = np.full(n_t, -np.inf)
+    if library.n_patterns == 0 or n_t == 0:
+        return out
+    levels = library.levels()
+    history = len(levels) - 1
+    scale = -1.0 / error_tolerance
+    for start in range(0, n_t, chunk):
+        stop = min(start + chunk, n_t)
+        first = max(start - history, 0)
+        window = events[first:stop]
+        best = np.full(len(window), -np.inf)
+        previous: np.ndarray | None = None
+        for members, parent_position in levels:
+            # term = d − L1(ρ(|ρ|), e_t) / σ, computed in place on the distance matrix.
+            delta = cdist(library.element[members], window, "cityblock")
+            delta *= scale
+            delta += d
+            if previous is not None:
+                delta[:, 1:] += previous[parent_position, :-1]
+                delta[:, 0] = -np.inf  # no history before the window's first event (see `first`)
+            np.maximum(best, delta.max(axis=0), out=best)
+            previous = delta
+        out[start:stop] = best[start - first :]
+    return out
+
+
+def activity_from_similarity(delta_max: np.ndarray, dimensions: int) -> np.ndarray:
+    """Eq. 7: α = (2/π) arctan(δ_max / d) where δ_max > 0, else 0."""
+    with np.errstate(invalid="ignore"):
+        alpha = (2.0 / np.pi) * np.arctan(np.where(delta_max > 0, delta_max, 0.0) / dimensions)
+    return alpha
+
+
+class SComparison:
+    """S-Comparison for every skill of a library: fit(demonstrations) → self, activity(stream) → (T, K)."""
+
+    name = "s"
+
+    def __init__(
+        self,
+        creation_threshold: float = DEFAULT_CREATION_THRESHOLD,
+        error_tolerance: float = DEFAULT_ERROR_TOLERANCE,
+    ) -> None:
+        self.creation_threshold = creation_threshold
+        self.error_tolerance = error_tolerance
+
+    def fit(
+        self, demonstrations: Mapping[str, Sequence[EventStream]], progress: ProgressFn | None = None
+    ) -> SComparison:
+        """Algorithm 1 per skill on its (scaled) demonstrations."""
+        self.skills_ = tuple(demonstrations)
+        self.libraries_ = []
+        for i, skill in enumerate(self.skills_):
+            events = demonstration_events(demonstrations[skill])
+            self.libraries_.append(
+                train_pattern_library(events, self.creation_threshold, self.error_tolerance)
+            )
+            if progress is not None:
+                progress(i + 1, len(self.skills_))
+        return self
+
+    def activity(self, stream: EventStream) -> np.ndarray:
+        """α_t per skill (T, K) for a scaled stream on the library clock."""
+        events = events_of(stream)
+        return (
+            np.column_stack(
+                [
+                    activity_from_similarity(
+                        similarity_max(lib, events, self.error_tolerance), events.shape[1]
+                    )
+                    for lib in self.libraries_
+                ]
+            )
+            if self.libraries_
+            else np.zeros((len(events), 0))
+        )
+
+    def state_arrays(self) -> dict[str, np.ndarray]:
+        arrays: dict[str, np.ndarray] = {}
+        for skill, lib in zip(self.skills_, self.libraries_, strict=True):
+            arrays[f"s/{skill}/parent"] = lib.parent
+            arrays[f"s/{skill}/element"] = lib.element
+        return arrays
+
+    @classmethod
+    def from_state(
+        cls, skills: Sequence[str], arrays: Mapping[str, np.ndarray], creation_threshold: float,
+        error_tolerance: float,
+    ) -> SComparison:  # fmt: skip
+        model = cls(creation_threshold, error_tolerance)
+        model.skills_ = tuple(skills)
+        model.libraries_ = [
+            PatternLibrary(
+                np.asarray(arrays[f"s/{s}/parent"], dtype=np.int64),
+                np.asarray(arrays[f"s/{s}/element"], dtype=np.float64),
+            )
+            for s in skills
+        ]
+        return model
+
+
+def _check_tolerance(error_tolerance: float) -> None:
+    if not error_tolerance > 0:
+        raise BrecError(f"--error-tolerance (σ) must be positive, got {error_tolerance}")
+
+
+def _grow(a: np.ndarray, capacity: int, fill: int | None = None) -> np.ndarray:
+    shape = (capacity, *a.shape[1:])
+    out = np.empty(shape, dtype=a.dtype) if fill is None else np.full(shape, fill, dtype=a.dtype)
+    out[: len(a)] = a
+    return out

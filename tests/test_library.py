@@ -1,0 +1,333 @@
+"""Skill libraries: training from real CSV files, the file round trip, and refusing tampered files."""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from brec_inspect.cli.main import run
+from brec_inspect.errors import LibraryError
+from brec_inspect.importers import load_log
+from brec_inspect.models.library import SkillLibrary, TrainingParams, default_library_path
+from brec_inspect.stream import EventStream, resample
+
+SAMPLE_SKILLS = Path(__file__).resolve().parents[1] / "sample_logs" / "skills"
+FAST = TrainingParams(epochs=3, error_tolerance=0.2)
+"""Few epochs; a σ wide enough for these synthetic logs' sensor noise (±3 % of the range per channel)."""
+
+
+def _write_csv(path: Path, kind: str, n: int, seed: int) -> Path:
+    """A Khepera-like log: a wall on one side (high IR there) and the matching wheel speeds."""
+    rng = np.random.default_rng(seed)
+    ir = rng.integers(0, 60, (n, 8)).astype(float)
+    side = slice(0, 2) if kind == "LEFT" else slice(6, 8)
+    ir[:, side] += 600 + 200 * np.sin(np.arange(n)[:, None] / 7)
+    turn = 3 * np.sin(np.arange(n) / 7) * (1 if kind == "LEFT" else -1)
+    wheels = np.column_stack([10 + turn, 10 - turn]) + rng.normal(0, 0.5, (n, 2))
+    table = np.column_stack([np.arange(n) / 10.0, ir, wheels])
+    header = "time," + ",".join(f"ir{i}" for i in range(8)) + ",left,right"
+    np.savetxt(path, table, delimiter=",", header=header, comments="", fmt="%.4f")
+    return path
+
+
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory) -> dict[str, Path]:
+    d = tmp_path_factory.mktemp("logs")
+    return {
+        "left1": _write_csv(d / "left1.csv", "LEFT", 300, 1),
+        "left2": _write_csv(d / "left2.csv", "LEFT", 200, 2),
+        "right": _write_csv(d / "right.csv", "RIGHT", 300, 3),
+        "probe": _write_csv(d / "probe.csv", "RIGHT", 120, 4),
+    }
+
+
+@pytest.fixture(scope="module")
+def library(logs) -> SkillLibrary:
+    demos = {"LEFT": [load_log(logs["left1"]), load_log(logs["left2"])], "RIGHT": [load_log(logs["right"])]}
+    return SkillLibrary.train(demos, FAST, progress=False)
+
+
+def _probe(logs) -> EventStream:
+    return resample(load_log(logs["probe"]), 10.0)
+
+
+def test_training_records_what_it_learned_from(library, logs):
+    assert library.skills == ("LEFT", "RIGHT")
+    assert library.sensor_names == tuple(f"ir{i}" for i in range(8))
+    assert library.action_names == ("left", "right")
+    files = {(skill, Path(f).name): h for skill, f, h in library.training_files}
+    assert set(files) == {("LEFT", "left1.csv"), ("LEFT", "left2.csv"), ("RIGHT", "right.csv")}
+    assert files[("RIGHT", "right.csv")] == hashlib.sha256(logs["right"].read_bytes()).hexdigest()
+    # The scaler spans the raw training range of every channel.
+    assert library.scaler.high[0] > 500 and library.scaler.low[0] < 60
+
+
+def test_scores_are_activity_levels_per_skill(library, logs):
+    scores = library.score(_probe(logs))
+    assert set(scores) == {"beta", "aann", "s"}
+    for levels in scores.values():
+        assert levels.shape == (120, 2)
+        assert np.all((levels >= 0) & (levels <= 1))
+    # The probe is a RIGHT-wall log: the AANN and S-Comparison say so on average even after 3 epochs.
+    assert scores["aann"][:, 1].mean() > scores["aann"][:, 0].mean()
+    assert scores["s"][:, 1].mean() > scores["s"][:, 0].mean()
+    assert set(library.score(_probe(logs), methods=("s",))) == {"s"}
+
+
+def test_round_trip_gives_the_same_library(library, logs, tmp_path):
+    path = tmp_path / "skills.brec"
+    library.save(path)
+    loaded = SkillLibrary.load(path)
+    assert loaded.skills == library.skills
+    assert loaded.training_files == library.training_files
+    assert loaded.params == library.params
+    np.testing.assert_array_equal(loaded.scaler.low, library.scaler.low)
+    probe = _probe(logs)
+    a, b = library.score(probe), loaded.score(probe)
+    for method in a:
+        np.testing.assert_array_equal(a[method], b[method])
+    assert loaded.to_bytes() == library.to_bytes()  # nothing lost, nothing added
+    summary = loaded.summary(path)
+    assert summary.path == str(path) and summary.skills == library.skills and summary.version
+
+
+def test_training_is_deterministic_for_a_seed(library, logs):
+    demos = {"LEFT": [load_log(logs["left1"]), load_log(logs["left2"])], "RIGHT": [load_log(logs["right"])]}
+    again = SkillLibrary.train(demos, FAST, progress=False)
+    assert again.to_bytes() == library.to_bytes()
+    other = SkillLibrary.train(demos, TrainingParams(epochs=3, error_tolerance=0.2, seed=1), progress=False)
+    assert not np.array_equal(other.state_arrays()["aann/LEFT/w1"], library.state_arrays()["aann/LEFT/w1"])
+
+
+def test_channels_are_matched_by_name_and_mismatches_name_both_lists(library, logs):
+    probe = _probe(logs)
+    order = [7, 6, 5, 4, 3, 2, 1, 0]
+    shuffled = EventStream(
+        probe.time_s, probe.x[:, order], probe.y[:, ::-1], tuple(probe.sensor_names[i] for i in order),
+        probe.action_names[::-1], probe.source,
+    )  # fmt: skip
+    np.testing.assert_array_equal(library.score(shuffled)["aann"], library.score(probe)["aann"])
+    renamed = EventStream(
+        probe.time_s, probe.x, probe.y, tuple(f"prox{i}" for i in range(8)), probe.action_names, probe.source
+    )
+    with pytest.raises(LibraryError) as err:
+        library.check_compatible(renamed)
+    message = str(err.value)
+    assert "prox0" in message and "ir0" in message and "\n" not in message
+
+
+def test_a_stream_on_another_clock_is_refused(library, logs):
+    with pytest.raises(LibraryError, match="resample"):
+        library.score(resample(load_log(logs["probe"]), 20.0))
+
+
+# Tampered files ------------------------------------------------------------------------------------------
+def _members(library: SkillLibrary) -> dict[str, bytes]:
+    with zipfile.ZipFile(io.BytesIO(library.to_bytes())) as z:
+        return {n: z.read(n) for n in z.namelist()}
+
+
+def _write_zip(path: Path, members: dict[str, bytes]) -> Path:
+    with zipfile.ZipFile(path, "w") as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    return path
+
+
+def _edit_manifest(library: SkillLibrary, tmp_path: Path, edit) -> Path:
+    members = _members(library)
+    manifest = json.loads(members["manifest.json"])
+    edit(manifest)
+    members["manifest.json"] = json.dumps(manifest).encode()
+    return _write_zip(tmp_path / "edited.brec", members)
+
+
+def _refused(path: Path, *fragments: str) -> str:
+    with pytest.raises(LibraryError) as err:
+        SkillLibrary.load(path)
+    message = str(err.value)
+    assert str(path) in message and "\n" not in message
+    for fragment in fragments:
+        assert fragment in message
+    return message
+
+
+def test_not_a_zip_is_refused(tmp_path):
+    path = tmp_path / "notes.brec"
+    path.write_text("time,ir0\n0,1\n")
+    _refused(path, "not a zip")
+
+
+def test_a_manifest_that_is_not_json_is_refused(library, tmp_path):
+    members = _members(library)
+    members["manifest.json"] = b"{not json"
+    _refused(_write_zip(tmp_path / "bad.brec", members), "bad manifest")
+
+
+def test_a_manifest_with_a_wrong_field_is_refused(library, tmp_path):
+    _refused(_edit_manifest(library, tmp_path, lambda m: m.pop("skills")), "bad manifest", "skills")
+    _refused(_edit_manifest(library, tmp_path, lambda m: m["scaler"]["low"].pop()), "bad manifest", "scaler")
+    _refused(
+        _edit_manifest(library, tmp_path, lambda m: m["params"].update(hidden="5")), "bad manifest", "hidden"
+    )
+
+
+def test_a_wrong_format_version_is_refused(library, tmp_path):
+    _refused(_edit_manifest(library, tmp_path, lambda m: m.update(format_version=99)), "version 99")
+
+
+def test_a_missing_array_is_refused(library, tmp_path):
+    members = _members(library)
+    arrays = dict(np.load(io.BytesIO(members["arrays.npz"])))
+    del arrays["aann/RIGHT/w2"]
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    members["arrays.npz"] = buffer.getvalue()
+    _refused(_write_zip(tmp_path / "missing.brec", members), "missing array", "aann/RIGHT/w2")
+
+
+def test_a_pickle_inside_is_refused(library, tmp_path):
+    members = _members(library)
+    arrays = dict(np.load(io.BytesIO(members["arrays.npz"])))
+    arrays["s/LEFT/parent"] = np.array([{"payload": "os.system"}], dtype=object)
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)  # object arrays are stored pickled
+    members["arrays.npz"] = buffer.getvalue()
+    _refused(_write_zip(tmp_path / "pickled.brec", members), "s/LEFT/parent", "Python objects")
+    extra = {**_members(library), "model.pkl": b"\x80\x04K\x01."}
+    _refused(_write_zip(tmp_path / "extra.brec", extra), "model.pkl")
+
+
+def test_a_misshaped_array_is_refused(library, tmp_path):
+    members = _members(library)
+    arrays = dict(np.load(io.BytesIO(members["arrays.npz"])))
+    arrays["beta/LEFT/w1"] = np.zeros((3, 5), np.float32)
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    members["arrays.npz"] = buffer.getvalue()
+    _refused(_write_zip(tmp_path / "shape.brec", members), "beta/LEFT/w1", "shape")
+
+
+# The command ---------------------------------------------------------------------------------------------
+def test_train_command_writes_a_library(logs, tmp_path, capsys):
+    out = tmp_path / "cli.brec"
+    with pytest.raises(SystemExit) as done:
+        run([
+            "train", "-o", str(out), f"LEFT={logs['left1']}", f"LEFT={logs['left2']}",
+            f"RIGHT={logs['right']}", "--epochs", "2", "--seed", "3", "--error-tolerance", "0.25", "--quiet",
+        ])  # fmt: skip
+    assert done.value.code in (0, None)
+    library = SkillLibrary.load(out)
+    assert library.skills == ("LEFT", "RIGHT")
+    assert len(library.training_files) == 3
+    assert library.params.epochs == 2 and library.params.seed == 3 and library.params.error_tolerance == 0.25
+    assert "wrote" in capsys.readouterr().err
+
+
+def test_train_command_refuses_bad_arguments_in_one_line(logs, tmp_path, capsys):
+    for argv in (
+        ["train", "-o", str(tmp_path / "x.brec"), str(logs["left1"])],
+        ["train", "-o", str(tmp_path / "x.brec"), f"LEFT={tmp_path / 'nope.csv'}"],
+        ["train", "-o", str(tmp_path / "x.brec"), f"LEFT={logs['left1']}", "--error-tolerance", "0"],
+    ):
+        with pytest.raises(SystemExit) as done:
+            run(argv)
+        assert done.value.code == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("brec-inspect: error:") and "\n" not in err
+    assert not (tmp_path / "x.brec").exists()
+
+
+# The shipped default library -----------------------------------------------------------------------------
+def test_the_default_library_loads_and_matches_the_sample_demonstrations():
+    path = default_library_path()
+    if not path.exists():
+        pytest.skip("no default library yet (run `make library`)")
+    library = SkillLibrary.load(path)
+    assert library.skills == ("FLW", "FRW", "AVOID", "CORRIDOR", "SLALOM")
+    assert library.channel_names == (*(f"ir{i}" for i in range(8)), "left", "right")
+    for skill, file, digest in library.training_files:
+        sample = SAMPLE_SKILLS / Path(file).name
+        if sample.exists():
+            assert hashlib.sha256(sample.read_bytes()).hexdigest() == digest, f"{skill}: run `make library`"
+
+
+# Extending a library ---------------------------------------------------------------------------------------
+def test_a_library_extended_with_new_skills_scores_the_old_ones_unchanged(library, logs):
+    extra = SkillLibrary.train(
+        {"RIGHT2": [load_log(logs["right"])]}, library.params, progress=False, scaler=library.scaler
+    )
+    np.testing.assert_array_equal(extra.scaler.low, library.scaler.low)
+    both = library.merged(extra)
+    assert both.skills == ("LEFT", "RIGHT", "RIGHT2")
+    assert len(both.training_files) == 4
+    probe = _probe(logs)
+    old, new = library.score(probe), both.score(probe)
+    for method in old:
+        np.testing.assert_array_equal(new[method][:, :2], old[method])
+    # RIGHT2 was trained on the same file as RIGHT with the same seed-per-skill scheme: same kind of activity.
+    assert new["s"][:, 2].mean() > new["s"][:, 0].mean()
+    reloaded = SkillLibrary.load(_save(both, logs["probe"].parent / "both.brec"))
+    np.testing.assert_array_equal(reloaded.score(probe)["aann"], new["aann"])
+
+
+def _save(library: SkillLibrary, path: Path) -> Path:
+    library.save(path)
+    return path
+
+
+def test_merging_refuses_what_does_not_fit(library, logs):
+    with pytest.raises(LibraryError, match="'LEFT' is in both"):
+        library.merged(library)
+    other = SkillLibrary.train({"X": [load_log(logs["probe"])]}, library.params, progress=False)
+    with pytest.raises(LibraryError, match="scaled differently"):
+        library.merged(other)
+    slower = SkillLibrary.train(
+        {"X": [load_log(logs["probe"])]}, TrainingParams(epochs=3, error_tolerance=0.3), progress=False,
+        scaler=library.scaler,
+    )  # fmt: skip
+    with pytest.raises(LibraryError, match="error_tolerance"):
+        library.merged(slower)
+
+
+def test_skill_names_that_cannot_be_array_keys_are_refused(logs):
+    with pytest.raises(LibraryError, match="slashes"):
+        SkillLibrary.train({"wall/left": [load_log(logs["left1"])]}, FAST, progress=False)
+
+
+def test_a_member_twice_is_refused(library, tmp_path):
+    members = _members(library)
+    path = tmp_path / "twice.brec"
+    with zipfile.ZipFile(path, "w") as z, pytest.warns(UserWarning):
+        for name, data in [*members.items(), ("manifest.json", members["manifest.json"])]:
+            z.writestr(name, data)
+    _refused(path, "twice")
+
+
+def test_training_activity_is_each_models_mean_on_each_skills_demos(library, logs, tmp_path):
+    # M[i, j] = mean over skill i's training demos (on the library clock) of skill j's activity
+    demos = {"LEFT": [logs["left1"], logs["left2"]], "RIGHT": [logs["right"]]}
+    for method, matrix in library.training_activity.items():
+        assert matrix.shape == (2, 2)
+        for i, skill in enumerate(library.skills):
+            levels = np.vstack([library.score(resample(load_log(p), 10.0))[method] for p in demos[skill]])
+            np.testing.assert_allclose(matrix[i], levels.mean(axis=0))
+    reloaded = SkillLibrary.load(_save(library, tmp_path / "lib.brec"))
+    for method, matrix in library.training_activity.items():
+        np.testing.assert_array_equal(reloaded.training_activity[method], matrix)
+
+
+def test_merged_training_activity_leaves_the_unmeasured_cross_terms_nan(library, logs):
+    extra = SkillLibrary.train(
+        {"RIGHT2": [load_log(logs["right"])]}, library.params, progress=False, scaler=library.scaler
+    )
+    matrix = library.merged(extra).training_activity["aann"]
+    np.testing.assert_array_equal(matrix[:2, :2], library.training_activity["aann"])
+    assert matrix[2, 2] == extra.training_activity["aann"][0, 0]
+    assert np.isnan(matrix[:2, 2]).all() and np.isnan(matrix[2, :2]).all()
