@@ -12,7 +12,7 @@ from rich.table import Table
 
 from brec_inspect.cli import options as opt
 from brec_inspect.importers import describe_log, load_log
-from brec_inspect.importers.base import LogDescription
+from brec_inspect.importers.base import ImportOptions, LogDescription
 from brec_inspect.stream import EventStream, find_gaps
 
 EXAMPLES = """
@@ -31,26 +31,15 @@ def register(app: typer.Typer) -> None:
     app.command("info", help=summary + "\n" + EXAMPLES, short_help=summary)(info)
 
 
+@opt.with_log_options
 def info(
     log: Annotated[
-        Path, typer.Argument(help="A log: Khepera CSV, ROS1 .bag, ROS2 bag folder/.db3/.mcap, MCAP.")
+        Path, typer.Argument(help="A log: Khepera CSV, ROS1 .bag, ROS2 bag (folder, .db3, .mcap), MCAP.")
     ],
-    sensors: opt.Sensors = None,
-    actions: opt.Actions = None,
-    rate: opt.Rate = None,
-    delimiter: opt.Delimiter = None,
-    time_column: opt.TimeColumn = None,
-    no_header: opt.NoHeader = False,
-    ros_distro: opt.RosDistro = "humble",
-    time_source: opt.TimeSource = "log",
-    wheel_base: opt.WheelBase = None,
-    max_gap: opt.MaxGap = 1.0,
-    channel_map: opt.ChannelMap = None,
+    *,
+    import_options: ImportOptions,
 ) -> None:
-    options = opt.make_import_options(
-        sensors, actions, rate, delimiter, time_column, no_header, ros_distro, time_source, wheel_base,
-        max_gap, channel_map,
-    )  # fmt: skip
+    options = import_options
     console = Console(highlight=False)
     # The description first: for a log whose stream cannot be built, the topics found still help.
     print_description(console, describe_log(log, options))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib
 import sys
+import warnings
 
 import typer
 from typer.core import TyperGroup
@@ -15,8 +16,11 @@ from typer.core import TyperGroup
 from brec_inspect import __version__
 from brec_inspect.errors import BrecError
 
-COMMAND_MODULES: tuple[str, ...] = ("info",)
+COMMAND_MODULES: tuple[str, ...] = ("view", "info", "train", "segment", "report", "label")
 """Modules under brec_inspect.cli, each with a `register(app)` that adds its command(s)."""
+
+ROOT_FLAGS = ("--debug",)
+"""Global flags that stand before the command."""
 
 DEFAULT_COMMAND = "view"
 """`brec-inspect LOG ...` means `brec-inspect view LOG ...` (when that command exists)."""
@@ -26,13 +30,17 @@ class _DefaultCommandGroup(TyperGroup):
     """A group where an argument that names no command is a log for the default command."""
 
     def parse_args(self, ctx: typer.Context, args: list[str]) -> list[str]:
+        first = 0
+        while first < len(args) and args[first] in ROOT_FLAGS:
+            first += 1  # `brec-inspect --debug info LOG` names a command after the global flags
+        rest = args[first:]
         if (
-            args
+            rest
             and DEFAULT_COMMAND in self.commands
-            and args[0] not in self.commands
-            and args[0] not in ("--help", "-h", "--version")
+            and rest[0] not in self.commands
+            and rest[0] not in ("--help", "-h", "--version")
         ):
-            args = [DEFAULT_COMMAND, *args]
+            args = [*args[:first], DEFAULT_COMMAND, *rest]
         return super().parse_args(ctx, args)
 
     def list_commands(self, ctx: typer.Context) -> list[str]:
@@ -78,10 +86,17 @@ def build_app() -> typer.Typer:
     return app
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Warnings meant for the user (a changed log, clipped values) as one line, not a Python warning."""
+    typer.echo(f"brec-inspect: warning: {message}", err=True)
+
+
 def run(argv: list[str] | None = None) -> None:
     """Console-script entry point: one line and exit code 2 for every error the user can fix."""
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv
+    if not debug:
+        warnings.showwarning = _one_line_warning
     try:
         # standalone_mode: click itself reports usage errors (exit 2) and handles --help / Exit;
         # everything else propagates to here.

@@ -3,8 +3,12 @@ the viewer), declared once so they mean the same thing everywhere."""
 
 from __future__ import annotations
 
+import functools
+import inspect
+import typing
+from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -151,3 +155,51 @@ def existing_path(path: Path) -> Path:
     if not path.exists():
         raise BrecError(f"{path}: no such file or folder")
     return path
+
+
+_LOG_OPTIONS: tuple[tuple[str, Any, Any], ...] = (
+    ("sensors", Sensors, None),
+    ("actions", Actions, None),
+    ("rate", Rate, None),
+    ("delimiter", Delimiter, None),
+    ("time_column", TimeColumn, None),
+    ("no_header", NoHeader, False),
+    ("ros_distro", RosDistro, "humble"),
+    ("time_source", TimeSource, "log"),
+    ("wheel_base", WheelBase, None),
+    ("max_gap", MaxGap, 1.0),
+    ("channel_map", ChannelMap, None),
+)
+
+
+def with_log_options(command: Callable[..., Any]) -> Callable[..., Any]:
+    """Give a command every shared log-reading option, and hand it one `import_options: ImportOptions`.
+
+    The command declares a keyword parameter `import_options`; typer sees, in its place, the options
+    above (same names, help and defaults in every command), and the wrapper builds the ImportOptions.
+    """
+    signature = inspect.signature(command)
+    if "import_options" not in signature.parameters:
+        raise TypeError(f"{command.__name__} needs an `import_options` parameter")
+    # Resolved here (the command's module may use `from __future__ import annotations`), extras kept:
+    # the typer.Option/Argument inside Annotated[...] is what typer reads.
+    resolved = typing.get_type_hints(command, include_extras=True)
+    own = [
+        p.replace(annotation=resolved.get(p.name, p.annotation))
+        for p in signature.parameters.values()
+        if p.name != "import_options"
+    ]
+    shared = [
+        inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=default, annotation=annotation)
+        for name, annotation, default in _LOG_OPTIONS
+    ]
+
+    @functools.wraps(command)
+    def wrapper(**kwargs: Any) -> Any:
+        log_kwargs = {name: kwargs.pop(name) for name, _, _ in _LOG_OPTIONS}
+        return command(**kwargs, import_options=make_import_options(**log_kwargs))
+
+    del wrapper.__wrapped__  # typer must read the signature below, not the command's own
+    wrapper.__signature__ = signature.replace(parameters=own + shared)  # type: ignore[attr-defined]
+    wrapper.__annotations__ = {p.name: p.annotation for p in own} | {n: a for n, a, _ in _LOG_OPTIONS}
+    return wrapper

@@ -10,6 +10,7 @@ from rich.console import Console
 
 from brec_inspect.cli import options as opt
 from brec_inspect.errors import BrecError
+from brec_inspect.importers.base import ImportOptions
 from brec_inspect.models import defaults
 from brec_inspect.stream import DEFAULT_RATE_HZ
 
@@ -47,6 +48,7 @@ def parse_demonstrations(pairs: list[str]) -> list[tuple[str, Path]]:
     return demos
 
 
+@opt.with_log_options
 def train(
     demonstrations: Annotated[
         list[str],
@@ -101,30 +103,18 @@ def train(
         Path | None,
         typer.Option("--base", help="Add the new skills to this library (its own skills stay as they are)."),
     ] = None,
-    sensors: opt.Sensors = None,
-    actions: opt.Actions = None,
-    rate: opt.Rate = None,
-    delimiter: opt.Delimiter = None,
-    time_column: opt.TimeColumn = None,
-    no_header: opt.NoHeader = False,
-    ros_distro: opt.RosDistro = "humble",
-    time_source: opt.TimeSource = "log",
-    wheel_base: opt.WheelBase = None,
-    max_gap: opt.MaxGap = 1.0,
-    channel_map: opt.ChannelMap = None,
+    *,
+    import_options: ImportOptions,
 ) -> None:
     # Imported here: torch is only paid for by the commands that need it.
     from brec_inspect.importers import load_log
     from brec_inspect.models.library import SkillLibrary, TrainingParams
 
-    options = opt.make_import_options(
-        sensors, actions, rate, delimiter, time_column, no_header, ros_distro, time_source, wheel_base,
-        max_gap, channel_map,
-    )  # fmt: skip
+    options = import_options
     params = TrainingParams(
         hidden=hidden,
         epochs=epochs,
-        rate_hz=rate or DEFAULT_RATE_HZ,
+        rate_hz=options.rate_hz or DEFAULT_RATE_HZ,
         seed=seed,
         device=device,
         creation_threshold=creation_threshold,

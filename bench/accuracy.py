@@ -1,0 +1,368 @@
+"""How well brec-inspect finds the skills of demonstrations it has never seen, against simulated truth.
+
+    .venv/bin/python bench/accuracy.py            the figures quoted in the README (reporting seeds)
+    .venv/bin/python bench/accuracy.py --tune     the grid the defaults were chosen from (tuning seeds)
+
+Tasks: the L- and Slalom-demonstrations, and composite tasks from brec_inspect.simulator
+(random sequences of skills, 1500–3000 samples, new geometry, a new demonstrator and new noise; never used
+for training). Reporting and tuning use disjoint seeds, so the reported figures are not tuned on.
+
+Per task and overall: frame accuracy of the default segmentation (ignoring ±1 s around true boundaries),
+boundary F1 (±2 s), the number of segments found vs the truth, each recognizer's frame-wise arg-max
+accuracy and the accuracy of segmenting each recognizer's activity alone; for the Slalom-demonstration,
+which interpretations among the top three match each of its two readings.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import itertools
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from brec_inspect.analysis import analyse, interpret_activity, load_library, training_activity  # noqa: E402
+from brec_inspect.importers import load_log  # noqa: E402
+from brec_inspect.reports.truth import read_truth  # noqa: E402
+from brec_inspect.results import Segment  # noqa: E402
+from brec_inspect.segmentation import SegmentationParams, segment_activity  # noqa: E402
+from brec_inspect.segmentation.combine import COMBINATION_WEIGHTS, RECOGNIZERS, combine  # noqa: E402
+from brec_inspect.segmentation.metrics import (  # noqa: E402
+    argmax_labels,
+    boundaries_of,
+    boundary_f1,
+    frame_accuracy,
+    frame_labels,
+    near_boundaries,
+)
+from brec_inspect.simulator import (  # noqa: E402
+    simulate_composite_task,
+    simulate_l_demonstration,
+    simulate_slalom_demonstration,
+)
+from brec_inspect.stream import EventStream  # noqa: E402
+
+REPORT_SEED = 20240601
+"""Draws the reported composite tasks (sequences and simulator seeds)."""
+TUNE_SEED = 777
+"""Draws the tuning tasks; disjoint from the reporting ones (checked below)."""
+TUNE_PAPER_SEEDS = (777, 778, 779)
+"""New demonstrators and noise for the L- and Slalom-demonstrations while tuning (the sample logs, which
+are reported, use the simulator's default seeds)."""
+SKILLS = ("FLW", "FRW", "AVOID", "CORRIDOR", "SLALOM")
+READING_MATCH = 0.8
+"""An interpretation "is" a reading when it agrees with it on this fraction of frames (±1 s ignored)."""
+TOP = 3
+
+
+@dataclass(frozen=True)
+class Task:
+    name: str
+    kind: str  # "L", "slalom" or "composite"
+    stream: EventStream
+    readings: tuple[tuple[str, tuple[Segment, ...]], ...]  # (name, segments); [0] is the one scored
+
+
+def composite_tasks(seed: int, count: int) -> list[tuple[list[str], int, int]]:
+    """(skill sequence, simulator seed, target samples) for `count` tasks drawn from `seed`."""
+    rng = np.random.default_rng(seed)
+    tasks = []
+    for _ in range(count):
+        n = int(rng.integers(4, 8))
+        sequence = [str(rng.choice(SKILLS))]
+        while len(sequence) < n:
+            skill = str(rng.choice(SKILLS))
+            if skill != sequence[-1]:
+                sequence.append(skill)
+        tasks.append((sequence, int(rng.integers(10_000, 1_000_000)), int(rng.integers(1500, 2900))))
+    return tasks
+
+
+def paper_tasks(paper_seeds: Sequence[int] | None) -> list[Task]:
+    """The paper's two test cases: the sample logs and their truth (`paper_seeds` None), or simulated
+    anew with other demonstrators and noise, one pair per seed (for tuning)."""
+    tasks = []
+    cases = (("L-demonstration", "L", "l_demonstration", simulate_l_demonstration),
+             ("Slalom", "slalom", "slalom_demonstration", simulate_slalom_demonstration))  # fmt: skip
+    for name, kind, stem, make in cases:
+        log = ROOT / "sample_logs" / f"{stem}.csv"
+        if paper_seeds is None and log.exists():
+            readings = tuple((r.name, r.segments) for r in read_truth(log))
+            tasks.append(Task(name, kind, load_log(log), readings))
+            continue
+        for seed in paper_seeds or [None]:
+            run = make() if seed is None else make(seed)
+            label = name if seed is None else f"{name} (seed {seed})"
+            tasks.append(
+                Task(label, kind, run.to_stream(), tuple((r.name, tuple(r.segments)) for r in run.readings))
+            )
+    return tasks
+
+
+def build_tasks(seed: int, count: int, paper_seeds: Sequence[int] | None) -> list[Task]:
+    """The paper's two test cases and `count` composite tasks drawn from `seed`."""
+    tasks = paper_tasks(paper_seeds)
+    for sequence, sim_seed, samples in composite_tasks(seed, count):
+        run = simulate_composite_task(sequence, sim_seed, target_samples=samples, max_samples=3000)
+        readings = tuple((r.name, tuple(r.segments)) for r in run.readings)
+        tasks.append(Task("-".join(sequence), "composite", run.to_stream(), readings))
+    return tasks
+
+
+@dataclass
+class Scored:
+    task: Task
+    time_s: np.ndarray
+    skills: tuple[str, ...]
+    activity: dict[str, np.ndarray]  # the recognizers' (not the combination)
+    training: Mapping[str, np.ndarray] | None  # the library's training activity, for calibration
+
+
+def score_tasks(tasks: Sequence[Task], library) -> list[Scored]:
+    out = []
+    for task in tasks:
+        a = analyse(task.stream, library)
+        activity = {m: np.asarray(a.activity[m]) for m in RECOGNIZERS}
+        out.append(Scored(task, a.time_s, a.skills, activity, training_activity(library)))
+    return out
+
+
+@dataclass
+class Figures:
+    accuracy: float
+    f1: float
+    matched: int
+    n_predicted_boundaries: int
+    n_true_boundaries: int
+    n_segments: int
+    n_truth: int
+    frames_right: int
+    frames_counted: int
+
+
+def figures(segments: Sequence[Segment], truth: Sequence[Segment], time_s: np.ndarray) -> Figures:
+    labels = frame_labels(segments, time_s)
+    acc = frame_accuracy(labels, truth, time_s)
+    pb, tb = boundaries_of(segments), boundaries_of(truth)
+    b = boundary_f1(pb, tb)
+    keep = ~near_boundaries(time_s, tb, 1.0)
+    right = int(np.sum(labels[keep] == frame_labels(truth, time_s)[keep]))
+    return Figures(acc, b.f1, b.matched, len(pb), len(tb), len(segments), len(truth), right, int(keep.sum()))
+
+
+def pooled(rows: Sequence[Figures]) -> tuple[float, float]:
+    """Frame accuracy over all counted frames, and F1 over all boundaries, of several tasks together."""
+    acc = sum(r.frames_right for r in rows) / max(sum(r.frames_counted for r in rows), 1)
+    p = sum(r.matched for r in rows) / max(sum(r.n_predicted_boundaries for r in rows), 1)
+    r = sum(r.matched for r in rows) / max(sum(r.n_true_boundaries for r in rows), 1)
+    return acc, (2 * p * r / (p + r) if p + r else 0.0)
+
+
+Combination = Callable[[dict[str, np.ndarray], Mapping[str, np.ndarray] | None], np.ndarray]
+
+
+@dataclass
+class Evaluation:
+    rows: list[Figures]  # every L and composite task, in order
+    l_accuracy: float  # the worst L-demonstration's frame accuracy
+    slalom_ok: int  # slalom tasks with both readings among the top three
+    slalom_tasks: int
+
+
+def evaluate(scored: Sequence[Scored], combination: Combination, params: SegmentationParams) -> Evaluation:
+    """Figures of every L and composite task; for each slalom, whether both readings are in the top three."""
+    rows, l_accuracy, slalom_ok, slaloms = [], 1.0, 0, 0
+    for s in scored:
+        activity = combination(s.activity, s.training)
+        if s.task.kind == "slalom":
+            ranked = interpret_activity(
+                {**s.activity, "combined": activity}, "combined", s.skills, s.time_s, params
+            )
+            slaloms += 1
+            slalom_ok += all(reading_rank(ranked, segs, s.time_s) is not None for _, segs in s.task.readings)
+            continue
+        found = segment_activity(activity, s.skills, s.time_s, params)
+        rows.append(figures(found.segments, s.task.readings[0][1], s.time_s))
+        if s.task.kind == "L":
+            l_accuracy = min(l_accuracy, rows[-1].accuracy)
+    return Evaluation(rows, l_accuracy, slalom_ok, slaloms)
+
+
+def reading_rank(ranked, truth: Sequence[Segment], time_s: np.ndarray) -> int | None:
+    """The 1-based rank of the first of the top interpretations that matches `truth`, or None."""
+    for i, interpretation in enumerate(ranked[:TOP], 1):
+        if frame_accuracy(frame_labels(interpretation.segments, time_s), truth, time_s) >= READING_MATCH:
+            return i
+    return None
+
+
+def report(scored: Sequence[Scored], console: Console) -> None:
+    """The per-task table, the overall figures and the slalom's interpretations, for the defaults."""
+    table = Table(
+        title="Default segmentation (combined activity) on never-seen demonstrations", title_justify="left"
+    )
+    for col in ("task", "samples", "frame acc", "boundary F1", "segments/truth", "argmax β", "argmax AANN",
+                "argmax S", "argmax comb.", "seg β", "seg AANN", "seg S"):  # fmt: skip
+        table.add_column(col, justify="left" if col == "task" else "right")
+    composite_rows: list[Figures] = []
+    per_method: dict[str, list[Figures]] = {m: [] for m in RECOGNIZERS}
+    argmax_right: dict[str, list[tuple[int, int]]] = {m: [] for m in (*RECOGNIZERS, "combined")}
+    for s in scored:
+        if s.task.kind == "slalom":
+            continue
+        truth = s.task.readings[0][1]
+        activity = {**s.activity, "combined": combine(s.activity, training=s.training)}
+        found = segment_activity(activity["combined"], s.skills, s.time_s)
+        row = figures(found.segments, truth, s.time_s)
+        composite_rows.append(row)
+        cells = []
+        for m in (*RECOGNIZERS, "combined"):
+            acc = frame_accuracy(argmax_labels(activity[m], s.skills), truth, s.time_s)
+            argmax_right[m].append((round(acc * row.frames_counted), row.frames_counted))
+            cells.append(f"{acc:.1%}")
+        for m in RECOGNIZERS:
+            alone = figures(segment_activity(activity[m], s.skills, s.time_s).segments, truth, s.time_s)
+            per_method[m].append(alone)
+            cells.append(f"{alone.accuracy:.1%}")
+        table.add_row(s.task.name, str(len(s.time_s)), f"{row.accuracy:.1%}", f"{row.f1:.2f}",
+                      f"{row.n_segments}/{row.n_truth}", *cells)  # fmt: skip
+    acc, f1 = pooled(composite_rows)
+    argmax_cells = [f"{sum(r for r, _ in v) / sum(n for _, n in v):.1%}" for v in argmax_right.values()]
+    seg_cells = [f"{pooled(v)[0]:.1%}" for v in per_method.values()]
+    n_seg = sum(r.n_segments for r in composite_rows)
+    n_truth = sum(r.n_truth for r in composite_rows)
+    samples = sum(len(s.time_s) for s in scored if s.task.kind != "slalom")
+    table.add_row("[bold]overall (pooled)[/bold]", str(samples),
+                  f"[bold]{acc:.1%}[/bold]", f"[bold]{f1:.2f}[/bold]", f"{n_seg}/{n_truth}", *argmax_cells,
+                  *seg_cells)  # fmt: skip
+    console.print(table)
+    mean_acc = float(np.mean([r.accuracy for r in composite_rows]))
+    mean_f1 = float(np.mean([r.f1 for r in composite_rows]))
+    console.print(f"mean over tasks: frame accuracy {mean_acc:.1%}, boundary F1 {mean_f1:.2f}")
+    console.print(f"target frame accuracy ≥ 95 %: {'met' if acc >= 0.95 else 'NOT met'} ({acc:.1%}); "
+                  f"target boundary F1 ≥ 0.9: {'met' if f1 >= 0.9 else 'NOT met'} ({f1:.2f})")  # fmt: skip
+    slalom = next(s for s in scored if s.task.kind == "slalom")
+    combined = combine(slalom.activity, training=slalom.training)
+    ranked = interpret_activity({**slalom.activity, "combined": combined}, "combined",
+                                slalom.skills, slalom.time_s)  # fmt: skip
+    table = Table(title="Slalom-demonstration: interpretations (best first)", title_justify="left")
+    for col in ("rank", "score", "found as", "skills", *(f"vs {name}" for name, _ in slalom.task.readings)):
+        table.add_column(col, justify="right" if col in ("rank", "score") else "left", overflow="fold")
+    for i, interpretation in enumerate(ranked, 1):
+        accs = [frame_accuracy(frame_labels(interpretation.segments, slalom.time_s), segs, slalom.time_s)
+                for _, segs in slalom.task.readings]  # fmt: skip
+        table.add_row(str(i), f"{interpretation.score:.3f}", interpretation.name,
+                      " ".join(interpretation.skill_sequence), *(f"{a:.1%}" for a in accs))  # fmt: skip
+    console.print(table)
+    for name, segs in slalom.task.readings:
+        rank = reading_rank(ranked, segs, slalom.time_s)
+        where = f"rank {rank}" if rank else f"NOT among the top {TOP}"
+        console.print(f"slalom reading {name!r} (≥ {READING_MATCH:.0%} of frames): {where}")
+
+
+def tune(scored: Sequence[Scored], console: Console) -> None:
+    """Grid over the combination weights and the segmentation parameters, on the tuning tasks.
+
+    Stage 1 ranks the weightings (at three switching costs, since scaling the weights acts like scaling
+    the cost); stage 2 grids the segmentation parameters for the best three weightings and ranks the
+    settings that keep both slalom readings in the top three and the L-demonstration ≥ 95 % first, then
+    by pooled frame accuracy + boundary F1.
+    """
+    weight_grid = sorted(
+        {tuple(float(v) for v in np.round(np.asarray(w) / max(w), 3))
+         for w in itertools.product((0.0, 0.5, 1.0, 2.0), repeat=3) if any(w)}
+    )  # fmt: skip
+    kinds = [s.task.kind for s in scored]
+    n_composite, n_l, n_slalom = (kinds.count(k) for k in ("composite", "L", "slalom"))
+    console.print(f"tuning tasks: {n_composite} composite, {n_l} L-, {n_slalom} Slalom-demonstrations")
+    stage1 = []
+    for w in weight_grid:
+        weights = dict(zip(RECOGNIZERS, w, strict=True))
+        for cost in (0.3, 1.0, 3.0):
+            params = SegmentationParams(switch_cost_s=cost)
+            e = evaluate(scored, lambda a, t, weights=weights: combine(a, weights, t), params)
+            stage1.append((*pooled(e.rows), f"{e.slalom_ok}/{e.slalom_tasks}", w, cost, e.l_accuracy))
+    stage1.sort(key=lambda r: -(r[0] + r[1]))
+    table = Table(title="Stage 1: weights (β, AANN, S) × switching cost", title_justify="left")
+    for col in (
+        "weights",
+        "switch cost s",
+        "frame acc",
+        "boundary F1",
+        "slaloms with both readings",
+        "worst L",
+    ):
+        table.add_column(col)
+    for acc, f1, ok, w, cost, l_acc in stage1[:12]:
+        table.add_row(str(w), f"{cost:g}", f"{acc:.1%}", f"{f1:.2f}", ok, f"{l_acc:.1%}")
+    console.print(table)
+    grid = {
+        "switch_cost_s": (1.0, 1.5, 2.0, 3.0),
+        "min_duration_s": (3.0, 4.0),
+        "lead_in_s": (0.0, 2.0, 4.0, 6.0),
+        "lead_in_penalty": (0.05, 0.1, 0.2),
+    }
+    best_weights = list(dict.fromkeys(r[3] for r in stage1))[:3]
+    stage2 = []
+    for w in best_weights:
+        weights = dict(zip(RECOGNIZERS, w, strict=True))
+        for values in itertools.product(*grid.values()):
+            params = SegmentationParams(**dict(zip(grid, values, strict=True)))
+            params = dataclasses.replace(params, unknown_min_duration_s=params.min_duration_s)
+            e = evaluate(scored, lambda a, t, weights=weights: combine(a, weights, t), params)
+            paper_ok = e.slalom_ok == e.slalom_tasks and e.l_accuracy >= 0.95
+            stage2.append(
+                (*pooled(e.rows), paper_ok, w, values, e.l_accuracy, f"{e.slalom_ok}/{e.slalom_tasks}")
+            )
+    # the paper's test cases must stay right (both slalom readings, every L-demo ≥ 95 %), then accuracy + F1
+    stage2.sort(key=lambda r: (not r[2], -(r[0] + r[1])))
+    table = Table(
+        title="Stage 2: segmentation parameters for the best three weightings", title_justify="left"
+    )
+    for col in ("weights", *grid, "frame acc", "boundary F1", "slalom", "L-demo acc"):
+        table.add_column(col)
+    for acc, f1, ok, w, values, l_acc in stage2[:20]:
+        table.add_row(
+            str(w), *(f"{v:g}" for v in values), f"{acc:.1%}", f"{f1:.2f}", f"{ok}/2", f"{l_acc:.1%}"
+        )
+    console.print(table)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--tune", action="store_true", help="grid-search on the tuning seeds instead")
+    parser.add_argument("--tasks", type=int, default=10, help="composite tasks (default 10)")
+    parser.add_argument("--skills", type=Path, default=None, help="skill library (default: the shipped one)")
+    args = parser.parse_args(argv)
+    console = Console(highlight=False, width=200)
+    report_draws = {seed for _, seed, _ in composite_tasks(REPORT_SEED, args.tasks)}
+    tune_draws = {seed for _, seed, _ in composite_tasks(TUNE_SEED, args.tasks)}
+    assert not report_draws & tune_draws, "tuning and reporting tasks must differ"
+    library = load_library(args.skills)
+    started = time.perf_counter()
+    if args.tune:
+        tasks = build_tasks(TUNE_SEED, args.tasks, paper_seeds=TUNE_PAPER_SEEDS)
+    else:
+        tasks = build_tasks(REPORT_SEED, args.tasks, paper_seeds=None)
+    scored = score_tasks(tasks, library)
+    console.print(f"{len(tasks)} tasks simulated and scored in {time.perf_counter() - started:.1f} s")
+    calibrated = "calibrated on the library's training activity" if training_activity(library) else "raw"
+    console.print(
+        f"defaults: combination weights {dict(COMBINATION_WEIGHTS)} ({calibrated}), {SegmentationParams()}"
+    )
+    (tune if args.tune else report)(scored, console)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

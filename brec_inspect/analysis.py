@@ -1,0 +1,102 @@
+"""The pipeline from a log to an Analysis: resample, score with all three recognizers, combine, segment,
+interpret. The CLI, the viewer, the reports and notebooks all call `analyse`."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from brec_inspect.errors import BrecError
+from brec_inspect.interpretations import InterpretationParams, interpret
+from brec_inspect.results import Analysis, Interpretation
+from brec_inspect.segmentation import SegmentationParams
+from brec_inspect.segmentation.combine import COMBINED, RECOGNIZER_NAMES, RECOGNIZERS, combine
+from brec_inspect.stream import DEFAULT_MAX_GAP_S, EventStream, resample
+
+if TYPE_CHECKING:  # the library pulls in torch: only when a library is really loaded
+    from brec_inspect.models.library import SkillLibrary
+
+METHODS: tuple[str, ...] = (*RECOGNIZERS, COMBINED)
+"""What `--method` accepts: one recognizer's activity, or their combination (the default)."""
+
+DEFAULT_METHOD = COMBINED
+
+
+def load_library(path: str | Path | None = None) -> SkillLibrary:
+    """A skill library from a `.brec` file, or the default library shipped in the package (None).
+
+    Raises:
+        LibraryError: the file is missing, unsafe or not a library.
+    """
+    from brec_inspect.models.library import SkillLibrary, default_library_path
+
+    return SkillLibrary.load(default_library_path() if path is None else Path(path))
+
+
+def training_activity(library: SkillLibrary) -> Mapping[str, np.ndarray] | None:
+    """What each recognizer gives on the library's training demonstrations, for the calibrated
+    combination (brec_inspect.segmentation.combine); None for a library file that does not record it."""
+    return getattr(library, "training_activity", None)
+
+
+def interpret_activity(
+    activity: Mapping[str, np.ndarray],
+    method: str,
+    skills: Sequence[str],
+    time_s: np.ndarray,
+    params: SegmentationParams | None = None,
+    search: InterpretationParams | None = None,
+) -> tuple[Interpretation, ...]:
+    """The ranked interpretations of `activity[method]`, with every other recognizer's own reading
+    among the candidates (bench/accuracy.py calls this too, so it measures what `analyse` does)."""
+    others = {RECOGNIZER_NAMES[m]: activity[m] for m in RECOGNIZERS if m != method and m in activity}
+    return interpret(activity[method], skills, time_s, params, search, others)
+
+
+def analyse(
+    stream: EventStream,
+    library: SkillLibrary,
+    method: str = DEFAULT_METHOD,
+    device: str = "cpu",
+    library_path: str = "",
+    params: SegmentationParams | None = None,
+    search: InterpretationParams | None = None,
+    max_gap_s: float = DEFAULT_MAX_GAP_S,
+) -> Analysis:
+    """Score a log (raw units, its own clock, as `load_log` returns it) against a skill library.
+
+    Args:
+        method: the activity the segments come from: "beta", "aann", "s" or "combined".
+        library_path: where the library came from, for the reports ("" = not from a file).
+        params, search: segmentation and interpretation settings (defaults: the measured ones).
+    Returns:
+        An Analysis on the library's clock (time from the log's first event) with the activity of all
+        three recognizers and their combination, and the ranked interpretations ([0] = the segments).
+    Raises:
+        LibraryError: the log's channels do not fit the library.
+        BrecError: an unknown method.
+    """
+    if method not in METHODS:
+        raise BrecError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
+    library.check_compatible(stream)
+    on_clock = resample(stream, library.params.rate_hz, max_gap_s)
+    activity = dict(library.score(on_clock, methods=RECOGNIZERS, device=device))
+    activity[COMBINED] = combine(activity, training=training_activity(library))
+    interpretations = interpret_activity(activity, method, library.skills, on_clock.time_s, params, search)
+    warnings = tuple(
+        f"no new sample for {g.duration_s:.3g} s from t={g.start_s:.6g} s (values held)"
+        for g in on_clock.gaps
+    )
+    return Analysis(
+        log=stream.source.path,
+        stream=on_clock,
+        skills=tuple(library.skills),
+        activity=activity,
+        segmenting_method=method,
+        interpretations=interpretations,
+        library=library.summary(library_path),
+        warnings=warnings,
+    )

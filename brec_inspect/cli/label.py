@@ -1,0 +1,265 @@
+"""`brec-inspect label LOG`: name, fix and reuse the segments of a log, interactively or from a script.
+
+Without edit options it opens the interactive session. With them (`--rename 2=door --split 3@12.5 ...`)
+it applies the edits in the order they are given, all or nothing, saves once, and exits. The log is only
+read (and the skill library only run) when suggestions are needed: when the log has no labels yet, or
+with `--suggest`; once a labels file exists, edits work on it alone and are instant.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import click
+import typer
+from rich.console import Console
+from typer.core import TyperCommand
+
+from brec_inspect.cli import options as opt
+from brec_inspect.errors import LabelsError
+from brec_inspect.importers.base import ImportOptions
+from brec_inspect.labels import edits
+from brec_inspect.labels.commands import apply_edit
+from brec_inspect.labels.spans import LabelSet
+from brec_inspect.labels.store import LabelsFile, open_labels, save_labels
+from brec_inspect.labels.table import labels_table, plural, summary_line
+from brec_inspect.labels.table_csv import export_csv, read_csv
+
+EXAMPLES = """
+[bold]Examples[/bold]
+
+  brec-inspect label sample_logs/l_demonstration.csv          interactive: table + short commands (? = help)
+
+  brec-inspect label run.csv --accept --rename 2=door --list   name all suggestions, then call #2 'door'
+
+  brec-inspect label run.csv --split 3@12.5 --merge 4-5 --move-boundary 2@14.2
+
+  brec-inspect label run.csv --export-csv run_labels.csv       edit in a spreadsheet, then --import-csv
+
+Labels are kept in LOG.labels.json beside the log (or --labels PATH); the previous version is kept as .bak.
+Edits given together are applied in the order given; if one is refused, none is saved.
+"""
+
+_ORDER_KEY = "brec_inspect.label.order"
+_EDIT_OPTIONS = (
+    "accept",
+    "rename",
+    "split",
+    "merge",
+    "move_boundary",
+    "delete",
+    "note",
+    "undo",
+    "import_csv",
+)
+_VERB = {"move_boundary": "move"}
+
+
+class _OrderedEditsCommand(TyperCommand):
+    """Keeps the command-line order of the edit options: `--split 3@12 --rename 4=door` renames the
+    segment that the split made number 4. Click gives each option's values, but not their interleaving."""
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        _, _, order = self.make_parser(ctx).parse_args(args=list(args))
+        ctx.meta[_ORDER_KEY] = [param.name for param in order if param.name in _EDIT_OPTIONS]
+        return super().parse_args(ctx, args)
+
+
+def register(app: typer.Typer) -> None:
+    app.command(
+        "label",
+        cls=_OrderedEditsCommand,
+        help="Name, fix and reuse the segments of a log: accept suggestions, rename, split, merge, move "
+        "boundaries, undo; export/import CSV." + EXAMPLES,
+    )(label)
+
+
+_EDITS = "Edits (applied in the order given, then saved)"
+
+
+@opt.with_log_options
+def label(
+    ctx: typer.Context,
+    log: Annotated[
+        Path, typer.Argument(help="A log: Khepera CSV, ROS1 .bag, ROS2 bag folder/.db3/.mcap, MCAP.")
+    ],
+    skills: Annotated[
+        Path | None,
+        typer.Option("--skills", help="Skill library (.brec) for the suggestions. Default: the bundled one."),
+    ] = None,
+    labels: Annotated[
+        Path | None, typer.Option("--labels", help="Labels file (default: LOG.labels.json beside the log).")
+    ] = None,
+    method: Annotated[
+        str, typer.Option("--method", help="Activity the suggestions come from: beta, aann, s or combined.")
+    ] = "combined",
+    suggest: Annotated[
+        bool,
+        typer.Option(
+            "--suggest",
+            help="First replace the unnamed segments with fresh suggestions from --skills (named ones stay).",
+            rich_help_panel=_EDITS,
+        ),
+    ] = False,
+    accept: Annotated[
+        bool,
+        typer.Option("--accept", help="Name every suggestion after its skill.", rich_help_panel=_EDITS),
+    ] = False,
+    rename: Annotated[
+        list[str] | None,
+        typer.Option("--rename", metavar="N=NAME", help="Give segment N a name.", rich_help_panel=_EDITS),
+    ] = None,
+    split: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--split", metavar="N@SECONDS", help="Cut segment N at that time.", rich_help_panel=_EDITS
+        ),
+    ] = None,
+    merge: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--merge", metavar="A-B", help="Join neighbouring segments A..B.", rich_help_panel=_EDITS
+        ),
+    ] = None,
+    move_boundary: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--move-boundary",
+            metavar="N@SECONDS",
+            help="Move the boundary after segment N to that time.",
+            rich_help_panel=_EDITS,
+        ),
+    ] = None,
+    delete: Annotated[
+        list[int] | None,
+        typer.Option("--delete", metavar="N", help="Remove segment N.", rich_help_panel=_EDITS),
+    ] = None,
+    note: Annotated[
+        list[str] | None,
+        typer.Option("--note", metavar="N=TEXT", help="Attach a note to segment N.", rich_help_panel=_EDITS),
+    ] = None,
+    undo: Annotated[
+        int,
+        typer.Option(
+            "--undo",
+            count=True,
+            help="Take back the last edit (repeat to go further).",
+            rich_help_panel=_EDITS,
+        ),
+    ] = 0,
+    import_csv: Annotated[
+        Path | None,
+        typer.Option(
+            "--import-csv",
+            metavar="FILE",
+            help="Replace the labels with a CSV's (start_s,end_s,name,note).",
+            rich_help_panel=_EDITS,
+        ),
+    ] = None,
+    export_csv_path: Annotated[
+        Path | None,
+        typer.Option("--export-csv", metavar="FILE", help="Write the labels as CSV (after the edits)."),
+    ] = None,
+    list_table: Annotated[bool, typer.Option("--list", help="Print the segments table and exit.")] = False,
+    *,
+    import_options: ImportOptions,
+) -> None:
+    options = import_options
+    opt.existing_path(log)
+    console = Console(highlight=False)
+    err_console = Console(stderr=True, highlight=False, soft_wrap=True)  # one warning, one line
+    labels_file = open_labels(log, labels)
+    warning = labels_file.log_warning()
+    if warning:
+        err_console.print(f"brec-inspect: warning: {warning}", markup=False)
+
+    start = labels_file.labels
+    if labels_file.exists and skills is not None and not suggest:
+        err_console.print(
+            f"brec-inspect: note: {labels_file.path} exists, so its segments are used; add --suggest to "
+            "replace the unnamed ones with suggestions from --skills",
+            markup=False,
+        )
+    if not labels_file.exists or suggest:
+        suggestions = _suggestions(log, options, skills, method, options.max_gap_s, err_console)
+        start = (
+            edits.resuggest(start, suggestions)
+            if labels_file.exists
+            else LabelSet.from_suggestions(suggestions)
+        )
+
+    values = {
+        "rename": list(rename or []), "split": list(split or []), "merge": list(merge or []),
+        "move_boundary": list(move_boundary or []), "delete": [str(n) for n in delete or []],
+        "note": list(note or []), "import_csv": [import_csv] if import_csv else [],
+        "accept": [""] if accept else [], "undo": [""] * undo,
+    }  # fmt: skip
+    edited = _apply_in_order(start, ctx.meta.get(_ORDER_KEY, []), values)
+    scripted = any(values.values()) or suggest
+    if scripted or export_csv_path is not None or list_table:
+        _finish(labels_file, start, edited, scripted, export_csv_path, list_table, console)
+        return
+
+    from brec_inspect.labels.interactive import run_session
+
+    run_session(labels_file, console, start=start)
+
+
+def _apply_in_order(start: LabelSet, order: list[str], values: dict[str, list]) -> LabelSet:
+    """Every edit in command-line order; the first refusal stops all (nothing is saved)."""
+    labels = start
+    queues = {name: list(items) for name, items in values.items()}
+    for name in order:
+        if not queues.get(name):
+            continue
+        value = queues[name].pop(0)
+        try:
+            if name == "import_csv":
+                labels = edits.import_labels(labels, read_csv(value), str(value))
+            else:
+                labels = apply_edit(labels, _VERB.get(name, name), value)
+        except LabelsError as err:
+            shown = f"--{name.replace('_', '-')} {value}".strip()
+            raise LabelsError(f"{shown}: {err}; nothing saved") from err
+    return labels
+
+
+def _finish(
+    labels_file: LabelsFile,
+    start: LabelSet,
+    edited: LabelSet,
+    scripted: bool,
+    export_path: Path | None,
+    list_table: bool,
+    console: Console,
+) -> None:
+    """Save what the edits changed (a new file only once something was edited), then export and list."""
+    changed = edited != labels_file.labels if labels_file.exists else edited is not start
+    if changed:
+        labels_file = save_labels(labels_file, edited)
+        what = f"{plural(len(edited.labels), 'label')} ({plural(len(edited.spans), 'segment')})"
+        console.print(f"saved {what} to {labels_file.path}")
+    elif scripted:
+        console.print("nothing to change")
+    if export_path is not None:
+        count = export_csv(edited.spans, export_path)
+        console.print(f"wrote {plural(count, 'label')} to {export_path}")
+    if list_table:
+        console.print(labels_table(edited, title=str(labels_file.log_path)))
+        console.print(summary_line(edited))
+
+
+def _suggestions(
+    log: Path, options: ImportOptions, skills: Path | None, method: str, max_gap: float, err_console: Console
+) -> tuple:
+    """The analysis' suggested segments, the starting point of a log's labels."""
+    from brec_inspect.analysis import analyse, load_library
+    from brec_inspect.importers import load_log
+
+    stream = load_log(log, options)
+    library = load_library(skills)
+    analysis = analyse(stream, library, method=method, library_path=str(skills or ""), max_gap_s=max_gap)
+    for warning in analysis.warnings:
+        err_console.print(f"brec-inspect: warning: {warning}", markup=False)
+    return analysis.segments

@@ -1,0 +1,88 @@
+"""`brec-inspect report LOG... --out DIR`: a PNG figure and an HTML page per log, and an index over them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from brec_inspect.cli import options as opt
+from brec_inspect.errors import BrecError
+from brec_inspect.importers.base import ImportOptions
+
+EXAMPLES = """
+[bold]Examples[/bold]
+
+  brec-inspect report sample_logs/ --out report/            every log in a folder (recursively)
+
+  brec-inspect report 'runs/**/*.csv' --skills my.brec --out report/ --jobs 8
+
+  brec-inspect report runs/*.bag --out report/ --scheduler tcp://10.0.0.5:8786   on a Dask cluster
+
+Exit code 0 when every log was reported, 1 when some failed (the index shows why), 2 on bad options.
+"""
+
+
+def register(app: typer.Typer) -> None:
+    summary = "Write a PNG figure and a self-contained HTML page for each log, and index.html over them."
+    app.command("report", help=summary + "\n" + EXAMPLES, short_help=summary)(report)
+
+
+@opt.with_log_options
+def report(
+    logs: Annotated[
+        list[str],
+        typer.Argument(
+            help="Logs, folders of logs (searched recursively) or quoted glob patterns ('runs/*.csv')."
+        ),
+    ],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Folder to write the pages into (created).")],
+    skills: Annotated[
+        Path | None,
+        typer.Option("--skills", help="Skill library (.brec) to score with. Default: the built-in one."),
+    ] = None,
+    method: Annotated[
+        str,
+        typer.Option("--method", help="Which activity the segments come from: combined, beta, aann or s."),
+    ] = "combined",
+    jobs: Annotated[
+        int | None,
+        typer.Option("--jobs", "-j", help="Logs reported in parallel processes (default: CPU cores)."),
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            "--scheduler",
+            help="Dask scheduler address (tcp://HOST:8786): run the logs on that cluster instead. "
+            "Its workers must see the logs and --out at the same paths.",
+        ),
+    ] = None,
+    rrd: Annotated[bool, typer.Option("--rrd", help="Also write a Rerun recording (.rrd) per log.")] = False,
+    *,
+    import_options: ImportOptions,
+) -> None:
+    from brec_inspect.analysis import METHODS
+    from brec_inspect.reports.batch import ReportOptions, expand_logs, run_batch
+
+    if method not in METHODS:
+        raise BrecError(f"--method takes one of {', '.join(METHODS)}, got {method!r}")
+    if skills is not None:
+        opt.existing_path(skills)
+    if out.exists() and not out.is_dir():
+        raise BrecError(f"--out {out}: exists and is not a folder")
+    options = ReportOptions(
+        out_dir=str(out),
+        library=str(skills) if skills is not None else None,
+        method=method,
+        import_options=import_options,
+        rrd=rrd,
+    )
+    batch = run_batch(expand_logs(logs, exclude=out), options, jobs=jobs, scheduler=scheduler)
+    n_ok = len(batch.results) - len(batch.failed)
+    typer.echo(f"reported {n_ok} of {len(batch.results)} logs: {batch.index_path}")
+    for failed in batch.failed:
+        error = failed.error or ""
+        typer.echo(f"  failed: {error if failed.log in error else f'{failed.log}: {error}'}", err=True)
+    if batch.failed:
+        raise typer.Exit(1)

@@ -1,0 +1,141 @@
+"""`brec-inspect segment LOG`: suggested segments and alternative interpretations, as a table or as JSON."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from brec_inspect.cli import options as opt
+from brec_inspect.errors import BrecError
+from brec_inspect.results import Analysis, Interpretation
+
+EXAMPLES = """
+[bold]Examples[/bold]
+
+  brec-inspect segment sample_logs/l_demonstration.csv
+
+  brec-inspect segment run.csv --skills skills.brec --method aann -o run.segments.json
+"""
+
+JSON_HELP = (
+    "Write the analysis as JSON (the contract other tools read: log, skills, rate_hz, time_s, activity, "
+    "segments, interpretations) instead of printing tables."
+)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("segment", help="Suggest segments (which skill was active when) and alternative readings."
+                + EXAMPLES)(segment)  # fmt: skip
+
+
+LogArg = Annotated[
+    Path, typer.Argument(help="A log: Khepera CSV, ROS1 .bag, ROS2 bag (folder/.db3/.mcap), MCAP.")
+]
+SkillsOpt = Annotated[
+    Path | None,
+    typer.Option("--skills", help="Skill library (.brec). Default: the library shipped in the package."),
+]
+MethodOpt = Annotated[
+    str, typer.Option("--method", help="Activity to segment: beta, aann, s, or combined (the default).")
+]
+OutputOpt = Annotated[Path | None, typer.Option("-o", "--output", help=JSON_HELP)]
+LabelsOpt = Annotated[
+    Path | None,
+    typer.Option("--labels", help="Labels file (default: LOG.labels.json beside the log, if there)."),
+]
+DeviceOpt = Annotated[str, typer.Option("--device", help="Torch device for the recognizers: cpu, cuda, ...")]
+
+
+def segment(
+    log: LogArg,
+    skills: SkillsOpt = None,
+    method: MethodOpt = "combined",
+    output: OutputOpt = None,
+    labels: LabelsOpt = None,
+    device: DeviceOpt = "cpu",
+    sensors: opt.Sensors = None,
+    actions: opt.Actions = None,
+    rate: opt.Rate = None,
+    delimiter: opt.Delimiter = None,
+    time_column: opt.TimeColumn = None,
+    no_header: opt.NoHeader = False,
+    ros_distro: opt.RosDistro = "humble",
+    time_source: opt.TimeSource = "log",
+    wheel_base: opt.WheelBase = None,
+    max_gap: opt.MaxGap = 1.0,
+    channel_map: opt.ChannelMap = None,
+) -> None:
+    from brec_inspect.analysis import METHODS, analyse, load_library
+    from brec_inspect.fileio import atomic_write_text
+    from brec_inspect.importers import load_log
+    from brec_inspect.labels.store import read_labels
+
+    options = opt.make_import_options(
+        sensors, actions, rate, delimiter, time_column, no_header, ros_distro, time_source, wheel_base,
+        max_gap, channel_map,
+    )  # fmt: skip
+    if method not in METHODS:
+        raise BrecError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
+    if labels is not None:
+        opt.existing_path(labels)
+    stream = load_log(log, options)
+    library = load_library(skills)
+    library_path = str(skills) if skills is not None else "(default library)"
+    analysis = analyse(stream, library, method=method, device=device, library_path=library_path,
+                       max_gap_s=max_gap)  # fmt: skip
+    labeled = read_labels(log, labels)
+    if labeled is not None:
+        analysis = analysis.with_labels(labeled)
+    console = Console(highlight=False, stderr=output is not None)
+    if output is not None:
+        atomic_write_text(output, json.dumps(analysis.to_json()) + "\n")
+        console.print(f"wrote {output} ({len(analysis.segments)} segments, "
+                      f"{len(analysis.interpretations)} interpretations)")  # fmt: skip
+        return
+    print_analysis(console, analysis)
+
+
+def print_analysis(console: Console, analysis: Analysis) -> None:
+    """The suggested segments, then every interpretation as one line of skills with its boundaries."""
+    console.print(
+        f"[bold]{analysis.log}[/bold]: {len(analysis.time_s)} samples at {analysis.rate_hz:.3g} Hz, "
+        f"segmented on the {analysis.segmenting_method} activity of {len(analysis.skills)} skills "
+        f"({', '.join(analysis.skills)})"
+    )
+    for warning in analysis.warnings:
+        console.print(f"[yellow]warning:[/yellow] {warning}")
+    has_labels = any(s.label for s in analysis.segments)
+    table = Table(title="Suggested segments", title_justify="left")
+    for column in (
+        "#",
+        "start s",
+        "end s",
+        "duration s",
+        "skill",
+        "score",
+        *(["label"] if has_labels else []),
+    ):
+        table.add_column(column, justify="right" if column not in ("skill", "label") else "left")
+    for i, seg in enumerate(analysis.segments, 1):
+        row = [str(i), f"{seg.start_s:.1f}", f"{seg.end_s:.1f}", f"{seg.duration_s:.1f}", seg.skill,
+               f"{seg.score:.2f}"]  # fmt: skip
+        if has_labels:
+            row.append(seg.label or "")
+        table.add_row(*row)
+    console.print(table)
+    ranked = Table(title="Interpretations (best first)", title_justify="left")
+    for column in ("rank", "score", "found as", "reading"):
+        ranked.add_column(column, justify="right" if column in ("rank", "score") else "left", overflow="fold")
+    for i, interpretation in enumerate(analysis.interpretations, 1):
+        ranked.add_row(str(i), f"{interpretation.score:.3f}", interpretation.name, reading(interpretation))
+    console.print(ranked)
+
+
+def reading(interpretation: Interpretation) -> str:
+    """`FLW 0–14 · FRW 14–21.5 · ...`: skills with their spans in seconds."""
+    return " · ".join(f"{s.skill} {s.start_s:.1f}–{s.end_s:.1f}" for s in interpretation.segments)

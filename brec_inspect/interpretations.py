@@ -1,0 +1,128 @@
+"""Alternative interpretations of one demonstration, ranked by score, best first.
+
+The paper's point (§V–VII): "there is no reason to claim that a sequence of FLW, FRW, FLW, ... is more, or
+less 'correct' than the SLALOM skill". So besides the best segmentation we search for other readings:
+the same activity segmented more coarsely (higher switching cost) or without lead-ins, each recognizer's
+own reading (segmenting its activity alone, as the paper's figures 4–9 compare them), and the best
+reading that does without the skills the best one uses (without SLALOM, the slalom becomes FLW/FRW/...;
+without FLW and FRW, it is a SLALOM) or without one of its minor skills. Every candidate is scored with
+the *default* objective, so the ranking is fair and the default segmentation, being that objective's
+exact optimum, always comes first. Candidates that differ from a better-ranked one in less than a fifth
+of the frames are the same reading and are dropped.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from brec_inspect.results import UNKNOWN_SKILL, Interpretation
+from brec_inspect.segmentation import Segmentation, SegmentationParams, make_segmentation, segment_activity
+
+
+@dataclass(frozen=True)
+class InterpretationParams:
+    """How the alternatives are searched for.
+
+    granularity: switching-cost multipliers for the coarser / finer readings (1 is the default one).
+    exclude_skills: also search for the best reading without some of the skills the best reading uses
+        (see `exclusions`).
+    minor_share: a skill covering less than this share of the best reading is minor.
+    min_difference: the fraction of frames an interpretation must differ in from every better-ranked one
+        to count as another reading.
+    max_interpretations: how many to keep (the best first).
+    """
+
+    granularity: tuple[float, ...] = (4.0, 16.0, 64.0)
+    exclude_skills: bool = True
+    minor_share: float = 1 / 3
+    min_difference: float = 0.2
+    max_interpretations: int = 5
+
+
+def interpret(
+    activity: np.ndarray,
+    skills: Sequence[str],
+    time_s: np.ndarray,
+    params: SegmentationParams | None = None,
+    search: InterpretationParams | None = None,
+    other_activity: Mapping[str, np.ndarray] | None = None,
+) -> tuple[Interpretation, ...]:
+    """The ranked interpretations of one activity matrix; [0] is the default segmentation.
+
+    Args:
+        other_activity: other recognizers' activity ({"AANN-Comparison": T × n_skills, ...}); each one's best
+            segmentation becomes a candidate too (the paper's figures: AANN reads the slalom as FRW,
+            FLW, FRW, ..., where other methods see one skill), scored like every other on `activity`.
+    """
+    params = params or SegmentationParams()
+    search = search or InterpretationParams()
+    best = segment_activity(activity, skills, time_s, params)
+    candidates: list[tuple[str, Segmentation]] = [("best", best)]
+
+    def add(name: str, found: Segmentation) -> None:
+        candidates.append((name, rescore(found, activity, skills, time_s, params)))
+
+    for factor in search.granularity:
+        alt = dataclasses.replace(params, switch_cost_s=params.switch_cost_s * factor)
+        add(f"{'coarser' if factor > 1 else 'finer'} (switching cost ×{factor:g})",
+            segment_activity(activity, skills, time_s, alt))  # fmt: skip
+    # A long lead-in can swallow a short segment whole; the literal reading (each segment starts where
+    # its evidence does) is searched too, alone and with every exclusion.
+    literal = dataclasses.replace(params, lead_in_s=0.0) if params.lead_in_s > 0 else None
+    if literal is not None:
+        add("without lead-ins", segment_activity(activity, skills, time_s, literal))
+    for method, levels in (other_activity or {}).items():
+        add(f"as {method} reads it", segment_activity(levels, skills, time_s, params))
+    if search.exclude_skills:
+        for excluded in exclusions(best, search.minor_share):
+            allowed = [s for s in skills if s not in excluded]
+            if not allowed:
+                continue  # the best reading uses every skill: nothing else to read it as
+            add(f"without {', '.join(excluded)}", segment_activity(activity, skills, time_s, params, allowed))
+            if literal is not None:
+                add(f"without {', '.join(excluded)} and lead-ins",
+                    segment_activity(activity, skills, time_s, literal, allowed))  # fmt: skip
+    return rank(candidates, search)
+
+
+def exclusions(best: Segmentation, minor_share: float) -> list[list[str]]:
+    """The skill sets to search without: each minor skill of the best reading alone (does the reading
+    hold without this detour?), and all its skills at once (what else the demonstration could be:
+    without FLW and FRW, the slalom is a SLALOM). A major skill is not dropped alone: the best reading
+    without it is a patchwork of the two readings above, not a reading of its own."""
+    total = sum(seg.duration_s for seg in best.segments) or 1.0
+    share: dict[str, float] = {}
+    for seg in best.segments:
+        if seg.skill != UNKNOWN_SKILL:
+            share[seg.skill] = share.get(seg.skill, 0.0) + seg.duration_s / total
+    sets = [[skill] for skill, part in share.items() if part < minor_share]
+    if share and list(share) not in sets:
+        sets.append(list(share))
+    return sets
+
+
+def rescore(
+    found: Segmentation, activity: np.ndarray, skills: Sequence[str], time_s: np.ndarray,
+    params: SegmentationParams,
+) -> Segmentation:  # fmt: skip
+    """The same states, scored with the default parameters."""
+    return make_segmentation(found.states, activity, skills, time_s, params)
+
+
+def rank(
+    candidates: Sequence[tuple[str, Segmentation]], search: InterpretationParams
+) -> tuple[Interpretation, ...]:
+    """Best first (the first candidate wins ties), dropping those too close to a better one."""
+    order = sorted(range(len(candidates)), key=lambda i: (-candidates[i][1].score, i))
+    kept: list[tuple[str, Segmentation]] = []
+    for i in order:
+        name, seg = candidates[i]
+        if all(np.mean(seg.states != other.states) >= search.min_difference for _, other in kept):
+            kept.append((name, seg))
+        if len(kept) == search.max_interpretations:
+            break
+    return tuple(Interpretation(seg.score, seg.segments, name) for name, seg in kept)

@@ -1,0 +1,495 @@
+"""Reports for many logs: the per-log task, and running it inline, in local processes or on a Dask cluster.
+
+`report_log(task, options)` is a pure function of the log and the options: it writes the log's files into
+the output folder and returns a small record (no exception escapes it: a log that cannot be reported
+gives a record with its one-line error, so one bad log never stops a batch). The three runners only
+differ in where that function runs; the index is always written here, from the records in the order the
+logs were given, so a batch gives the same pages whichever runner ran it.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import glob
+import io
+import json
+import multiprocessing
+import os
+import re
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from brec_inspect.errors import BrecError
+from brec_inspect.fileio import atomic_write_bytes, atomic_write_text
+from brec_inspect.importers.base import ImportOptions
+
+PHASES: tuple[str, ...] = ("import", "scoring", "plotting", "writing")
+"""Where a log's time goes, as `timings.json` and bench/report.py report it."""
+
+_RESERVED_STEMS = frozenset({"index", "timings"})
+"""Output names the batch itself uses: a log called index.csv must not overwrite index.html."""
+
+
+@dataclass(frozen=True)
+class ReportOptions:
+    """Everything the per-log task needs besides the log. Plain values only: it travels to other
+    processes and to Dask workers."""
+
+    out_dir: str
+    library: str | None = None  # --skills; None: the default library shipped with brec-inspect
+    method: str = "combined"
+    import_options: ImportOptions = field(default_factory=ImportOptions)
+    rrd: bool = False
+    device: str = "cpu"
+
+
+@dataclass(frozen=True)
+class LogTask:
+    """One log of the batch: its path as the user gave it and the unique stem of its output files."""
+
+    log: str
+    stem: str
+
+
+@dataclass(frozen=True)
+class LogResult:
+    """What the task reports back: enough for the index row, the exit code and the timings file."""
+
+    log: str
+    stem: str
+    error: str | None = None
+    duration_s: float = 0.0
+    skill_sequence: tuple[str, ...] = ()
+    files: tuple[str, ...] = ()
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+    @property
+    def page(self) -> str | None:
+        return f"{self.stem}.html" if self.ok else None
+
+    def to_dict(self) -> dict:
+        """The record as index.json lists it (timings left out: they differ run to run)."""
+        return {
+            "log": self.log,
+            "status": "ok" if self.ok else "failed",
+            "error": self.error,
+            "duration_s": self.duration_s,
+            "segments": len(self.skill_sequence),
+            "skill_sequence": list(self.skill_sequence),
+            "files": list(self.files),
+        }
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    results: tuple[LogResult, ...]
+    wall_s: float
+    index_path: Path
+
+    @property
+    def failed(self) -> tuple[LogResult, ...]:
+        return tuple(r for r in self.results if not r.ok)
+
+
+# ----------------------------------------------------------------------------------------------- the task
+
+
+def report_log(task: LogTask, options: ReportOptions) -> LogResult:
+    """Report one log: read it, score it, draw it, write its page and files. Never raises."""
+    timings: dict[str, float] = {}
+    try:
+        return _report_log(task, options, timings)
+    except BrecError as err:
+        return LogResult(task.log, task.stem, error=_one_line(str(err)), timings_s=timings)
+    except Exception as err:  # a bug, not the log's fault: say so, and let the batch go on
+        return LogResult(
+            task.log,
+            task.stem,
+            error=_one_line(f"internal error: {type(err).__name__}: {err}"),
+            timings_s=timings,
+        )
+
+
+def _report_log(task: LogTask, options: ReportOptions, timings: dict[str, float]) -> LogResult:
+    from brec_inspect.analysis import analyse
+    from brec_inspect.importers.registry import load_log
+    from brec_inspect.reports.figure import render_report_figure
+    from brec_inspect.reports.page import LinkedFile, render_log_page
+    from brec_inspect.reports.truth import read_truth
+
+    _single_threaded_torch()
+    clock = _PhaseClock(timings)
+    with clock("import"):
+        stream = load_log(task.log, options.import_options)
+        truth = read_truth(task.log)
+        labels, notes = _user_labels(task.log)
+    with clock("scoring"):
+        library, library_path = _library(options.library)
+        analysis = analyse(
+            stream, library, method=options.method, device=options.device, library_path=library_path,
+            max_gap_s=options.import_options.max_gap_s,
+        )  # fmt: skip
+        if labels:
+            analysis = analysis.with_labels(labels)
+        if notes:
+            analysis = dataclasses.replace(analysis, warnings=(*analysis.warnings, *notes))
+    with clock("plotting"):
+        png = render_report_figure(analysis, labels=labels, truth=truth)
+    with clock("writing"):
+        out = Path(options.out_dir)
+        names = {
+            "png": f"{task.stem}.png",
+            "json": f"{task.stem}.segments.json",
+            "csv": f"{task.stem}.segments.csv",
+            "html": f"{task.stem}.html",
+        }
+        linked = [
+            LinkedFile(names["json"], "segments, alternative interpretations and activity levels (JSON)"),
+            LinkedFile(names["csv"], "the suggested segments (CSV)"),
+            LinkedFile(names["png"], "the figure (PNG)"),
+        ]
+        if options.rrd:
+            names["rrd"] = f"{task.stem}.rrd"
+            from brec_inspect.views.launch import save_recording  # rerun is imported only with --rrd
+
+            save_recording(analysis, out / names["rrd"], labels)
+            linked.append(LinkedFile(names["rrd"], "the Rerun recording: open it with `rerun FILE`"))
+        atomic_write_bytes(out / names["png"], png)
+        atomic_write_text(out / names["json"], json.dumps(analysis.to_json(), indent=1) + "\n")
+        atomic_write_text(out / names["csv"], segments_csv(analysis.segments))
+        page = render_log_page(
+            analysis, name=Path(task.log).name, path=task.log, figure_png=png, files=linked, truth=truth
+        )
+        atomic_write_text(out / names["html"], page)
+    return LogResult(
+        task.log,
+        task.stem,
+        duration_s=round(stream.duration_s, 6),
+        skill_sequence=tuple(s.skill for s in analysis.segments),
+        files=tuple(names.values()),
+        timings_s=timings,
+    )
+
+
+def _user_labels(log: str) -> tuple[tuple | None, list[str]]:
+    """The user's labels of a log and what to say about them on the page: a labels file that cannot be
+    read, or was made on another version of the log, is a note there, not a reason to skip the report.
+
+    Uses the labels store's LabelsFile rather than `read_labels`, whose warning (the warnings module is
+    process-global) could land on another log's page when Dask runs tasks in threads.
+    """
+    from brec_inspect.errors import LabelsError
+    from brec_inspect.labels.store import open_labels
+
+    try:
+        labels_file = open_labels(log)
+    except LabelsError as err:
+        return None, [f"labels not shown: {_one_line(str(err))}"]
+    if not labels_file.exists:
+        return None, []
+    note = labels_file.log_warning()
+    return labels_file.labels.labeled_segments(), [_one_line(note)] if note else []
+
+
+def segments_csv(segments: Sequence) -> str:
+    """The suggested segments as CSV: start_s, end_s, duration_s, skill, score, label."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["start_s", "end_s", "duration_s", "skill", "score", "label"])
+    for s in segments:
+        writer.writerow([f"{s.start_s:.6g}", f"{s.end_s:.6g}", f"{s.duration_s:.6g}", s.skill,
+                         f"{s.score:.6g}", s.label or ""])  # fmt: skip
+    return buffer.getvalue()
+
+
+class _PhaseClock:
+    """`with clock("scoring"): ...` adds the seconds spent to timings["scoring"]."""
+
+    def __init__(self, timings: dict[str, float]) -> None:
+        self.timings = timings
+        self.phase = ""
+
+    def __call__(self, phase: str) -> _PhaseClock:
+        self.phase = phase
+        return self
+
+    def __enter__(self) -> None:
+        self.start = time.perf_counter()
+
+    def __exit__(self, *exc: object) -> None:
+        self.timings[self.phase] = self.timings.get(self.phase, 0.0) + time.perf_counter() - self.start
+
+
+_LIBRARIES: dict[tuple[str, float], object] = {}
+"""Libraries already loaded in this process (a worker reports many logs with the same library)."""
+
+
+def _library(path: str | None) -> tuple[object, str]:
+    from brec_inspect.analysis import load_library
+    from brec_inspect.models.library import default_library_path
+
+    resolved = Path(path) if path else default_library_path()
+    try:
+        key = (str(resolved.resolve()), resolved.stat().st_mtime)
+    except OSError:
+        key = (str(resolved), 0.0)  # load_library says what is wrong with it
+    if key not in _LIBRARIES:
+        _LIBRARIES[key] = load_library(path)
+    return _LIBRARIES[key], str(resolved)
+
+
+def _single_threaded_torch() -> None:
+    """One thread per task: workers already fill the cores, and one thread gives the same floats (and so
+    the same pages) however the batch is run."""
+    import torch
+
+    if torch.get_num_threads() != 1:
+        torch.set_num_threads(1)
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+# ------------------------------------------------------------------------------------ the logs of a batch
+
+
+def expand_logs(
+    arguments: Sequence[str], extensions: Sequence[str] | None = None, exclude: str | Path | None = None
+) -> list[str]:
+    """The logs named by paths, folders (searched recursively) and glob patterns, once each, in order.
+
+    A folder that is itself a log (a ROS2 bag) is one log. A path that does not exist is kept, so the
+    batch reports it as a failed log; a pattern that matches nothing is an error. Files under `exclude`
+    (the report's own output folder, whose segment CSVs would otherwise be read as logs) are left out.
+
+    Raises:
+        BrecError: a glob pattern matches no file, or no logs were named at all.
+    """
+    from brec_inspect.importers.registry import registered
+
+    importers = registered()
+    endings = (
+        tuple(extensions) if extensions is not None else tuple(e for i in importers for e in i.extensions)
+    )
+    found: list[str] = []
+    for argument in arguments:
+        path = Path(argument)
+        if path.exists() or not glob.has_magic(argument):
+            found.extend(_expand_path(path, argument, endings))
+            continue
+        matches = sorted(glob.glob(argument, recursive=True))
+        if not matches:
+            raise BrecError(f"{argument}: no file matches this pattern")
+        for match in matches:
+            found.extend(_expand_path(Path(match), match, endings))
+    if exclude is not None:
+        skip = Path(exclude).resolve()
+        found = [f for f in found if not Path(f).resolve().is_relative_to(skip)]
+    unique = list(dict.fromkeys(found))
+    if not unique:
+        raise BrecError(f"no logs found in {' '.join(arguments)} (looked for {' '.join(endings)})")
+    return unique
+
+
+def _expand_path(path: Path, given: str, endings: tuple[str, ...]) -> list[str]:
+    if not path.is_dir() or is_bag_folder(path):
+        return [given]
+    logs = []
+    for child in sorted(path.iterdir()):
+        if child.name.startswith("."):
+            continue
+        if child.is_dir():
+            logs.extend(_expand_path(child, str(child), endings))
+        elif child.name.lower().endswith(endings):
+            logs.append(str(child))
+    return logs
+
+
+def is_bag_folder(path: Path) -> bool:
+    """A ROS2 bag is a folder with a metadata.yaml: one log, whatever files it holds."""
+    return (path / "metadata.yaml").is_file()
+
+
+def make_tasks(logs: Sequence[str]) -> list[LogTask]:
+    """One task per log, each with a unique, file-system- and URL-safe stem for its output files."""
+    used: set[str] = set()
+    tasks = []
+    for log in logs:
+        base = safe_stem(log)
+        stem, n = base, 1
+        while stem.lower() in used:
+            n += 1
+            stem = f"{base}-{n}"
+        used.add(stem.lower())
+        tasks.append(LogTask(log, stem))
+    return tasks
+
+
+def safe_stem(log: str) -> str:
+    """`runs/<b>Tür</b> 1.csv` -> `b_T_r_b_1`: the log's name kept readable, anything odd replaced."""
+    name = Path(log.rstrip("/")).name
+    stem = name[: -len(Path(name).suffix)] if Path(name).suffix else name
+    stem = re.sub(r"[^A-Za-z0-9._-]+", "_", stem).strip("._") or "log"
+    return f"{stem}-log" if stem.lower() in _RESERVED_STEMS else stem
+
+
+# -------------------------------------------------------------------------------------------- the runners
+
+Runner = Callable[[Sequence[LogTask], ReportOptions], Iterator[LogResult]]
+
+
+def run_inline(tasks: Sequence[LogTask], options: ReportOptions) -> Iterator[LogResult]:
+    for task in tasks:
+        yield report_log(task, options)
+
+
+def process_runner(jobs: int) -> Runner:
+    """Run tasks in `jobs` fresh processes (spawned, not forked: the parent may hold torch's threads)."""
+
+    def run(tasks: Sequence[LogTask], options: ReportOptions) -> Iterator[LogResult]:
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+            futures = {pool.submit(report_log, task, options): task for task in tasks}
+            for future in as_completed(futures):
+                task = futures[future]
+                try:
+                    yield future.result()
+                except Exception as err:  # the worker died (killed, out of memory): that log failed
+                    yield LogResult(task.log, task.stem, error=_one_line(f"worker failed: {err!r}"))
+
+    return run
+
+
+def dask_runner(address: str) -> Runner:
+    """Send the same tasks to a Dask distributed scheduler; its workers must see the logs and --out.
+
+    Connects at once, so an unreachable scheduler is one error line before any work starts.
+    """
+    from dask.distributed import Client
+
+    try:
+        client = Client(address, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as err:
+        raise BrecError(f"--scheduler {address}: cannot reach the Dask scheduler: {err}") from err
+
+    def run(tasks: Sequence[LogTask], options: ReportOptions) -> Iterator[LogResult]:
+        from dask.distributed import as_completed as dask_completed
+
+        with client:
+            futures = client.map(report_log, list(tasks), options=options, pure=False)
+            by_key = {f.key: t for f, t in zip(futures, tasks, strict=True)}
+            for future in dask_completed(futures):
+                task = by_key[future.key]
+                try:
+                    yield future.result()
+                except Exception as err:
+                    yield LogResult(task.log, task.stem, error=_one_line(f"dask worker failed: {err!r}"))
+
+    return run
+
+
+def runner_for(jobs: int | None, scheduler: str | None, n_tasks: int) -> Runner:
+    if scheduler:
+        return dask_runner(scheduler)
+    jobs = jobs if jobs is not None else (os.cpu_count() or 1)
+    if jobs < 1:
+        raise BrecError(f"--jobs must be at least 1, got {jobs}")
+    jobs = min(jobs, n_tasks)
+    return run_inline if jobs <= 1 else process_runner(jobs)
+
+
+# ------------------------------------------------------------------------------------------------ a batch
+
+
+def run_batch(
+    logs: Sequence[str],
+    options: ReportOptions,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+) -> BatchResult:
+    """Report every log, then write index.html, index.json and timings.json into `options.out_dir`."""
+    from brec_inspect.reports.page import IndexEntry, render_index
+
+    tasks = make_tasks(logs)
+    out = Path(options.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    options = dataclasses.replace(options, out_dir=str(out.resolve()))
+    runner = runner_for(jobs, scheduler, len(tasks))
+    start = time.perf_counter()
+    by_stem: dict[str, LogResult] = {}
+    with _progress(progress, len(tasks)) as advance:
+        for result in runner(tasks, options):
+            by_stem[result.stem] = result
+            advance(result)
+    wall_s = time.perf_counter() - start
+    results = tuple(by_stem[t.stem] for t in tasks)
+
+    entries = [
+        IndexEntry(
+            r.log, page=r.page, duration_s=r.duration_s, skill_sequence=r.skill_sequence, error=r.error
+        )
+        for r in results
+    ]
+    library_name = options.library or "default library"
+    index = render_index(
+        entries,
+        title=f"brec-inspect report: {len(results)} logs",
+        method=options.method,
+        library=library_name,
+    )
+    index_path = out / "index.html"
+    atomic_write_text(index_path, index)
+    atomic_write_text(out / "index.json", json.dumps([r.to_dict() for r in results], indent=1) + "\n")
+    timings = {
+        "runner": f"dask {scheduler}" if scheduler else f"--jobs {runner_jobs(jobs, len(tasks))}",
+        "wall_s": wall_s,
+        "logs": [{"log": r.log, **{f"{p}_s": r.timings_s.get(p, 0.0) for p in PHASES}} for r in results],
+    }
+    atomic_write_text(out / "timings.json", json.dumps(timings, indent=1) + "\n")
+    return BatchResult(results, wall_s, index_path)
+
+
+def runner_jobs(jobs: int | None, n_tasks: int) -> int:
+    return max(1, min(jobs if jobs is not None else (os.cpu_count() or 1), n_tasks))
+
+
+class _progress:
+    """A rich progress bar over logs on stderr (or nothing), with a callback per finished log."""
+
+    def __init__(self, enabled: bool, total: int) -> None:
+        self.enabled = enabled
+        self.total = total
+
+    def __enter__(self) -> Callable[[LogResult], None]:
+        if not self.enabled:
+            return lambda result: None
+        from rich.console import Console
+        from rich.markup import escape
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+        self.bar = Progress(
+            TextColumn("[bold]report[/bold]"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+            TextColumn("{task.description}"), console=Console(stderr=True),
+        )  # fmt: skip
+        self.bar.__enter__()
+        self.task = self.bar.add_task("", total=self.total)
+
+        def advance(result: LogResult) -> None:
+            mark = "" if result.ok else " [red](failed)[/red]"
+            self.bar.update(self.task, advance=1, description=f"{escape(Path(result.log).name)}{mark}")
+
+        return advance
+
+    def __exit__(self, *exc: object) -> None:
+        if self.enabled:
+            self.bar.__exit__(*exc)

@@ -1,0 +1,90 @@
+"""The combination of the three recognizers' activity levels that the default segmentation uses.
+
+Each recognizer's levels mean different things per skill: β's SLALOM controller agrees with most turning
+(≈0.75 on every skill's demonstration), an AANN's own skill may sit at 0.45 and the others at 0.1.
+Comparing raw levels across skills therefore favours the generous models. When the library knows what
+each model gives on the training demonstrations (`SkillLibrary.training_activity`), every column is first
+put on one scale: 0 where the model sits on the *other* skills' demonstrations, 1 where it sits on its
+own. The combination is then the weighted mean over recognizers (weights measured by bench/accuracy.py).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from brec_inspect.errors import BrecError
+
+RECOGNIZERS: tuple[str, ...] = ("beta", "aann", "s")
+"""β-, AANN- and S-Comparison (paper §III A–C), the keys of every activity mapping."""
+
+RECOGNIZER_NAMES: Mapping[str, str] = {"beta": "β-Comparison", "aann": "AANN-Comparison", "s": "S-Comparison"}
+
+COMBINED = "combined"
+
+COMBINATION_WEIGHTS: Mapping[str, float] = {"beta": 1.0, "aann": 1.0, "s": 0.5}
+"""How much each recognizer counts in the combination. Chosen by `bench/accuracy.py --tune` (tuning seeds,
+calibrated activity, with the segmentation defaults): β 1, AANN 1, S 0.5 gave the best pooled frame
+accuracy + boundary F1 among the settings that keep the L-demonstration and both slalom readings right;
+AANN or S alone, or equal weights, were 1–4 points worse."""
+
+MIN_SPREAD = 0.05
+"""The smallest on − off gap a column is divided by (a model that tells its skill apart by less than this
+on its own training data is not magnified into a confident one)."""
+
+
+def calibrate(levels: np.ndarray, training: np.ndarray) -> np.ndarray:
+    """One recognizer's activity (T × n_skills) rescaled per skill j: (α − off_j) / (on_j − off_j),
+    clipped to [0, 1], where on_j = training[j, j] and off_j is the mean of training[i, j] over the other
+    skills i (training[i, j]: mean activity of skill j's model on skill i's training demonstrations).
+    NaN entries (unknown, e.g. in merged libraries) are left out; a column without an off level is kept.
+
+    Raises:
+        BrecError: the training matrix does not fit the activity's skills.
+    """
+    levels = np.asarray(levels, dtype=np.float64)
+    training = np.asarray(training, dtype=np.float64)
+    n = levels.shape[1]
+    if training.shape != (n, n):
+        raise BrecError(f"training activity has shape {training.shape}, expected ({n}, {n})")
+    on = np.diag(training).copy()
+    known = np.isfinite(training) & ~np.eye(n, dtype=bool)
+    counts = known.sum(axis=0)
+    off = np.where(counts > 0, np.where(known, training, 0.0).sum(axis=0) / np.maximum(counts, 1), np.nan)
+    usable = np.isfinite(on) & np.isfinite(off)
+    off = np.where(usable, off, 0.0)
+    spread = np.where(usable, np.maximum(on - off, MIN_SPREAD), 1.0)
+    return np.clip((levels - off) / spread, 0.0, 1.0)
+
+
+def combine(
+    activity: Mapping[str, np.ndarray],
+    weights: Mapping[str, float] | None = None,
+    training: Mapping[str, np.ndarray] | None = None,
+) -> np.ndarray:
+    """The weighted mean of the recognizers' activity matrices (each T × n_skills, in [0, 1]), each first
+    calibrated with `training[method]` where given (see `calibrate`).
+
+    Raises:
+        BrecError: a weighted recognizer is missing, or the matrices differ in shape.
+    """
+    weights = dict(COMBINATION_WEIGHTS if weights is None else weights)
+    used = {m: w for m, w in weights.items() if w > 0}
+    if not used:
+        raise BrecError("the combination needs at least one recognizer with a positive weight")
+    missing = sorted(set(used) - set(activity))
+    if missing:
+        raise BrecError(f"the combination needs the activity of {missing}; have {sorted(activity)}")
+    shapes = {np.shape(activity[m]) for m in used}
+    if len(shapes) != 1:
+        raise BrecError(f"the recognizers' activity matrices differ in shape: {sorted(shapes)}")
+    training = training or {}
+    total = sum(used.values())
+    parts = []
+    for method, weight in used.items():
+        levels = np.asarray(activity[method], dtype=np.float64)
+        if training.get(method) is not None:
+            levels = calibrate(levels, training[method])
+        parts.append(weight * levels)
+    return sum(parts) / total

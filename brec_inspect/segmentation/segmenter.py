@@ -1,0 +1,185 @@
+"""From activity levels to suggested segments: the skills (plus `unknown`) as states of a Viterbi search."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from brec_inspect.errors import BrecError
+from brec_inspect.results import UNKNOWN_SKILL, Segment
+from brec_inspect.segmentation.search import best_path, path_objective, runs_of
+from brec_inspect.stream import DEFAULT_RATE_HZ
+
+
+@dataclass(frozen=True)
+class SegmentationParams:
+    """How readily the search opens a new segment.
+
+    The defaults were chosen with `bench/accuracy.py --tune` on tuning seeds only (never the reported
+    tasks): the best pooled frame accuracy + boundary F1 over composite tasks among the settings that keep
+    the L-demonstration ≥ 95 % and both slalom readings in the top three (see the README).
+
+    switch_cost_s: activity·seconds a new segment must gain over staying in the current one; frame-rate
+        independent (the search uses switch_cost_s × rate per switch).
+    min_duration_s: the shortest evidence of a skill's segment; shorter bursts are absorbed.
+    unknown_level: the activity a skill must beat for the span to be that skill rather than `unknown`.
+    unknown_min_duration_s: the shortest `unknown` segment (gaps between skills may be brief).
+    lead_in_s: how long a skill's segment may run before its evidence begins: the approach (crossing to
+        the other wall, lining up with a corridor) belongs to the skill that follows, as in the paper's
+        L-demonstration, but the skill's own demonstration never showed it. A lead-in frame scores the
+        best activity of the skills other than the one being left, less `lead_in_penalty` (so it fits a
+        little worse than the skill really most active, and never eats the previous segment's evidence).
+        Longer lead-ins (8–14 s) help the composite tasks further but swallow the L-demonstration's
+        7.5-s FRW segment, so 4 s it is.
+    """
+
+    switch_cost_s: float = 2.0
+    min_duration_s: float = 3.0
+    unknown_level: float = 0.1
+    unknown_min_duration_s: float = 3.0
+    lead_in_s: float = 4.0
+    lead_in_penalty: float = 0.05
+
+    def __post_init__(self) -> None:
+        if self.switch_cost_s < 0:
+            raise BrecError(f"the switching cost must be ≥ 0, got {self.switch_cost_s}")
+        if self.min_duration_s < 0 or self.unknown_min_duration_s < 0 or self.lead_in_s < 0:
+            raise BrecError("minimum durations and the lead-in must be ≥ 0 s")
+        if not 0 <= self.unknown_level <= 1:
+            raise BrecError(f"the unknown level must be in [0, 1], got {self.unknown_level}")
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    """One segmentation of a log: a state per frame (skill index, or len(skills) for `unknown`), the
+    segments it makes, and its score (the search's objective per frame, comparable across segmentations
+    scored with the same activity and parameters)."""
+
+    states: np.ndarray
+    segments: tuple[Segment, ...]
+    score: float
+
+
+def state_scores(activity: np.ndarray, unknown_level: float) -> np.ndarray:
+    """The per-frame score of every state: a skill's activity, and a constant level for `unknown`."""
+    activity = np.asarray(activity, dtype=np.float64)
+    unknown = np.full((activity.shape[0], 1), unknown_level)
+    return np.hstack([activity, unknown])
+
+
+def frames_for(seconds: float, rate_hz: float) -> int:
+    return max(1, round(seconds * rate_hz))
+
+
+def segment_activity(
+    activity: np.ndarray,
+    skills: Sequence[str],
+    time_s: np.ndarray,
+    params: SegmentationParams | None = None,
+    allowed: Sequence[str] | None = None,
+) -> Segmentation:
+    """The best segmentation of one activity matrix (T × n_skills, columns in `skills` order).
+
+    Args:
+        allowed: the skills the search may use (default all); `unknown` is always allowed.
+    """
+    params = params or SegmentationParams()
+    activity = np.asarray(activity, dtype=np.float64)
+    time_s = np.asarray(time_s, dtype=np.float64)
+    if activity.ndim != 2 or activity.shape != (len(time_s), len(skills)):
+        raise BrecError(
+            f"activity has shape {activity.shape}, expected ({len(time_s)}, {len(skills)}) "
+            f"for skills {list(skills)}"
+        )
+    rate = rate_of(time_s)
+    usable = [True] * (len(skills) + 1)
+    if allowed is not None:
+        unknown_names = sorted(set(allowed) - set(skills) - {UNKNOWN_SKILL})
+        if unknown_names:
+            raise BrecError(f"skills {unknown_names} are not in the library {list(skills)}")
+        usable = [s in allowed for s in skills] + [True]
+    terms = search_terms(activity, rate, params, np.asarray(usable[:-1]))
+    path = best_path(state_scores(activity, params.unknown_level), allowed=usable, **terms)
+    return make_segmentation(path.states, activity, skills, time_s, params)
+
+
+def search_terms(
+    activity: np.ndarray, rate: float, params: SegmentationParams, usable: np.ndarray | None = None
+) -> dict:
+    """The switching cost, minimum durations and lead-in of the search, in frames at `rate`.
+
+    A lead-in frame after a segment of skill j scores the best activity among the other `usable` skills
+    (all by default) less the penalty: the approach looks like some third skill, never like the skill
+    being left, so a lead-in cannot eat into the previous segment's own evidence. After `unknown` and at
+    the log's start every usable skill counts.
+    """
+    n_frames, n_skills = activity.shape
+    usable = np.ones(n_skills, dtype=bool) if usable is None else np.asarray(usable, dtype=bool)
+    durations = [frames_for(params.min_duration_s, rate)] * n_skills
+    durations.append(frames_for(params.unknown_min_duration_s, rate))
+    terms: dict = {"switch_cost": params.switch_cost_s * rate, "min_frames": durations}
+    lead_frames = round(params.lead_in_s * rate)
+    if lead_frames == 0 or not usable.any():
+        return terms
+    never = -1.0  # below any activity: a lead-in with nothing to stand for is never taken
+    masked = np.where(usable[None, :], activity, -np.inf)
+    order = np.argsort(-masked, axis=1, kind="stable")
+    rows = np.arange(n_frames)
+    first, second = (
+        masked[rows, order[:, 0]],
+        masked[rows, order[:, 1]] if n_skills > 1 else np.full(n_frames, -np.inf),
+    )
+    after_skill = np.where(np.arange(n_skills)[None, :] == order[:, :1], second[:, None], first[:, None])
+    columns = np.hstack([after_skill, first[:, None], first[:, None]])  # skills, then unknown and the start
+    lead = np.where(np.isfinite(columns), columns - params.lead_in_penalty, never)
+    terms.update(lead_scores=lead, max_lead_frames=lead_frames, leading=[True] * n_skills + [False])
+    return terms
+
+
+def make_segmentation(
+    states: np.ndarray,
+    activity: np.ndarray,
+    skills: Sequence[str],
+    time_s: np.ndarray,
+    params: SegmentationParams,
+) -> Segmentation:
+    """Segments and score of a given state sequence, scored with `params` (so any segmentation, however
+    it was found, can be ranked against the others)."""
+    terms = search_terms(np.asarray(activity, dtype=np.float64), rate_of(time_s), params)
+    objective = path_objective(state_scores(activity, params.unknown_level), states, **terms)
+    score = objective / max(len(states), 1)
+    return Segmentation(np.asarray(states), segments_of(states, activity, skills, time_s), score)
+
+
+def segments_of(
+    states: np.ndarray, activity: np.ndarray, skills: Sequence[str], time_s: np.ndarray
+) -> tuple[Segment, ...]:
+    """The runs of `states` as Segments. Boundaries fall on sample times: a segment starts at its first
+    sample and ends where the next one starts; the last ends one sample period after the last sample, so
+    [start_s, end_s) covers exactly the segment's samples. A skill segment's score is the skill's mean
+    activity over it; an `unknown` segment's is the mean of 1 − the highest activity (how surely no
+    skill is active)."""
+    names = [*skills, UNKNOWN_SKILL]
+    rate = rate_of(time_s)
+    segments = []
+    for state, a, b in runs_of(np.asarray(states)):
+        end = float(time_s[b]) if b < len(time_s) else float(time_s[-1]) + (1.0 / rate if rate > 0 else 0.0)
+        if state < len(skills):
+            score = float(np.mean(activity[a:b, state]))
+        else:
+            score = float(np.mean(1.0 - activity[a:b].max(axis=1))) if activity.shape[1] else 1.0
+        segments.append(Segment(float(time_s[a]), end, names[state], score))
+    return tuple(segments)
+
+
+def rate_of(time_s: np.ndarray) -> float:
+    """The sampling rate of an (evenly sampled) clock; the paper's 10 Hz for a single sample, which has
+    no clock of its own (its segment then lasts one sample period of that rate)."""
+    if len(time_s) < 2:
+        return DEFAULT_RATE_HZ
+    dt = float(np.median(np.diff(time_s)))
+    if dt <= 0:
+        raise BrecError("the analysis clock must increase")
+    return 1.0 / dt

@@ -1,0 +1,218 @@
+"""Where a recording goes: a file, the native viewer, or the web viewer served on this machine only.
+
+The native viewer is only started where there is a display: `rr.spawn()` without one blocks for seconds
+and then drops the data, so without a display the recording is written to a file instead and the user is
+told how to open it. The web viewer is Rerun's own `rerun --web-viewer` bound to 127.0.0.1
+(`rr.serve_web_viewer` would listen on every interface).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import tempfile
+import time
+import urllib.parse
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import rerun as rr
+
+from brec_inspect.errors import BrecError
+from brec_inspect.results import Analysis, Segment
+from brec_inspect.views.blueprint import build_blueprint
+from brec_inspect.views.rerun_recording import log_analysis
+
+APPLICATION_ID = "brec-inspect"
+LOCALHOST = "127.0.0.1"
+VIEWER_PORT = 9876
+"""Rerun's default viewer port: a second `brec-inspect LOG` adds its recording to the open viewer."""
+
+
+def has_display(env: Mapping[str, str] | None = None) -> bool:
+    """True where a native window can open (an X11 or Wayland display is set)."""
+    env = os.environ if env is None else env
+    return bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))
+
+
+def rrd_beside(log: Path) -> Path:
+    """LOG.rrd beside the log (`run.csv` -> `run.rrd`; a ROS2 bag folder `bag/` -> `bag.rrd`)."""
+    return log.with_name((log.stem if log.is_file() else log.name) + ".rrd")
+
+
+def check_rrd_target(path: Path, what: str = "--save") -> Path:
+    """Refuse a recording target that cannot be written, before any analysis runs.
+
+    Raises:
+        BrecError: naming `what` (the option, or "the recording") and the path.
+    """
+    if path.suffix.lower() != ".rrd":
+        raise BrecError(f"{what} {path}: a Rerun recording file must end in .rrd")
+    if path.is_dir():
+        raise BrecError(f"{what} {path}: is a folder")
+    parent = path.parent
+    if not parent.is_dir():
+        raise BrecError(f"{what} {path}: the folder {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise BrecError(f"{what} {path}: the folder {parent} is not writable")
+    return path
+
+
+def _new_recording(analysis: Analysis) -> rr.RecordingStream:
+    # A new recording id per run, so a viewer that already shows this log shows the new analysis beside it.
+    rec = rr.RecordingStream(APPLICATION_ID, send_properties=False)
+    rec.send_recording_name(Path(analysis.log).name or "log")
+    return rec
+
+
+def save_recording(analysis: Analysis, path: Path, labels: Sequence[Segment] | None = None) -> Path:
+    """Write the recording and its blueprint to `path` (whole or not at all: written beside it, renamed)."""
+    path = Path(path)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp.rrd", dir=path.parent or ".")
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        rec = _new_recording(analysis)
+        rec.save(tmp, default_blueprint=build_blueprint(analysis, has_labels=bool(labels)))
+        log_analysis(rec, analysis, labels)
+        rec.flush()
+        rec.disconnect()
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; the recording is an ordinary file
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
+    return path
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def open_native_viewer(
+    analysis: Analysis, labels: Sequence[Segment] | None = None, port: int = VIEWER_PORT
+) -> None:
+    """Start the native viewer (or reuse the one already listening on `port`) and stream the recording to
+    it; the viewer outlives this process."""
+    rec = _new_recording(analysis)
+    blueprint = build_blueprint(analysis, has_labels=bool(labels))
+    rec.spawn(port=port, default_blueprint=blueprint, detach_process=True)
+    log_analysis(rec, analysis, labels)
+    rec.flush(timeout_sec=30.0)
+    rec.disconnect()
+
+
+def rerun_executable() -> str:
+    """The `rerun` viewer binary shipped in the rerun-sdk wheel (the venv's bin/ may not be on PATH)."""
+    try:
+        import rerun_cli
+
+        bundled = Path(rerun_cli.__file__).parent / "rerun"
+        if bundled.is_file() and os.access(bundled, os.X_OK):
+            return str(bundled)
+    except ImportError:
+        pass
+    found = shutil.which("rerun")
+    if not found:
+        raise BrecError("cannot find the 'rerun' viewer executable (part of the rerun-sdk package)")
+    return found
+
+
+def free_port(host: str = LOCALHOST) -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((host, 0))
+        return int(s.getsockname()[1])
+
+
+@dataclass
+class WebViewer:
+    """A running `rerun --web-viewer` bound to 127.0.0.1, serving one .rrd file."""
+
+    process: subprocess.Popen
+    web_port: int
+    grpc_port: int
+    output: Path
+
+    @property
+    def url(self) -> str:
+        source = f"rerun+http://{LOCALHOST}:{self.grpc_port}/proxy"
+        return f"http://{LOCALHOST}:{self.web_port}/?url={urllib.parse.quote(source, safe='')}"
+
+    def stop(self) -> None:
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+
+
+def start_web_viewer(rrd: Path, web_port: int | None = None, grpc_port: int | None = None,
+                     ready_timeout_s: float = 30.0) -> WebViewer:  # fmt: skip
+    """Serve `rrd` in Rerun's web viewer on 127.0.0.1 and return once both ports accept connections.
+
+    Raises:
+        BrecError: the viewer exited or did not come up in time (with the last line it printed).
+    """
+    web_port = web_port or free_port()
+    grpc_port = grpc_port or free_port()
+    output = Path(tempfile.mkstemp(prefix="brec-inspect-rerun-", suffix=".log")[1])
+    command = [
+        rerun_executable(), "--web-viewer", "--bind", LOCALHOST, "--web-viewer-port", str(web_port),
+        "--port", str(grpc_port), str(rrd),
+    ]  # fmt: skip
+    with output.open("wb") as sink:
+        process = subprocess.Popen(command, stdout=sink, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    viewer = WebViewer(process, web_port, grpc_port, output)
+    deadline = time.monotonic() + ready_timeout_s
+    while not (_listening(web_port) and _listening(grpc_port)):
+        if process.poll() is not None or time.monotonic() > deadline:
+            viewer.stop()
+            lines = [ln for ln in output.read_text(errors="replace").splitlines() if ln.strip()]
+            last = lines[-1].strip() if lines else "no output"
+            raise BrecError(f"the Rerun web viewer did not start on {LOCALHOST}:{web_port}: {last}")
+        time.sleep(0.1)
+    return viewer
+
+
+def serve_web(rrd: Path, announce: Callable[[str], None] = print) -> None:
+    """Serve `rrd` on 127.0.0.1 until the user stops it: Ctrl-C (the normal way to end: exit code 0),
+    or SIGTERM / SIGHUP, which also stop the server instead of leaving it running without us."""
+    viewer = start_web_viewer(rrd)
+    announce(f"Rerun web viewer (this machine only): {viewer.url}")
+    announce("Press Ctrl-C to stop.")
+    previous = {sig: signal.signal(sig, _raise_interrupt) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        viewer.process.wait()
+    except KeyboardInterrupt:
+        announce("Stopped the web viewer.")
+    finally:
+        viewer.stop()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        with contextlib.suppress(OSError):
+            viewer.output.unlink()
+
+
+def _raise_interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
+def _listening(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.settimeout(0.2)
+        return s.connect_ex((LOCALHOST, port)) == 0
+
+
+def open_instructions(rrd: Path) -> str:
+    """How to open a written recording, as the user would type it."""
+    return f"Open it with: rerun {rrd}    (or in a browser: rerun --web-viewer --bind {LOCALHOST} {rrd})"

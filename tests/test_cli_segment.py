@@ -1,0 +1,76 @@
+"""`brec-inspect segment` as a user runs it: tables, the JSON contract written atomically, labels, and
+one-line errors."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from conftest import SAMPLE_LOGS, assert_clean_error, run_cli
+
+L_DEMO = SAMPLE_LOGS / "l_demonstration.csv"
+
+
+def test_prints_segments_and_interpretations() -> None:
+    result = run_cli("segment", L_DEMO)
+    assert result.returncode == 0, result.stderr
+    assert "Suggested segments" in result.stdout and "Interpretations (best first)" in result.stdout
+    for skill in ("FLW", "FRW", "CORRIDOR"):
+        assert skill in result.stdout
+
+
+def test_writes_the_json_contract(tmp_path: Path) -> None:
+    out = tmp_path / "out" / "l.segments.json"
+    result = run_cli("segment", L_DEMO, "-o", out)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout == ""  # the summary goes to stderr, so stdout can be piped
+    data = json.loads(out.read_text())
+    assert set(data) == {"log", "skills", "rate_hz", "time_s", "activity", "segments", "interpretations"}
+    n = len(data["time_s"])
+    assert set(data["activity"]) == {"beta", "aann", "s", "combined"}
+    assert all(len(v) == n for per_skill in data["activity"].values() for v in per_skill.values())
+    assert data["interpretations"][0]["segments"] == data["segments"]
+    assert [p.name for p in out.parent.iterdir()] == [out.name]  # no temporary file left behind
+
+
+def test_the_json_is_what_the_python_api_returns(tmp_path: Path) -> None:
+    import brec_inspect as bi
+
+    out = tmp_path / "aann.json"
+    assert run_cli("segment", L_DEMO, "--method", "aann", "-o", out).returncode == 0
+    expected = json.loads(json.dumps(bi.analyse_log(L_DEMO, method="aann").to_json()))
+    assert json.loads(out.read_text()) == expected
+
+
+def test_labels_beside_the_log_are_carried(tmp_path: Path) -> None:
+    from brec_inspect.labels.spans import LabelSet, Span
+    from brec_inspect.labels.store import open_labels, save_labels
+
+    log = tmp_path / "l.csv"
+    shutil.copy(L_DEMO, log)
+    save_labels(open_labels(log), LabelSet((Span(0.0, 10.0, "FLW", 0.5, name="left wall"),)))
+    out = tmp_path / "l.json"
+    result = run_cli("segment", log, "-o", out)
+    assert result.returncode == 0, result.stderr
+    first = json.loads(out.read_text())["segments"][0]
+    assert first["label"] == "left wall"
+    table = run_cli("segment", log)
+    assert "left wall" in table.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (("--method", "gamma"), "--method"),
+        (("--skills", "no_such.brec"), "no_such.brec"),
+        (("--labels", "no_such.labels.json"), "no_such.labels.json"),
+    ],
+)
+def test_bad_options_are_one_line_errors(args: tuple[str, ...], needle: str) -> None:
+    assert_clean_error(run_cli("segment", L_DEMO, *args), needle)
+
+
+def test_a_log_of_another_robot_is_refused_naming_the_channels(real_logs: Path) -> None:
+    assert_clean_error(run_cli("segment", real_logs / "csv" / "epuck_IRsensors.csv"), "ir0")
