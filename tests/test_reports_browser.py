@@ -8,43 +8,24 @@ kept under artifacts/ to look at.
 
 from __future__ import annotations
 
-import base64
-import contextlib
-import io
 import json
-import os
 import shutil
-import signal
-import subprocess
-import tempfile
 import time
-import urllib.request
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pytest
+from chromium import DevTools, headless_chromium, png_pixels
 from conftest import SAMPLE_LOGS
 
 pytestmark = pytest.mark.browser
 
-CHROMIUM_FLAGS = (
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-    "--disable-component-update", "--disable-sync", "--no-first-run", "--hide-scrollbars", "--mute-audio",
-)  # fmt: skip
 HOSTILE = "<script>alert('x')</script> \"q\" Tür"
 """A label / file name that would open a dialog if any page forgot to escape it."""
 HOSTILE_FILE = HOSTILE.replace("/", "")
 """The same as a file name (no '/')."""
-
-
-def chromium() -> str:
-    for name in ("chromium", "chromium-browser", "google-chrome"):
-        found = shutil.which(name)
-        if found:
-            return found
-    pytest.skip("chromium is not installed (apt-get install -y chromium)")
 
 
 @dataclass
@@ -57,119 +38,49 @@ class PageVisit:
     screenshot: bytes = b""
 
 
-class Browser:
-    """One page of a headless chromium over its DevTools websocket; events are kept as they arrive."""
-
-    def __init__(self, ws_url: str) -> None:
-        import websocket
-
-        self.ws = websocket.create_connection(ws_url, timeout=30, suppress_origin=True)
-        self.next_id = 0
-        self.events: list[dict] = []
-        for domain in ("Page", "Runtime", "Log"):
-            self.call(f"{domain}.enable")
-        self.call(
-            "Emulation.setDeviceMetricsOverride", width=1300, height=1400, deviceScaleFactor=1, mobile=False
-        )
-
-    def call(self, method: str, **params: object) -> dict:
-        self.next_id += 1
-        self.ws.send(json.dumps({"id": self.next_id, "method": method, "params": params}))
-        while True:
-            message = json.loads(self.ws.recv())
-            if message.get("id") == self.next_id:
-                if "error" in message:
-                    raise RuntimeError(f"{method}: {message['error']}")
-                return message.get("result", {})
-            if "method" in message:
-                self.events.append(message)
-                if message["method"] == "Page.javascriptDialogOpening":  # never leave a dialog blocking
-                    self.ws.send(json.dumps({"id": 0, "method": "Page.handleJavaScriptDialog",
-                                             "params": {"accept": True}}))  # fmt: skip
-
-    def evaluate(self, expression: str) -> object:
-        return self.call("Runtime.evaluate", expression=expression, returnByValue=True)["result"].get("value")
-
-    def visit(self, url: str, timeout_s: float = 30.0) -> PageVisit:
-        self.events.clear()
-        self.call("Page.navigate", url=url)
-        deadline = time.monotonic() + timeout_s
-        while self.evaluate("document.readyState") != "complete":
-            assert time.monotonic() < deadline, f"{url} did not finish loading"
-            time.sleep(0.05)
-        time.sleep(0.3)  # let late console messages arrive
-        self.evaluate("1")
-        visit = PageVisit(
-            title=str(self.evaluate("document.title")),
-            heading=str(
-                self.evaluate("document.querySelector('h1') && document.querySelector('h1').textContent")
-            ),
-            segment_rows=int(
-                self.evaluate("document.querySelectorAll('#segments tbody tr, #logs tbody tr').length")
-            ),
-            screenshot=base64.b64decode(self.call("Page.captureScreenshot", format="png")["data"]),
-        )
-        for event in self.events:
-            method, params = event["method"], event.get("params", {})
-            if method == "Runtime.consoleAPICalled" and params.get("type") in ("error", "assert", "warning"):
-                visit.console_errors.append(json.dumps(params.get("args")))
-            elif method == "Runtime.exceptionThrown":
-                visit.console_errors.append(json.dumps(params.get("exceptionDetails")))
-            elif method == "Log.entryAdded" and params.get("entry", {}).get("level") in ("error", "warning"):
-                visit.console_errors.append(params["entry"].get("text", ""))
-            elif method == "Page.javascriptDialogOpening":
-                visit.dialogs.append(params.get("message", ""))
-        return visit
-
-    def close(self) -> None:
-        with contextlib.suppress(Exception):
-            self.ws.close()
-
-
-@contextlib.contextmanager
-def headless_chromium() -> Iterator[Browser]:
-    binary = chromium()
-    profile = tempfile.mkdtemp(prefix="brec-report-chromium-")
-    port_file = Path(profile) / "DevToolsActivePort"
-    proc = subprocess.Popen(
-        [binary, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "--remote-debugging-port=0", "about:blank"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
-    )  # fmt: skip
-    browser = None
-    try:
-        deadline = time.monotonic() + 30
-        while not (port_file.is_file() and port_file.read_text().strip()):
-            if proc.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError("chromium did not start its DevTools server")
-            time.sleep(0.1)
-        port = int(port_file.read_text().splitlines()[0])
-        with urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=10) as response:
-            pages = [t for t in json.load(response) if t.get("type") == "page"]
-        browser = Browser(pages[0]["webSocketDebuggerUrl"])
-        yield browser
-    finally:
-        if browser is not None:
-            browser.close()
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGTERM)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-        shutil.rmtree(profile, ignore_errors=True)
+def visit_page(browser: DevTools, url: str, timeout_s: float = 30.0) -> PageVisit:
+    """Load `url`, wait for it, and collect what it shows and every console error and dialog it raised."""
+    browser.events.clear()
+    browser.call("Page.navigate", url=url)
+    deadline = time.monotonic() + timeout_s
+    while browser.evaluate("document.readyState") != "complete":
+        assert time.monotonic() < deadline, f"{url} did not finish loading"
+        time.sleep(0.05)
+    time.sleep(0.3)  # let late console messages arrive
+    browser.evaluate("1")
+    page = PageVisit(
+        title=str(browser.evaluate("document.title")),
+        heading=str(
+            browser.evaluate("document.querySelector('h1') && document.querySelector('h1').textContent")
+        ),
+        segment_rows=int(
+            browser.evaluate("document.querySelectorAll('#segments tbody tr, #logs tbody tr').length")
+        ),
+        screenshot=browser.screenshot(),
+    )
+    for event in browser.events:
+        method, params = event["method"], event.get("params", {})
+        if method == "Runtime.consoleAPICalled" and params.get("type") in ("error", "assert", "warning"):
+            page.console_errors.append(json.dumps(params.get("args")))
+        elif method == "Runtime.exceptionThrown":
+            page.console_errors.append(json.dumps(params.get("exceptionDetails")))
+        elif method == "Log.entryAdded" and params.get("entry", {}).get("level") in ("error", "warning"):
+            page.console_errors.append(params["entry"].get("text", ""))
+        elif method == "Page.javascriptDialogOpening":
+            page.dialogs.append(params.get("message", ""))
+    return page
 
 
 def not_blank(png: bytes) -> tuple[float, int]:
-    from PIL import Image
-
-    pixels = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+    pixels = png_pixels(png)
     return float(pixels.std()), len(np.unique(pixels.reshape(-1, 3), axis=0))
 
 
 @pytest.fixture(scope="module")
-def browser() -> Iterator[Browser]:
-    with headless_chromium() as b:
+def browser() -> Iterator[DevTools]:
+    with headless_chromium(
+        1300, 1400, domains=("Page", "Runtime", "Log"), profile_prefix="brec-report-chromium-"
+    ) as b:
         yield b
 
 
@@ -210,8 +121,8 @@ def _check(visit: PageVisit, screenshot_path: Path) -> None:
     assert spread > 5 and colours > 50, (spread, colours)  # a blank page is one flat colour
 
 
-def test_index_page_in_chromium(browser: Browser, report: Path, artifacts: Path) -> None:
-    visit = browser.visit((report / "index.html").as_uri())
+def test_index_page_in_chromium(browser: DevTools, report: Path, artifacts: Path) -> None:
+    visit = visit_page(browser, (report / "index.html").as_uri())
     _check(visit, artifacts / "report_index.png")
     assert visit.title.startswith("brec-inspect report: 4 logs")
     assert visit.segment_rows == 4
@@ -220,8 +131,8 @@ def test_index_page_in_chromium(browser: Browser, report: Path, artifacts: Path)
     assert f"{HOSTILE_FILE}.csv" in text  # the file name, shown literally
 
 
-def test_log_page_in_chromium(browser: Browser, report: Path, artifacts: Path) -> None:
-    visit = browser.visit((report / "l_demonstration.html").as_uri())
+def test_log_page_in_chromium(browser: DevTools, report: Path, artifacts: Path) -> None:
+    visit = visit_page(browser, (report / "l_demonstration.html").as_uri())
     _check(visit, artifacts / "report_l_demonstration.png")
     assert visit.title == "l_demonstration.csv · brec-inspect report"
     assert visit.heading == "l_demonstration.csv"
@@ -229,9 +140,9 @@ def test_log_page_in_chromium(browser: Browser, report: Path, artifacts: Path) -
     assert browser.evaluate("document.getElementById('figure').naturalWidth") == 1200
 
 
-def test_hostile_names_and_labels_stay_text(browser: Browser, report: Path, artifacts: Path) -> None:
+def test_hostile_names_and_labels_stay_text(browser: DevTools, report: Path, artifacts: Path) -> None:
     page = next(p for p in report.glob("*.html") if p.name.startswith("script_alert"))
-    visit = browser.visit(page.as_uri())
+    visit = visit_page(browser, page.as_uri())
     _check(visit, artifacts / "report_hostile.png")
     assert visit.heading == f"{HOSTILE_FILE}.csv"
     assert browser.evaluate("document.scripts.length") == 0
@@ -239,18 +150,18 @@ def test_hostile_names_and_labels_stay_text(browser: Browser, report: Path, arti
     assert HOSTILE in cells
 
 
-def test_the_browser_check_can_fail(browser: Browser, tmp_path: Path) -> None:
+def test_the_browser_check_can_fail(browser: DevTools, tmp_path: Path) -> None:
     """A page that does run a script (no escaping, no CSP) is caught: dialog and console error seen."""
     page = tmp_path / "unsafe.html"
     page.write_text(
         "<!DOCTYPE html><title>unsafe</title><h1>x</h1><script>console.error('boom'); alert('x')</script>"
     )
-    visit = browser.visit(page.as_uri())
+    visit = visit_page(browser, page.as_uri())
     assert visit.dialogs == ["x"]
     assert any("boom" in e for e in visit.console_errors)
 
 
-def test_a_page_of_hostile_strings_stays_text(browser: Browser, tmp_path: Path, artifacts: Path) -> None:
+def test_a_page_of_hostile_strings_stays_text(browser: DevTools, tmp_path: Path, artifacts: Path) -> None:
     """The page alone (built from a constructed analysis), so this runs before any library exists."""
     from test_reports import make_analysis
 
@@ -265,7 +176,7 @@ def test_a_page_of_hostile_strings_stays_text(browser: Browser, tmp_path: Path, 
         files=[LinkedFile(f"{HOSTILE}.json", HOSTILE)],
     )  # fmt: skip
     page.write_text(html, encoding="utf-8")
-    visit = browser.visit(page.as_uri())
+    visit = visit_page(browser, page.as_uri())
     _check(visit, artifacts / "report_hostile_constructed.png")
     assert visit.heading == f"{HOSTILE}.csv" and visit.segment_rows == 4
     assert browser.evaluate("document.scripts.length") == 0

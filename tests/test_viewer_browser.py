@@ -7,110 +7,25 @@ then check the plot area is not one flat colour. The screenshot is kept under ar
 
 from __future__ import annotations
 
-import base64
-import contextlib
-import io
-import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
-import tempfile
 import time
-import urllib.request
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
+from chromium import (
+    SOFTWARE_WEBGL_FLAGS,
+    DevTools,
+    headless_chromium,
+    png_pixels,
+    require_chromium,
+    stop_process_group,
+)
 
 REPO = Path(__file__).resolve().parents[1]
-CHROMIUM_FLAGS = (
-    "--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run",
-    "--hide-scrollbars", "--mute-audio",
-)  # fmt: skip
-
-
-def chromium_path() -> str | None:
-    for name in ("chromium", "chromium-browser", "google-chrome"):
-        found = shutil.which(name)
-        if found:
-            return found
-    return None
-
-
-class DevTools:
-    """The few DevTools-protocol calls a screenshot needs, over one page's websocket."""
-
-    def __init__(self, ws_url: str) -> None:
-        import websocket
-
-        self.ws = websocket.create_connection(ws_url, timeout=60, suppress_origin=True)
-        self.next_id = 0
-
-    def call(self, method: str, **params: object) -> dict:
-        self.next_id += 1
-        self.ws.send(json.dumps({"id": self.next_id, "method": method, "params": params}))
-        while True:
-            message = json.loads(self.ws.recv())
-            if message.get("id") == self.next_id:
-                if "error" in message:
-                    raise RuntimeError(f"{method}: {message['error']}")
-                return message.get("result", {})
-
-    def screenshot(self) -> bytes:
-        return base64.b64decode(self.call("Page.captureScreenshot", format="png")["data"])
-
-    def close(self) -> None:
-        with contextlib.suppress(Exception):
-            self.ws.close()
-
-
-@contextlib.contextmanager
-def headless_chromium(width: int, height: int) -> Iterator[DevTools]:
-    """A fresh headless chromium (own profile folder) and a DevTools connection to its one page."""
-    binary = chromium_path()
-    assert binary is not None
-    profile = tempfile.mkdtemp(prefix="brec-chromium-")
-    port_file = Path(profile) / "DevToolsActivePort"
-    proc = subprocess.Popen(
-        [binary, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "--remote-debugging-port=0",
-         f"--window-size={width},{height}", "about:blank"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
-    )  # fmt: skip
-    tools = None
-    try:
-        deadline = time.monotonic() + 30
-        while not (port_file.is_file() and port_file.read_text().strip()):
-            if proc.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError("chromium did not start its DevTools server")
-            time.sleep(0.1)
-        port = int(port_file.read_text().splitlines()[0])
-        with urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=10) as response:
-            pages = [t for t in json.load(response) if t.get("type") == "page"]
-        tools = DevTools(pages[0]["webSocketDebuggerUrl"])
-        tools.call("Page.enable")
-        tools.call(
-            "Emulation.setDeviceMetricsOverride",
-            width=width,
-            height=height,
-            deviceScaleFactor=1,
-            mobile=False,
-        )
-        yield tools
-    finally:
-        if tools is not None:
-            tools.close()
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGTERM)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-        shutil.rmtree(profile, ignore_errors=True)
 
 
 def stable_screenshot(tools: DevTools, url: str, timeout_s: float = 150.0, settle_s: float = 2.0) -> bytes:
@@ -129,9 +44,7 @@ def stable_screenshot(tools: DevTools, url: str, timeout_s: float = 150.0, settl
 
 
 def _pixels(png: bytes) -> np.ndarray:
-    from PIL import Image
-
-    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.float64)
+    return png_pixels(png).astype(np.float64)
 
 
 def capture_viewer(rrd_or_log: Path, out: Path, width: int = 1600, height: int = 1000,
@@ -149,7 +62,12 @@ def capture_viewer(rrd_or_log: Path, out: Path, width: int = 1600, height: int =
     else:
         url, stop = _start_cli_web(rrd_or_log, extra_args)
     try:
-        with headless_chromium(width, height) as tools:
+        with headless_chromium(
+            width,
+            height,
+            extra_flags=(*SOFTWARE_WEBGL_FLAGS, f"--window-size={width},{height}"),
+            timeout_s=60,
+        ) as tools:
             png = stable_screenshot(tools, url)
     finally:
         code = stop()
@@ -169,12 +87,7 @@ def _start_cli_web(log: Path, extra_args: tuple[str, ...]):
     def stop() -> int:
         """Ctrl-C, as a user stops it (the whole process group, as a terminal sends it)."""
         if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGINT)
-            try:
-                proc.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
+            stop_process_group(proc, signal.SIGINT, timeout_s=15)
         return proc.returncode
 
     assert proc.stdout is not None
@@ -191,8 +104,7 @@ def _start_cli_web(log: Path, extra_args: tuple[str, ...]):
 @pytest.mark.browser
 @pytest.mark.slow
 def test_web_viewer_renders_the_l_demonstration(artifacts: Path) -> None:
-    if chromium_path() is None:
-        pytest.skip("chromium is not installed (apt-get install chromium)")
+    require_chromium()
     log = REPO / "sample_logs" / "l_demonstration.csv"
     if not log.is_file():
         pytest.skip("sample_logs/l_demonstration.csv not generated yet")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 from typing import Annotated
 
@@ -12,6 +13,7 @@ from rich.table import Table
 
 from brec_inspect.cli import options as opt
 from brec_inspect.errors import BrecError
+from brec_inspect.importers.base import ImportOptions
 from brec_inspect.results import Analysis, Interpretation
 
 EXAMPLES = """
@@ -51,6 +53,7 @@ LabelsOpt = Annotated[
 DeviceOpt = Annotated[str, typer.Option("--device", help="Torch device for the recognizers: cpu, cuda, ...")]
 
 
+@opt.with_log_options
 def segment(
     log: LogArg,
     skills: SkillsOpt = None,
@@ -58,40 +61,32 @@ def segment(
     output: OutputOpt = None,
     labels: LabelsOpt = None,
     device: DeviceOpt = "cpu",
-    sensors: opt.Sensors = None,
-    actions: opt.Actions = None,
-    rate: opt.Rate = None,
-    delimiter: opt.Delimiter = None,
-    time_column: opt.TimeColumn = None,
-    no_header: opt.NoHeader = False,
-    ros_distro: opt.RosDistro = "humble",
-    time_source: opt.TimeSource = "log",
-    wheel_base: opt.WheelBase = None,
-    max_gap: opt.MaxGap = 1.0,
-    channel_map: opt.ChannelMap = None,
+    *,
+    import_options: ImportOptions,
 ) -> None:
     from brec_inspect.analysis import METHODS, analyse, load_library
     from brec_inspect.fileio import atomic_write_text
     from brec_inspect.importers import load_log
-    from brec_inspect.labels.store import read_labels
+    from brec_inspect.labels.store import LabelsWarning, read_labels
 
-    options = opt.make_import_options(
-        sensors, actions, rate, delimiter, time_column, no_header, ros_distro, time_source, wheel_base,
-        max_gap, channel_map,
-    )  # fmt: skip
+    options = import_options
     if method not in METHODS:
         raise BrecError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
     if labels is not None:
         opt.existing_path(labels)
     stream = load_log(log, options)
+    console = Console(highlight=False, stderr=output is not None)  # with -o, stdout stays free for pipes
+    with warnings.catch_warnings(record=True) as caught:  # a labels file made on another version of the log
+        warnings.simplefilter("always", LabelsWarning)
+        labeled = read_labels(log, labels)
+    for warning in caught:
+        console.print(f"[yellow]warning:[/yellow] {warning.message}")
     library = load_library(skills)
     library_path = str(skills) if skills is not None else "(default library)"
     analysis = analyse(stream, library, method=method, device=device, library_path=library_path,
-                       max_gap_s=max_gap)  # fmt: skip
-    labeled = read_labels(log, labels)
+                       max_gap_s=options.max_gap_s)  # fmt: skip
     if labeled is not None:
         analysis = analysis.with_labels(labeled)
-    console = Console(highlight=False, stderr=output is not None)
     if output is not None:
         atomic_write_text(output, json.dumps(analysis.to_json()) + "\n")
         console.print(f"wrote {output} ({len(analysis.segments)} segments, "

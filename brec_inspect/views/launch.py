@@ -14,6 +14,7 @@ import shutil
 import signal
 import socket
 import subprocess
+import sys
 import tempfile
 import time
 import urllib.parse
@@ -214,5 +215,8 @@ def _listening(port: int) -> bool:
 
 
 def open_instructions(rrd: Path) -> str:
-    """How to open a written recording, as the user would type it."""
-    return f"Open it with: rerun {rrd}    (or in a browser: rerun --web-viewer --bind {LOCALHOST} {rrd})"
+    """How to open a written recording, as the user would type it: `rerun` when it is on PATH, else the
+    script beside this Python (a venv's bin/ that is not activated)."""
+    beside = Path(sys.executable).parent / "rerun"
+    rerun = "rerun" if shutil.which("rerun") or not beside.is_file() else str(beside)
+    return f"Open it with: {rerun} {rrd}    (or in a browser: {rerun} --web-viewer --bind {LOCALHOST} {rrd})"
