@@ -7,7 +7,8 @@ checks them (NaN/inf, header time going backwards) and aligns them on the event 
 
 from __future__ import annotations
 
-from collections.abc import Callable, Collection, Iterable, Mapping
+import contextlib
+from collections.abc import Callable, Collection, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -33,6 +34,9 @@ from brec_inspect.importers.messages import (
 from brec_inspect.stream import DEFAULT_RATE_HZ, EventStream, StreamSource
 
 BATCH = 1024
+
+PROGRESS_MIN_MESSAGES = 200_000
+"""Imports of at least this many messages show a progress bar on stderr (a big bag takes seconds)."""
 """Rows per topic collected in Python lists before they become one numpy batch."""
 
 Sink = Callable[[int, Any], None]
@@ -189,9 +193,14 @@ def read_topics(source: TopicSource, options: ImportOptions) -> EventStream:
             (fast, decode) if fast and decode else None,
         )
     raw = [topic for topic, c in collectors.items() if c.fast is not None]
-    source.stream({topic: c.add for topic, c in collectors.items()}, raw)
-    for c in collectors.values():
-        c.flush()
+    counts = [t.count for t in info.topics if t.name in collectors]
+    total = None if any(c is None for c in counts) else sum(counts)  # type: ignore[misc]
+    with _import_progress(where, total) as advance:
+        for c in collectors.values():
+            c.progress = advance
+        source.stream({topic: c.add for topic, c in collectors.items()}, raw)
+        for c in collectors.values():
+            c.flush()
     by_name = {t.name: t for t in info.topics}
     for topic, c in collectors.items():
         expected = by_name[topic].count
@@ -235,6 +244,22 @@ def _no_fast_path(raws: list[bytes]) -> None:
     return None
 
 
+@contextlib.contextmanager
+def _import_progress(where: str, total: int | None) -> Iterator[Callable[[int], None] | None]:
+    """A progress bar over messages for big imports (advanced once per batch, so it costs nothing)."""
+    from rich.console import Console
+
+    console = Console(stderr=True)
+    if total is None or total < PROGRESS_MIN_MESSAGES or not console.is_terminal:
+        yield None
+        return
+    from rich.progress import Progress
+
+    with Progress(console=console, transient=True) as bar:
+        task = bar.add_task(f"importing {Path(where).name}", total=total)
+        yield lambda n: bar.advance(task, n)
+
+
 class _Collector:
     """Rows of one topic, batched: checks them and hands each batch to the aligner."""
 
@@ -261,6 +286,7 @@ class _Collector:
         self.flushed = 0
         self.stamp = header_stamp_getter(first) if header_time and first is not None else None
         self.last_stamp: int | None = None
+        self.progress: Callable[[int], None] | None = None
         row = plan.extraction.row
         times, rows = self.times, self.rows
         times_append, rows_append = times.append, rows.append
@@ -339,6 +365,8 @@ class _Collector:
             self._check_stamps(times)
         self.aligner.add(self.slot, times, values)
         self.flushed += len(self.times)
+        if self.progress is not None:
+            self.progress(len(self.times))
         self.times.clear()
         self.rows.clear()
 
