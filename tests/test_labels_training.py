@@ -162,8 +162,6 @@ def test_base_library_is_extended_with_the_labeled_skills_and_its_own_skills_sta
     from brec_inspect.simulator import simulate_skill_demo
     from brec_inspect.stream import resample
 
-    if not hasattr(SkillLibrary, "merged"):
-        pytest.skip("SkillLibrary.merged is not there yet (see /work/notes/REQUESTS.md)")
     demos = {k: [simulate_skill_demo(k, seed=0, n_samples=600).to_stream()] for k in ("AVOID", "SLALOM")}
     base_path = tmp_path / "base.brec"
     SkillLibrary.train(demos, TrainingParams(epochs=10), progress=False).save(base_path)

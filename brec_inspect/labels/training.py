@@ -109,13 +109,8 @@ def extend_library(
     for streams in demos.values():
         for stream in streams:
             base.check_compatible(stream)
-    if not hasattr(SkillLibrary, "merged"):
-        raise LibraryError(
-            "--base: this brec-inspect cannot extend a skill library yet (SkillLibrary.merged is missing); "
-            "train without --base"
-        )
-    new = SkillLibrary.train(demos, base.params, progress=progress, scaler=base.scaler)  # type: ignore[call-arg]
-    return base.merged(new)  # type: ignore[attr-defined]
+    new = SkillLibrary.train(demos, base.params, progress=progress, scaler=base.scaler)
+    return base.merged(new)
 
 
 def _joined(segments: Sequence[Segment]) -> list[Segment]:
