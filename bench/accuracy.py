@@ -5,7 +5,10 @@
 
 Tasks: the L- and Slalom-demonstrations, and composite tasks from brec_inspect.simulator
 (random sequences of skills, 1500–3000 samples, new geometry, a new demonstrator and new noise; never used
-for training). Reporting and tuning use disjoint seeds, so the reported figures are not tuned on.
+for training). Reporting and tuning use disjoint seeds, so the reported figures are not tuned on: the
+report runs the sample logs' L- and Slalom-demonstrations and 10 composites drawn from REPORT_SEED; the
+tuning runs three other demonstrators of each paper case (TUNE_PAPER_SEEDS) and 10 composites drawn
+from TUNE_SEED.
 
 Per task and overall: frame accuracy of the default segmentation (ignoring ±1 s around true boundaries),
 boundary F1 (±2 s), the number of segments found vs the truth, each recognizer's frame-wise arg-max
@@ -211,10 +214,11 @@ def report(scored: Sequence[Scored], console: Console) -> None:
     table = Table(
         title="Default segmentation (combined activity) on never-seen demonstrations", title_justify="left"
     )
-    for col in ("task", "samples", "frame acc", "boundary F1", "segments/truth", "argmax β", "argmax AANN",
-                "argmax S", "argmax comb.", "seg β", "seg AANN", "seg S"):  # fmt: skip
+    for col in ("task", "samples", "frame acc", "boundary F1", "segments/truth", "best of top 3", "argmax β",
+                "argmax AANN", "argmax S", "argmax comb.", "seg β", "seg AANN", "seg S"):  # fmt: skip
         table.add_column(col, justify="left" if col == "task" else "right")
     composite_rows: list[Figures] = []
+    best_offered: list[Figures] = []
     per_method: dict[str, list[Figures]] = {m: [] for m in RECOGNIZERS}
     argmax_right: dict[str, list[tuple[int, int]]] = {m: [] for m in (*RECOGNIZERS, "combined")}
     for s in scored:
@@ -222,10 +226,12 @@ def report(scored: Sequence[Scored], console: Console) -> None:
             continue
         truth = s.task.readings[0][1]
         activity = {**s.activity, "combined": combine(s.activity, training=s.training)}
-        found = segment_activity(activity["combined"], s.skills, s.time_s)
-        row = figures(found.segments, truth, s.time_s)
+        ranked = interpret_activity(activity, "combined", s.skills, s.time_s)  # exactly what `analyse` does
+        row = figures(ranked[0].segments, truth, s.time_s)
         composite_rows.append(row)
-        cells = []
+        offered = max((figures(i.segments, truth, s.time_s) for i in ranked[:TOP]), key=lambda f: f.accuracy)
+        best_offered.append(offered)
+        cells = [f"{offered.accuracy:.1%}"]
         for m in (*RECOGNIZERS, "combined"):
             acc = frame_accuracy(argmax_labels(activity[m], s.skills), truth, s.time_s)
             argmax_right[m].append((round(acc * row.frames_counted), row.frames_counted))
@@ -237,14 +243,14 @@ def report(scored: Sequence[Scored], console: Console) -> None:
         table.add_row(s.task.name, str(len(s.time_s)), f"{row.accuracy:.1%}", f"{row.f1:.2f}",
                       f"{row.n_segments}/{row.n_truth}", *cells)  # fmt: skip
     acc, f1 = pooled(composite_rows)
+    offered_cell = f"{pooled(best_offered)[0]:.1%}"
     argmax_cells = [f"{sum(r for r, _ in v) / sum(n for _, n in v):.1%}" for v in argmax_right.values()]
     seg_cells = [f"{pooled(v)[0]:.1%}" for v in per_method.values()]
     n_seg = sum(r.n_segments for r in composite_rows)
     n_truth = sum(r.n_truth for r in composite_rows)
     samples = sum(len(s.time_s) for s in scored if s.task.kind != "slalom")
-    table.add_row("[bold]overall (pooled)[/bold]", str(samples),
-                  f"[bold]{acc:.1%}[/bold]", f"[bold]{f1:.2f}[/bold]", f"{n_seg}/{n_truth}", *argmax_cells,
-                  *seg_cells)  # fmt: skip
+    totals = (f"[bold]{acc:.1%}[/bold]", f"[bold]{f1:.2f}[/bold]", f"{n_seg}/{n_truth}", offered_cell)
+    table.add_row("[bold]overall (pooled)[/bold]", str(samples), *totals, *argmax_cells, *seg_cells)
     console.print(table)
     mean_acc = float(np.mean([r.accuracy for r in composite_rows]))
     mean_f1 = float(np.mean([r.f1 for r in composite_rows]))
@@ -292,7 +298,7 @@ def tune(scored: Sequence[Scored], console: Console) -> None:
             params = SegmentationParams(switch_cost_s=cost)
             e = evaluate(scored, lambda a, t, weights=weights: combine(a, weights, t), params)
             stage1.append((*pooled(e.rows), f"{e.slalom_ok}/{e.slalom_tasks}", w, cost, e.l_accuracy))
-    stage1.sort(key=lambda r: -(r[0] + r[1]))
+    stage1.sort(key=lambda r: -(r[0] + r[1]))  # the weightings; stage 2 applies the paper-case constraints
     table = Table(title="Stage 1: weights (β, AANN, S) × switching cost", title_justify="left")
     for col in (
         "weights",
@@ -307,10 +313,11 @@ def tune(scored: Sequence[Scored], console: Console) -> None:
         table.add_row(str(w), f"{cost:g}", f"{acc:.1%}", f"{f1:.2f}", ok, f"{l_acc:.1%}")
     console.print(table)
     grid = {
-        "switch_cost_s": (1.0, 1.5, 2.0, 3.0),
-        "min_duration_s": (3.0, 4.0),
-        "lead_in_s": (0.0, 2.0, 4.0, 6.0),
-        "lead_in_penalty": (0.05, 0.1, 0.2),
+        "switch_cost_s": (1.5, 2.0),
+        "min_duration_s": (3.0,),
+        "lead_in_s": (0.0, 8.0, 10.0, 12.0),
+        "lead_in_penalty": (0.0, 0.05, 0.1),
+        "lead_in_min_evidence_s": (0.0, 12.0, 15.0, 18.0),
     }
     best_weights = list(dict.fromkeys(r[3] for r in stage1))[:3]
     stage2 = []
@@ -329,12 +336,10 @@ def tune(scored: Sequence[Scored], console: Console) -> None:
     table = Table(
         title="Stage 2: segmentation parameters for the best three weightings", title_justify="left"
     )
-    for col in ("weights", *grid, "frame acc", "boundary F1", "slalom", "L-demo acc"):
+    for col in ("weights", *grid, "frame acc", "boundary F1", "slaloms", "worst L"):
         table.add_column(col)
-    for acc, f1, ok, w, values, l_acc in stage2[:20]:
-        table.add_row(
-            str(w), *(f"{v:g}" for v in values), f"{acc:.1%}", f"{f1:.2f}", f"{ok}/2", f"{l_acc:.1%}"
-        )
+    for acc, f1, _, w, values, l_acc, slaloms in stage2[:20]:
+        table.add_row(str(w), *(f"{v:g}" for v in values), f"{acc:.1%}", f"{f1:.2f}", slaloms, f"{l_acc:.1%}")
     console.print(table)
 
 

@@ -70,7 +70,7 @@ def main() -> int:
     demos = {skill: [resample(load_log(p), 10.0)] for skill, p in sample_skill_paths().items()}
     scaler = ChannelScaler.fit([d[0] for d in demos.values()])
     scaled = {k: [scaler.transform(s)[0] for s in streams] for k, streams in demos.items()}
-    tasks = build_tasks(TUNE_SEED, args.tasks, paper_seed=TUNE_SEED)
+    tasks = build_tasks(TUNE_SEED, args.tasks, paper_seeds=(TUNE_SEED,))
     streams = [scaler.transform(resample(t.stream, 10.0))[0] for t in tasks]
     truths = [truth_frames(t, s.time_s) for t, s in zip(tasks, streams, strict=True)]
     n_samples = sum(s.n_samples for s in streams)

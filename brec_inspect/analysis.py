@@ -39,7 +39,7 @@ def load_library(path: str | Path | None = None) -> SkillLibrary:
 def training_activity(library: SkillLibrary) -> Mapping[str, np.ndarray] | None:
     """What each recognizer gives on the library's training demonstrations, for the calibrated
     combination (brec_inspect.segmentation.combine); None for a library file that does not record it."""
-    return getattr(library, "training_activity", None)
+    return library.training_activity
 
 
 def interpret_activity(

@@ -2,13 +2,13 @@
 
 The paper's point (§V–VII): "there is no reason to claim that a sequence of FLW, FRW, FLW, ... is more, or
 less 'correct' than the SLALOM skill". So besides the best segmentation we search for other readings:
-the same activity segmented more coarsely (higher switching cost) or without lead-ins, each recognizer's
-own reading (segmenting its activity alone, as the paper's figures 4–9 compare them), and the best
-reading that does without the skills the best one uses (without SLALOM, the slalom becomes FLW/FRW/...;
-without FLW and FRW, it is a SLALOM) or without one of its minor skills. Every candidate is scored with
-the *default* objective, so the ranking is fair and the default segmentation, being that objective's
-exact optimum, always comes first. Candidates that differ from a better-ranked one in less than a fifth
-of the frames are the same reading and are dropped.
+the same activity segmented more coarsely (higher switching cost) or with / without lead-ins; each
+recognizer's own reading (segmenting its activity alone, as the paper's figures 4–9 compare them); and
+the best reading that does without the skills the best one uses (without SLALOM, the slalom becomes
+FLW/FRW/...; without FLW and FRW, it is a SLALOM) or without one of its minor skills. Every candidate is
+scored with the *default* objective, so the ranking is fair and the default segmentation, being that
+objective's exact optimum, always comes first. Candidates that differ from a better-ranked one in less
+than a fifth of the frames are the same reading and are dropped.
 """
 
 from __future__ import annotations
@@ -34,6 +34,9 @@ class InterpretationParams:
     min_difference: the fraction of frames an interpretation must differ in from every better-ranked one
         to count as another reading.
     max_interpretations: how many to keep (the best first).
+    lead_in_s, lead_in_penalty: the lead-in of the alternative reading in which each segment may begin
+        with its approach, used only when the segmentation parameters have none (the defaults do: then
+        the literal reading without lead-ins is the alternative).
     """
 
     granularity: tuple[float, ...] = (4.0, 16.0, 64.0)
@@ -41,6 +44,8 @@ class InterpretationParams:
     minor_share: float = 1 / 3
     min_difference: float = 0.2
     max_interpretations: int = 5
+    lead_in_s: float = 8.0
+    lead_in_penalty: float = 0.05
 
 
 def interpret(
@@ -71,10 +76,14 @@ def interpret(
         add(f"{'coarser' if factor > 1 else 'finer'} (switching cost ×{factor:g})",
             segment_activity(activity, skills, time_s, alt))  # fmt: skip
     # A long lead-in can swallow a short segment whole; the literal reading (each segment starts where
-    # its evidence does) is searched too, alone and with every exclusion.
+    # its evidence does) is searched too, alone and with every exclusion. When the parameters have none,
+    # the reading where approaches belong to the skill that follows is an alternative of its own.
     literal = dataclasses.replace(params, lead_in_s=0.0) if params.lead_in_s > 0 else None
     if literal is not None:
         add("without lead-ins", segment_activity(activity, skills, time_s, literal))
+    elif search.lead_in_s > 0:
+        led = dataclasses.replace(params, lead_in_s=search.lead_in_s, lead_in_penalty=search.lead_in_penalty)
+        add(f"with {search.lead_in_s:g}-s lead-ins", segment_activity(activity, skills, time_s, led))
     for method, levels in (other_activity or {}).items():
         add(f"as {method} reads it", segment_activity(levels, skills, time_s, params))
     if search.exclude_skills:

@@ -154,3 +154,17 @@ def test_python_api_runs_as_the_readme_shows() -> None:
     assert analysis.activity["aann"].shape == (len(analysis.time_s), len(analysis.skills))
     assert analysis.segments[0].skill == "FLW"
     assert analysis.interpretations[0].segments == analysis.segments
+
+
+def test_a_library_trained_in_python_segments_with_its_own_skills(tmp_path) -> None:
+    import brec_inspect as bi
+
+    skills = SAMPLE_LOGS / "skills"
+    library = bi.train_library(
+        {"FLW": [skills / "FLW.csv"], "FRW": [skills / "FRW.csv"]}, bi.TrainingParams(epochs=5)
+    )
+    library.save(tmp_path / "two.brec")
+    analysis = bi.analyse_log(L_DEMO, tmp_path / "two.brec", method="s")
+    assert analysis.skills == ("FLW", "FRW") and analysis.segmenting_method == "s"
+    assert {s.skill for s in analysis.segments} <= {"FLW", "FRW", "unknown"}
+    assert analysis.library.path == str(tmp_path / "two.brec")

@@ -74,3 +74,19 @@ def test_bad_options_are_one_line_errors(args: tuple[str, ...], needle: str) -> 
 
 def test_a_log_of_another_robot_is_refused_naming_the_channels(real_logs: Path) -> None:
     assert_clean_error(run_cli("segment", real_logs / "csv" / "epuck_IRsensors.csv"), "ir0")
+
+
+def test_labels_of_a_changed_log_are_used_with_a_warning(tmp_path: Path) -> None:
+    from brec_inspect.labels.spans import LabelSet, Span
+    from brec_inspect.labels.store import open_labels, save_labels
+
+    log = tmp_path / "l.csv"
+    shutil.copy(L_DEMO, log)
+    save_labels(open_labels(log), LabelSet((Span(0.0, 10.0, "FLW", 0.5, name="left wall"),)))
+    lines = log.read_text().splitlines()
+    last = lines[-1].split(",")
+    lines.append(",".join([f"{float(last[0]) + 0.1:.3f}", *last[1:]]))  # one more sample: another sha256
+    log.write_text("\n".join(lines) + "\n")
+    result = run_cli("segment", log)
+    assert result.returncode == 0, result.stderr
+    assert "warning:" in result.stdout and "left wall" in result.stdout

@@ -62,9 +62,11 @@ SYNTHETIC = SegmentationParams(
 """For the synthetic curves here (whose margins are larger than the calibrated activity's), no lead-in."""
 
 
-def test_best_path_is_the_exact_optimum_of_brute_force() -> None:
+@pytest.mark.parametrize("lead_looks", [False, True])
+def test_best_path_is_the_exact_optimum_of_brute_force(lead_looks: bool) -> None:
     """Every state sequence of tiny random cases, with minimum durations, excluded states and lead-ins
-    scored by the state before: the search finds the exact optimum, and path_objective agrees."""
+    scored by the state before (or by one look throughout): the search finds the exact optimum, and
+    path_objective agrees."""
     rng = np.random.default_rng(1)
     for case in range(160):
         n_frames, n_states = int(rng.integers(1, 7)), int(rng.integers(1, 4))
@@ -75,8 +77,15 @@ def test_best_path_is_the_exact_optimum_of_brute_force() -> None:
         allowed[rng.integers(n_states)] = True
         lead_frames = int(rng.integers(0, 4)) if case % 2 else 0
         leading = rng.random(n_states) < 0.7
-        lead = rng.random((n_frames, n_states + 1)) * 1.2
-        terms = {"lead_scores": lead, "max_lead_frames": lead_frames, "leading": leading}
+        lead = rng.random((n_frames, int(rng.integers(1, 4)) if lead_looks else n_states + 1)) * 1.2
+        terms = {
+            "lead_scores": lead,
+            "max_lead_frames": lead_frames,
+            "leading": leading,
+            "lead_looks": lead_looks,
+        }
+        if lead_looks:
+            terms["min_led_frames"] = rng.integers(1, 5, size=n_states)
         feasible = [
             np.array(seq)
             for seq in itertools.product(np.flatnonzero(allowed), repeat=n_frames)
@@ -260,13 +269,44 @@ def crossing_activity() -> tuple[np.ndarray, np.ndarray]:
 
 def test_a_lead_in_gives_the_crossing_to_the_skill_that_follows() -> None:
     activity, time_s = crossing_activity()
-    base = SegmentationParams(switch_cost_s=0.3, min_duration_s=2.0, lead_in_s=0.0)
+    base = SegmentationParams(
+        switch_cost_s=0.3, min_duration_s=2.0, lead_in_s=0.0, lead_in_min_evidence_s=0.0
+    )
     literal = segment_activity(activity, SKILLS, time_s, base)
     assert [(s.skill, s.start_s) for s in literal.segments] == [("FLW", 0.0), ("AVOID", 10.0), ("FRW", 13.0)]
     led = segment_activity(activity, SKILLS, time_s, dataclasses.replace(base, lead_in_s=4.0))
     assert [(s.skill, s.start_s) for s in led.segments] == [("FLW", 0.0), ("FRW", 10.0)]
     short = segment_activity(activity, SKILLS, time_s, dataclasses.replace(base, lead_in_s=2.0))
     assert [s.skill for s in short.segments] == ["FLW", "AVOID", "FRW"]  # 3 s do not fit in a 2-s lead-in
+
+
+def test_a_lead_in_needs_enough_evidence_after_it() -> None:
+    """FRW shows 10 s of evidence after the crossing: enough for a 10-s minimum, not for a 12-s one."""
+    activity, time_s = crossing_activity()
+    base = SegmentationParams(switch_cost_s=0.3, min_duration_s=2.0, lead_in_s=4.0)
+    enough = segment_activity(
+        activity, SKILLS, time_s, dataclasses.replace(base, lead_in_min_evidence_s=10.0)
+    )
+    assert [(s.skill, s.start_s) for s in enough.segments] == [("FLW", 0.0), ("FRW", 10.0)]
+    short = segment_activity(activity, SKILLS, time_s, dataclasses.replace(base, lead_in_min_evidence_s=12.0))
+    assert [(s.skill, s.start_s) for s in short.segments] == [("FLW", 0.0), ("AVOID", 10.0), ("FRW", 13.0)]
+
+
+def test_a_lead_in_keeps_one_look_and_cannot_swallow_a_short_segment() -> None:
+    """FLW, a 3-s crossing that looks like AVOID, 4 s of FRW, then CORRIDOR (the L-demonstration's
+    pattern): an 8-s lead-in of CORRIDOR would have to look like AVOID and then FRW, so the FRW segment
+    stays and takes the crossing as its own approach."""
+    time_s = np.arange(300) / RATE
+    activity = np.full((300, len(SKILLS)), 0.1)
+    activity[:100, SKILLS.index("FLW")] = 0.8
+    activity[100:130, SKILLS.index("AVOID")] = 0.7
+    activity[130:170, SKILLS.index("FRW")] = 0.8
+    activity[170:, SKILLS.index("CORRIDOR")] = 0.8
+    params = SegmentationParams(
+        switch_cost_s=1.5, min_duration_s=2.0, lead_in_s=8.0, lead_in_min_evidence_s=0.0
+    )
+    found = segment_activity(activity, SKILLS, time_s, params)
+    assert [(s.skill, s.start_s) for s in found.segments] == [("FLW", 0.0), ("FRW", 10.0), ("CORRIDOR", 17.0)]
 
 
 def test_a_lead_in_never_eats_the_previous_skill() -> None:

@@ -44,6 +44,8 @@ def best_path(
     lead_scores: np.ndarray | None = None,
     max_lead_frames: int = 0,
     leading: Sequence[bool] | None = None,
+    lead_looks: bool = False,
+    min_led_frames: int | Sequence[int] | None = None,
 ) -> Path:
     """The state sequence maximising Σ_t score_t − switch_cost · (number of state changes).
 
@@ -68,6 +70,11 @@ def best_path(
     B at b needs W only up to b − min D, so the search advances a block of min D frames at a time with
     cumulative maxima: O(T · K · (1 + A)) arithmetic in O(T / min D) NumPy steps.
 
+    With `lead_looks`, the columns of `lead_scores` are instead *looks* (T × C, any C ≥ 1): a lead-in
+    takes one look for its whole length, whatever the run before was. An approach is one thing (crossing
+    open floor looks like one skill throughout), so a lead-in cannot string together the evidence of two
+    different skills (the crossing *and* a short segment after it) into one approach.
+
     Args:
         scores: (T, K) per-frame score of each state (higher = better fit).
         switch_cost: subtracted once per change of state (≥ 0).
@@ -76,15 +83,20 @@ def best_path(
         lead_scores: (T, K + 1) lead-in score per frame and state before (needed with a lead-in).
         max_lead_frames: the longest lead-in (0: none).
         leading: the states whose runs may have a lead-in (default all).
+        lead_looks: score a lead-in by one column of `lead_scores` throughout (see above).
+        min_led_frames: with `lead_looks`, the shortest evidence of a run that has a lead-in, per state
+            or for all (at least `min_frames`; default `min_frames`).
     Returns:
         The best Path. Ties go to the lower state index, the earlier switch and the shorter lead-in.
     """
     scores, durations, usable, lead_len, lead = _checked(
-        scores, switch_cost, min_frames, allowed, lead_scores, max_lead_frames, leading
+        scores, switch_cost, min_frames, allowed, lead_scores, max_lead_frames, leading, lead_looks
     )
     n_frames, n_states = scores.shape
     if n_frames == 0:
         return Path(np.zeros(0, dtype=np.int64), 0.0)
+    led_durations = _led_durations(durations, min_led_frames, n_frames)
+    led_code = n_frames + 1  # evidence_from ≥ this: the run's evidence starts at code − led_code, led in
     start_col = n_states  # the virtual state "before the log"
     prefix = _prefix(scores)
     lead_prefix = _prefix(lead)  # (T + 1, K + 1)
@@ -99,14 +111,38 @@ def best_path(
     running = np.full(n_states, _FORBIDDEN)
     running_at = np.zeros(n_states, dtype=np.int64)
     columns = np.arange(n_states)
-    fill = _WindowFiller(lead_len, usable, leaving, lead_prefix, prefix, led, led_from, window, window_from)
+    lead_start = np.zeros((n_frames + 1, n_states), dtype=np.int64)  # where the run with evidence at m starts
+    # with lead_looks: W[m, k] of the runs led in (their evidence must last led_durations)
+    window_led = np.full((n_frames + 1, n_states), _FORBIDDEN)
+    window_led_from = np.zeros((n_frames + 1, n_states), dtype=np.int64)
+    led_start = np.zeros((n_frames + 1, n_states), dtype=np.int64)
+    fill = _WindowFiller(
+        lead_len,
+        usable,
+        leaving,
+        lead_prefix,
+        prefix,
+        led,
+        led_from,
+        window,
+        window_from,
+        lead_start,
+        lead_looks,
+    )
+    fill.led_window = (window_led, window_led_from, led_start)
     fill(np.array([0]))
 
-    block = int(durations.min())
+    block = int(min(durations.min(), led_durations.min()))
     for b0 in range(1, n_frames + 1, block):
         ends = np.arange(b0, min(b0 + block, n_frames + 1))
         m = ends[:, None] - durations[None, :]
         candidate = np.where(m >= 0, window[np.maximum(m, 0), columns], _FORBIDDEN)
+        if lead_looks:
+            m_led = ends[:, None] - led_durations[None, :]
+            led_candidate = np.where(m_led >= 0, window_led[np.maximum(m_led, 0), columns], _FORBIDDEN)
+            better = led_candidate > candidate  # ties: the run without a lead-in
+            candidate = np.where(better, led_candidate, candidate)
+            m = np.where(better, m_led + led_code, m)
         values = np.vstack([running[None, :], candidate])
         peak = np.maximum.accumulate(values, axis=0)
         rows = np.arange(len(values))[:, None]
@@ -128,8 +164,11 @@ def best_path(
     b = n_frames
     while b > 0:
         m = int(evidence_from[b, state])
-        before = int(window_from[m, state])
-        s = int(led_from[m, before]) if lead_len[state] else m
+        if m >= led_code:
+            m -= led_code
+            before, s = int(window_led_from[m, state]), int(led_start[m, state])
+        else:
+            before, s = int(window_from[m, state]), int(lead_start[m, state])
         states[s:b] = state
         if before == start_col:
             break
@@ -140,8 +179,12 @@ def best_path(
 class _WindowFiller:
     """Computes V[m, ·] and W[m, ·] for given frames m, once E is known up to them."""
 
-    def __init__(self, lead_len, usable, leaving, lead_prefix, prefix, led, led_from, window, window_from):
+    def __init__(
+        self, lead_len, usable, leaving, lead_prefix, prefix, led, led_from, window, window_from, lead_start,
+        looks=False,
+    ):  # fmt: skip
         self.offsets = np.arange(int(lead_len.max()) + 1)
+        self.lead_start, self.looks = lead_start, looks
         self.groups = [
             (ks, leads, usable[ks])
             for leads in (True, False)
@@ -150,10 +193,15 @@ class _WindowFiller:
         self.leaving, self.lead_prefix, self.prefix = leaving, lead_prefix, prefix
         self.led, self.led_from, self.window, self.window_from = led, led_from, window, window_from
         self.all_columns = np.arange(leaving.shape[1])
+        self.usable, self.leads = usable, lead_len > 0
 
     def __call__(self, frames: np.ndarray) -> None:
         n = len(frames)
         rows = np.arange(n)
+        self.lead_start[frames] = frames[:, None]
+        if self.looks and len(self.offsets) > 1:
+            self._fill_looks(frames)
+            return
         if len(self.offsets) > 1:
             s = frames[:, None] - self.offsets[None, :]  # (n, A + 1)
             safe = np.maximum(s, 0)
@@ -178,6 +226,74 @@ class _WindowFiller:
             self.window_from[frames[:, None], ks[None, :]] = np.where(
                 is_first, second[:, None], first[:, None]
             )
+            if leads:
+                before = self.window_from[frames[:, None], ks[None, :]]
+                self.lead_start[frames[:, None], ks[None, :]] = self.led_from[frames[:, None], before]
+
+    def _fill_looks(self, frames: np.ndarray) -> None:
+        """W[m, k] when a lead-in takes one look c throughout, for consecutive frames m: without a
+        lead-in F_k[m] − P[m, k], with one max over s in [m − A, m − 1] and c of
+        F_k[s] − LP_c[s] + LP_c[m] − P[m, k], where F_k[s] = max_{j ≠ k} E[s, j].
+
+        The windows of consecutive m overlap, so their maxima come from one suffix maximum over the
+        A frames before the first m and one prefix maximum over the frames of the block: O((A + n) · C · K)
+        per block of n ≤ A frames rather than O(n · A · C · K). Ties go to the shortest lead-in."""
+        n_lead = len(self.offsets) - 1
+        if len(frames) > n_lead:  # one window split per chunk of at most A frames
+            for at in range(0, len(frames), n_lead):
+                self._fill_looks(frames[at : at + n_lead])
+            return
+        f0, n = int(frames[0]), len(frames)
+        n_states = self.window.shape[1]
+        ks = np.arange(n_states)
+        s = np.arange(f0 - n_lead, f0 + n)  # every s any m of the block looks back to, and the m
+        safe = np.maximum(s, 0)
+        leaving = self.leaving[safe]  # (L, K + 1)
+        first = np.argmax(leaving, axis=1)
+        rows = np.arange(len(s))
+        first_value = leaving[rows, first]
+        leaving[rows, first] = _FORBIDDEN  # (a copy: fancy indexing above)
+        second = np.argmax(leaving, axis=1)
+        second_value = leaving[rows, second]
+        is_first = ks[None, :] == first[:, None]  # (L, K)
+        other = np.where(is_first, second_value[:, None], first_value[:, None])
+        other = np.where((s >= 0)[:, None], other, _FORBIDDEN)
+        other_from = np.where(is_first, second[:, None], first[:, None])
+        own = self.prefix[frames[:, None], ks[None, :]]
+        plain = other[n_lead:] - own  # no lead-in: s = m
+        plain[~(self.usable[None, :] & np.isfinite(plain))] = _FORBIDDEN
+        self.window[frames] = plain
+        self.window_from[frames] = other_from[n_lead:]
+        x = other[:-1, None, :] - self.lead_prefix[safe[:-1]][..., None]  # (A + n − 1, C, K), s < f0 + n − 1
+        # m = f0 + i looks back to rows i .. i + A − 1 of x: rows i .. A − 1 (a suffix of the first A)
+        # and rows A .. A + i − 1 (a prefix of the rest)
+        head = x[:n_lead][::-1]  # from s = f0 − 1 down: a strict rise keeps the later s on ties
+        head_max = np.maximum.accumulate(head, axis=0)
+        idx = np.arange(n_lead)[:, None, None]
+        rise = np.concatenate([np.ones_like(head[:1], dtype=bool), head[1:] > head_max[:-1]])
+        head_at = np.maximum.accumulate(np.where(rise, idx, 0), axis=0)
+        head_max, head_at = head_max[::-1][:n], (n_lead - 1 - head_at[::-1])[:n]  # rows of x, i = 0 .. n − 1
+        tail = x[n_lead:]  # (n − 1, C, K)
+        best, best_at = head_max, head_at
+        if len(tail):
+            tail_max = np.maximum.accumulate(tail, axis=0)
+            idx = np.arange(len(tail))[:, None, None]
+            rise = np.concatenate([np.ones_like(tail[:1], dtype=bool), tail[1:] >= tail_max[:-1]])
+            tail_at = np.maximum.accumulate(np.where(rise, idx, 0), axis=0) + n_lead
+            later = np.concatenate([np.zeros_like(tail_max[:1], dtype=bool), tail_max >= head_max[1:]])
+            padded_max = np.concatenate([head_max[:1], tail_max])
+            padded_at = np.concatenate([head_at[:1], tail_at])
+            best = np.where(later, padded_max, head_max)
+            best_at = np.where(later, padded_at, head_at)
+        peak = best + self.lead_prefix[frames][..., None]  # (n, C, K)
+        best_c = np.argmax(peak, axis=1)  # (n, K)
+        value = np.take_along_axis(peak, best_c[:, None], axis=1)[:, 0] - own
+        at = np.take_along_axis(best_at, best_c[:, None], axis=1)[:, 0]  # rows of x, (n, K)
+        value[~(self.usable[None, :] & self.leads[None, :] & np.isfinite(value))] = _FORBIDDEN
+        window_led, window_led_from, led_start = self.led_window
+        window_led[frames] = value
+        window_led_from[frames] = other_from[at, ks[None, :]]
+        led_start[frames] = s[at]
 
 
 def path_objective(
@@ -188,21 +304,35 @@ def path_objective(
     max_lead_frames: int = 0,
     leading: Sequence[bool] | None = None,
     min_frames: int | Sequence[int] = 1,
+    lead_looks: bool = False,
+    min_led_frames: int | Sequence[int] | None = None,
 ) -> float:
     """The objective `best_path` maximises, for any state sequence (to rank other segmentations): each
     run takes its best lead-in that leaves at least `min_frames` of evidence."""
-    checked = _checked(scores, switch_cost, min_frames, None, lead_scores, max_lead_frames, leading)
+    checked = _checked(
+        scores, switch_cost, min_frames, None, lead_scores, max_lead_frames, leading, lead_looks
+    )
     scores, durations, _, lead_len, lead = checked
+    led_durations = _led_durations(durations, min_led_frames if lead_looks else None, scores.shape[0])
     states = np.asarray(states, dtype=np.int64)
     total = float(scores[np.arange(len(states)), states].sum())
     before = scores.shape[1]  # the log's start
     for state, a, b in runs_of(states):
-        longest = min(int(lead_len[state]), b - a - int(durations[state]))
+        longest = min(int(lead_len[state]), b - a - int(led_durations[state]))
         if longest > 0:
-            gain = np.cumsum(lead[a : a + longest, before] - scores[a : a + longest, state])
+            looks = lead[a : a + longest] if lead_looks else lead[a : a + longest, before : before + 1]
+            gain = np.cumsum(looks - scores[a : a + longest, state, None], axis=0)
             total += max(0.0, float(gain.max()))
         before = state
     return total - switch_cost * float(np.count_nonzero(np.diff(states)))
+
+
+def _led_durations(durations: np.ndarray, min_led_frames, n_frames: int) -> np.ndarray:
+    """The shortest evidence of a run with a lead-in: at least its plain minimum, clipped to T."""
+    if min_led_frames is None:
+        return durations
+    led = np.broadcast_to(np.asarray(min_led_frames, dtype=np.int64), durations.shape)
+    return np.maximum(durations, np.minimum(led, max(n_frames, 1)))
 
 
 def _prefix(values: np.ndarray) -> np.ndarray:
@@ -219,6 +349,7 @@ def _checked(
     lead_scores: np.ndarray | None,
     max_lead_frames: int,
     leading: Sequence[bool] | None,
+    lead_looks: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Validated inputs: scores, durations (clipped to T), usable states, lead-in length per state and
     the lead scores (T × (K + 1))."""
@@ -245,7 +376,9 @@ def _checked(
         lead = np.zeros((n_frames, n_states + 1))
     else:
         lead = np.asarray(lead_scores, dtype=np.float64)
-        if lead.shape != (n_frames, n_states + 1):
+        if lead_looks and lead.ndim == 2 and lead.shape[0] == n_frames and lead.shape[1] >= 1:
+            pass
+        elif lead.shape != (n_frames, n_states + 1):
             raise BrecError(f"lead scores must have shape ({n_frames}, {n_states + 1}), got {lead.shape}")
         if not np.all(np.isfinite(lead)):
             raise BrecError("lead scores must be finite (use a low score for a lead-in never to take)")

@@ -28,24 +28,32 @@ class SegmentationParams:
     unknown_min_duration_s: the shortest `unknown` segment (gaps between skills may be brief).
     lead_in_s: how long a skill's segment may run before its evidence begins: the approach (crossing to
         the other wall, lining up with a corridor) belongs to the skill that follows, as in the paper's
-        L-demonstration, but the skill's own demonstration never showed it. A lead-in frame scores the
-        best activity of the skills other than the one being left, less `lead_in_penalty` (so it fits a
-        little worse than the skill really most active, and never eats the previous segment's evidence).
-        Longer lead-ins (8–14 s) help the composite tasks further but swallow the L-demonstration's
-        7.5-s FRW segment, so 4 s it is.
+        L-demonstration, but the skill's own demonstration never showed it (every recognizer reads open
+        floor as AVOID). A lead-in looks like one skill throughout and scores that skill's activity less
+        `lead_in_penalty` (so it fits a little worse than a segment of that skill, and pays only where it
+        saves a switch); see `search_terms`.
+    lead_in_penalty: activity per frame a lead-in gives up against a real segment of the skill it looks like.
+    lead_in_min_evidence_s: the shortest evidence of a segment that begins with a lead-in (at least
+        min_duration_s): one approaches a skill one then shows for a while, so two short segments in a
+        row (the L-demonstration's 9-s CORRIDOR, then its 7.5-s FLW) stay two skills instead of the
+        first becoming the approach to the second.
     """
 
-    switch_cost_s: float = 2.0
+    switch_cost_s: float = 1.5
     min_duration_s: float = 3.0
     unknown_level: float = 0.1
     unknown_min_duration_s: float = 3.0
-    lead_in_s: float = 4.0
+    lead_in_s: float = 10.0
     lead_in_penalty: float = 0.05
+    lead_in_min_evidence_s: float = 15.0
 
     def __post_init__(self) -> None:
         if self.switch_cost_s < 0:
             raise BrecError(f"the switching cost must be ≥ 0, got {self.switch_cost_s}")
-        if self.min_duration_s < 0 or self.unknown_min_duration_s < 0 or self.lead_in_s < 0:
+        if (
+            min(self.min_duration_s, self.unknown_min_duration_s, self.lead_in_s, self.lead_in_min_evidence_s)
+            < 0
+        ):
             raise BrecError("minimum durations and the lead-in must be ≥ 0 s")
         if not 0 <= self.unknown_level <= 1:
             raise BrecError(f"the unknown level must be in [0, 1], got {self.unknown_level}")
@@ -110,12 +118,14 @@ def search_terms(
 ) -> dict:
     """The switching cost, minimum durations and lead-in of the search, in frames at `rate`.
 
-    A lead-in frame after a segment of skill j scores the best activity among the other `usable` skills
-    (all by default) less the penalty: the approach looks like some third skill, never like the skill
-    being left, so a lead-in cannot eat into the previous segment's own evidence. After `unknown` and at
-    the log's start every usable skill counts.
+    A lead-in looks like one usable skill throughout (`best_path`'s `lead_looks`) and scores that skill's
+    activity less the penalty: the approach (crossing open floor, lining up with a corridor) is one
+    manoeuvre that resembles some skill, so a lead-in cannot join the crossing and the short evidence of
+    another skill after it into one approach (the L-demonstration's 7.5-s FRW segment survives an 8-s
+    lead-in). Looking like the skill being left never pays (staying in it scores the same without the
+    penalty), so a lead-in never eats the previous segment's evidence.
     """
-    n_frames, n_skills = activity.shape
+    n_skills = activity.shape[1]
     usable = np.ones(n_skills, dtype=bool) if usable is None else np.asarray(usable, dtype=bool)
     durations = [frames_for(params.min_duration_s, rate)] * n_skills
     durations.append(frames_for(params.unknown_min_duration_s, rate))
@@ -123,18 +133,11 @@ def search_terms(
     lead_frames = round(params.lead_in_s * rate)
     if lead_frames == 0 or not usable.any():
         return terms
-    never = -1.0  # below any activity: a lead-in with nothing to stand for is never taken
-    masked = np.where(usable[None, :], activity, -np.inf)
-    order = np.argsort(-masked, axis=1, kind="stable")
-    rows = np.arange(n_frames)
-    first, second = (
-        masked[rows, order[:, 0]],
-        masked[rows, order[:, 1]] if n_skills > 1 else np.full(n_frames, -np.inf),
-    )
-    after_skill = np.where(np.arange(n_skills)[None, :] == order[:, :1], second[:, None], first[:, None])
-    columns = np.hstack([after_skill, first[:, None], first[:, None]])  # skills, then unknown and the start
-    lead = np.where(np.isfinite(columns), columns - params.lead_in_penalty, never)
-    terms.update(lead_scores=lead, max_lead_frames=lead_frames, leading=[True] * n_skills + [False])
+    lead = activity[:, usable] - params.lead_in_penalty
+    terms.update(
+        lead_scores=lead, max_lead_frames=lead_frames, leading=[True] * n_skills + [False], lead_looks=True,
+        min_led_frames=frames_for(params.lead_in_min_evidence_s, rate),
+    )  # fmt: skip
     return terms
 
 
