@@ -125,12 +125,20 @@ def rescore(
 def rank(
     candidates: Sequence[tuple[str, Segmentation]], search: InterpretationParams
 ) -> tuple[Interpretation, ...]:
-    """Best first (the first candidate wins ties), dropping those too close to a better one."""
+    """Best first (the first candidate wins ties), dropping those too close to a better one: the same
+    sequence of skills with boundaries that differ in fewer than `min_difference` of the frames. A
+    reading with another sequence of skills is another reading, however close (the slalom's FLW FRW FLW
+    FRW FLW is not the same answer as FLW FRW FLW)."""
     order = sorted(range(len(candidates)), key=lambda i: (-candidates[i][1].score, i))
     kept: list[tuple[str, Segmentation]] = []
     for i in order:
         name, seg = candidates[i]
-        if all(np.mean(seg.states != other.states) >= search.min_difference for _, other in kept):
+        sequence = tuple(s.skill for s in seg.segments)
+        if all(
+            np.mean(seg.states != other.states) >= search.min_difference
+            or sequence != tuple(s.skill for s in other.segments)
+            for _, other in kept
+        ):
             kept.append((name, seg))
         if len(kept) == search.max_interpretations:
             break

@@ -314,3 +314,18 @@ def test_a_lead_in_never_eats_the_previous_skill() -> None:
     activity[100:130] = activity[99]  # no crossing: FLW right up to the switch at 13 s
     led = segment_activity(activity, SKILLS, time_s, SegmentationParams(switch_cost_s=0.3, lead_in_s=4.0))
     assert [(s.skill, s.start_s) for s in led.segments] == [("FLW", 0.0), ("FRW", 13.0)]
+
+
+def test_ranking_drops_near_copies_but_keeps_another_sequence_of_skills():
+    from brec_inspect.interpretations import InterpretationParams, rank
+    from brec_inspect.results import Segment
+    from brec_inspect.segmentation.segmenter import Segmentation
+
+    def reading(states: list[int], cuts: list[tuple[float, float, str]], score: float) -> Segmentation:
+        return Segmentation(np.array(states), tuple(Segment(a, b, k, 1.0) for a, b, k in cuts), score)
+
+    coarse = reading([0] * 8 + [1] * 2, [(0, 0.8, "FLW"), (0.8, 1.0, "FRW")], 0.9)
+    moved = reading([0] * 9 + [1], [(0, 0.9, "FLW"), (0.9, 1.0, "FRW")], 0.8)  # 10 % of frames differ
+    finer = reading([0] * 8 + [1, 0], [(0, 0.8, "FLW"), (0.8, 0.9, "FRW"), (0.9, 1.0, "FLW")], 0.7)
+    kept = rank([("coarse", coarse), ("moved", moved), ("finer", finer)], InterpretationParams())
+    assert [i.name for i in kept] == ["coarse", "finer"]
