@@ -214,3 +214,12 @@ def test_quirks(logs):
         "turtle2/cmd_vel.right",
     )
     assert turtles.gaps  # turtle teleop: long silences, reported
+
+
+def test_laser_sectors_option_sets_how_a_scan_is_reduced(real_logs):
+    bag = real_logs / "ros1" / "tilt_laser.bag"
+    result = run_cli("info", bag, "--laser-sectors", "4")
+    assert result.returncode == 0, result.stderr
+    assert "scan.sector3" in result.stdout and "scan.sector4" not in result.stdout
+    assert "10 sensors" in result.stdout  # 6 IMU channels + 4 sectors
+    assert_clean_error(run_cli("info", bag, "--laser-sectors", "0"), "--laser-sectors")

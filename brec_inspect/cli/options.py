@@ -82,6 +82,14 @@ WheelBase = Annotated[
         rich_help_panel=_LOG,
     ),
 ]
+LaserSectors = Annotated[
+    int,
+    typer.Option(
+        "--laser-sectors",
+        help="LaserScan topics become this many sectors (minimum range in each).",
+        rich_help_panel=_LOG,
+    ),
+]
 MaxGap = Annotated[
     float,
     typer.Option(
@@ -131,11 +139,14 @@ def make_import_options(
     wheel_base: float | None = None,
     max_gap: float = 1.0,
     channel_map: list[str] | None = None,
+    laser_sectors: int = 8,
 ) -> ImportOptions:
     if time_source not in ("log", "header"):
         raise BrecError(f"--time takes 'log' or 'header', got {time_source!r}")
     if rate is not None and rate <= 0:
         raise BrecError(f"--rate must be positive, got {rate}")
+    if laser_sectors < 1:
+        raise BrecError(f"--laser-sectors must be at least 1, got {laser_sectors}")
     return ImportOptions(
         sensors=split_list(sensors),
         actions=split_list(actions),
@@ -148,6 +159,7 @@ def make_import_options(
         wheel_base_m=wheel_base,
         max_gap_s=max_gap,
         channel_map=parse_map(channel_map),
+        laser_sectors=laser_sectors,
     )
 
 
@@ -169,6 +181,7 @@ _LOG_OPTIONS: tuple[tuple[str, Any, Any], ...] = (
     ("wheel_base", WheelBase, None),
     ("max_gap", MaxGap, 1.0),
     ("channel_map", ChannelMap, None),
+    ("laser_sectors", LaserSectors, 8),
 )
 
 
