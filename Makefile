@@ -22,8 +22,10 @@ demo: install
 # Debian's chromium, for the tests that open the viewer and the reports in a real headless browser.
 browser:
 	@command -v chromium >/dev/null 2>&1 || { \
-	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
-	  else echo "chromium missing and not root: browser tests will be skipped"; fi; }
+	  if [ "$$(id -u)" = 0 ]; then \
+	    { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } \
+	      || echo "WARNING: could not install chromium: the browser tests will be skipped"; \
+	  else echo "WARNING: chromium missing and not root: the browser tests will be skipped"; fi; }
 
 lint: install
 	$(VENV)/bin/ruff check .
