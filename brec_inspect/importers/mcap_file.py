@@ -22,10 +22,9 @@ from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 
 from brec_inspect.errors import BrecError, LogReadError
-from brec_inspect.importers.base import ImportOptions, LogDescription
+from brec_inspect.importers.base import ImportOptions
 from brec_inspect.importers.messages import TopicMeta
-from brec_inspect.importers.topic_log import Sink, SourceInfo, describe_topics, read_topics
-from brec_inspect.stream import EventStream
+from brec_inspect.importers.topic_log import Sink, SourceInfo, TopicLogImporter
 
 MAGIC = b"\x89MCAP0\r\n"
 ENCODINGS = ("ros1", "cdr", "protobuf", "json")
@@ -315,15 +314,7 @@ def _bad_magic(head: bytes) -> str:
     return text
 
 
-def _guarded(path: Path, work: Callable[[McapSource], Any]) -> Any:
-    source = McapSource(path)
-    try:
-        return work(source)
-    finally:
-        source.close()
-
-
-class McapImporter:
+class McapImporter(TopicLogImporter):
     """Plain MCAP files (any profile: ros1, ros2, none) with ros1, cdr, protobuf or json messages."""
 
     name = "mcap"
@@ -335,8 +326,5 @@ class McapImporter:
         with path.open("rb") as f:
             return f.read(len(MAGIC)) == MAGIC
 
-    def describe(self, path: Path, options: ImportOptions) -> LogDescription:
-        return _guarded(path, lambda s: describe_topics(s, options))
-
-    def read(self, path: Path, options: ImportOptions) -> EventStream:
-        return _guarded(path, lambda s: read_topics(s, options))
+    def open_source(self, path: Path, options: ImportOptions) -> McapSource:
+        return McapSource(path)

@@ -19,10 +19,9 @@ from rosbags.interfaces import Connection, MessageDefinitionFormat
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
 from brec_inspect.errors import BrecError, LogReadError
-from brec_inspect.importers.base import ImportOptions, LogDescription
+from brec_inspect.importers.base import ImportOptions
 from brec_inspect.importers.messages import TopicMeta, normalize_type
-from brec_inspect.importers.topic_log import Sink, SourceInfo, describe_topics, read_topics
-from brec_inspect.stream import EventStream
+from brec_inspect.importers.topic_log import Sink, SourceInfo, TopicLogImporter
 
 ROS1_MAGIC = b"#ROSBAG"
 SQLITE_MAGIC = b"SQLite format 3\x00"
@@ -360,20 +359,7 @@ def _unmatched_connections(reader: Any) -> tuple[set[str], list[Path]]:
     return unmatched, files
 
 
-def _guarded(
-    open_source: Callable[[Path, ImportOptions], RosbagSource],
-    path: Path,
-    options: ImportOptions,
-    work: Callable[[RosbagSource], Any],
-) -> Any:
-    source = open_source(path, options)
-    try:
-        return work(source)
-    finally:
-        source.close()
-
-
-class Ros1BagImporter:
+class Ros1BagImporter(TopicLogImporter):
     """ROS1 bag files (format 2.0, any chunk compression rosbags reads: none, bz2, lz4)."""
 
     name = "ros1-bag"
@@ -382,14 +368,11 @@ class Ros1BagImporter:
     def sniff(self, path: Path) -> bool:
         return path.is_file() and _head(path, len(ROS1_MAGIC)) == ROS1_MAGIC
 
-    def describe(self, path: Path, options: ImportOptions) -> LogDescription:
-        return _guarded(_open_ros1, path, options, lambda s: describe_topics(s, options))
-
-    def read(self, path: Path, options: ImportOptions) -> EventStream:
-        return _guarded(_open_ros1, path, options, lambda s: read_topics(s, options))
+    def open_source(self, path: Path, options: ImportOptions) -> RosbagSource:
+        return _open_ros1(path, options)
 
 
-class Ros2BagImporter:
+class Ros2BagImporter(TopicLogImporter):
     """ROS2 bags: a folder with metadata.yaml (sqlite3 or mcap storage), or one .db3 file."""
 
     name = "ros2-bag"
@@ -399,8 +382,5 @@ class Ros2BagImporter:
         # The only importer for folders: a folder that is not a bag gets this importer's clear error.
         return path.is_dir() or (path.is_file() and _head(path, len(SQLITE_MAGIC)) == SQLITE_MAGIC)
 
-    def describe(self, path: Path, options: ImportOptions) -> LogDescription:
-        return _guarded(_open_ros2, path, options, lambda s: describe_topics(s, options))
-
-    def read(self, path: Path, options: ImportOptions) -> EventStream:
-        return _guarded(_open_ros2, path, options, lambda s: read_topics(s, options))
+    def open_source(self, path: Path, options: ImportOptions) -> RosbagSource:
+        return _open_ros2(path, options)

@@ -91,6 +91,25 @@ class TopicSource(Protocol):
         ...
 
 
+class TopicLogImporter:
+    """What every topic-based importer (ROS1, ROS2, MCAP) shares: open the file as a TopicSource, describe
+    or read it, close it. A subclass names its format and says how to open and recognise its files."""
+
+    name: str
+    extensions: tuple[str, ...]
+
+    def open_source(self, path: Path, options: ImportOptions) -> TopicSource:
+        raise NotImplementedError
+
+    def describe(self, path: Path, options: ImportOptions) -> LogDescription:
+        with contextlib.closing(self.open_source(path, options)) as source:
+            return describe_topics(source, options)
+
+    def read(self, path: Path, options: ImportOptions) -> EventStream:
+        with contextlib.closing(self.open_source(path, options)) as source:
+            return read_topics(source, options)
+
+
 def describe_topics(source: TopicSource, options: ImportOptions) -> LogDescription:
     """Every topic with type and count, and the proposed mapping (role, detail), as `info` prints it."""
     info = source.info()
