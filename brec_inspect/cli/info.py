@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Annotated
-
 import numpy as np
 import typer
 from rich.console import Console
@@ -33,9 +30,7 @@ def register(app: typer.Typer) -> None:
 
 @opt.with_log_options
 def info(
-    log: Annotated[
-        Path, typer.Argument(help="A log: Khepera CSV, ROS1 .bag, ROS2 bag (folder, .db3, .mcap), MCAP.")
-    ],
+    log: opt.LogArgument,
     *,
     import_options: ImportOptions,
 ) -> None:

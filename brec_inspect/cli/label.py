@@ -81,19 +81,12 @@ _EDITS = "Edits (applied in the order given, then saved)"
 @opt.with_log_options
 def label(
     ctx: typer.Context,
-    log: Annotated[
-        Path, typer.Argument(help="A log: Khepera CSV, ROS1 .bag, ROS2 bag folder/.db3/.mcap, MCAP.")
-    ],
-    skills: Annotated[
-        Path | None,
-        typer.Option("--skills", help="Skill library (.brec) for the suggestions. Default: the bundled one."),
-    ] = None,
+    log: opt.LogArgument,
+    skills: opt.Skills = None,
     labels: Annotated[
         Path | None, typer.Option("--labels", help="Labels file (default: LOG.labels.json beside the log).")
     ] = None,
-    method: Annotated[
-        str, typer.Option("--method", help="Activity the suggestions come from: beta, aann, s or combined.")
-    ] = "combined",
+    method: opt.Method = "combined",
     suggest: Annotated[
         bool,
         typer.Option(

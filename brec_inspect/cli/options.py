@@ -17,6 +17,32 @@ from brec_inspect.importers.base import ImportOptions
 
 _LOG = "Reading the log"
 
+LogArgument = Annotated[
+    Path, typer.Argument(help="A log: Khepera CSV, ROS1 .bag, ROS2 bag (folder, .db3 or .mcap), MCAP file.")
+]
+Skills = Annotated[
+    Path | None,
+    typer.Option("--skills", help="Skill library (.brec). Default: the library shipped in the package."),
+]
+
+
+def _known_method(value: str) -> str:
+    from brec_inspect.analysis import METHODS  # no torch: the recognizers' names only
+
+    if value not in METHODS:
+        raise BrecError(f"--method must be one of {', '.join(METHODS)}, got {value!r}")
+    return value
+
+
+Method = Annotated[
+    str,
+    typer.Option(
+        "--method",
+        callback=_known_method,
+        help="Activity the segments come from: combined (all three recognizers, the default), beta, aann, s.",
+    ),
+]
+
 Sensors = Annotated[
     str | None,
     typer.Option(

@@ -38,14 +38,8 @@ def report(
         ),
     ],
     out: Annotated[Path, typer.Option("--out", "-o", help="Folder to write the pages into (created).")],
-    skills: Annotated[
-        Path | None,
-        typer.Option("--skills", help="Skill library (.brec) to score with. Default: the built-in one."),
-    ] = None,
-    method: Annotated[
-        str,
-        typer.Option("--method", help="Which activity the segments come from: combined, beta, aann or s."),
-    ] = "combined",
+    skills: opt.Skills = None,
+    method: opt.Method = "combined",
     jobs: Annotated[
         int | None,
         typer.Option("--jobs", "-j", help="Logs reported in parallel processes (default: CPU cores)."),
@@ -62,11 +56,8 @@ def report(
     *,
     import_options: ImportOptions,
 ) -> None:
-    from brec_inspect.analysis import METHODS
     from brec_inspect.reports.batch import ReportOptions, expand_logs, run_batch
 
-    if method not in METHODS:
-        raise BrecError(f"--method takes one of {', '.join(METHODS)}, got {method!r}")
     if skills is not None:
         opt.existing_path(skills)
     if out.exists() and not out.is_dir():

@@ -12,7 +12,6 @@ from rich.console import Console
 from rich.table import Table
 
 from brec_inspect.cli import options as opt
-from brec_inspect.errors import BrecError
 from brec_inspect.importers.base import ImportOptions
 from brec_inspect.results import Analysis, Interpretation
 
@@ -35,16 +34,6 @@ def register(app: typer.Typer) -> None:
                 + EXAMPLES)(segment)  # fmt: skip
 
 
-LogArg = Annotated[
-    Path, typer.Argument(help="A log: Khepera CSV, ROS1 .bag, ROS2 bag (folder/.db3/.mcap), MCAP.")
-]
-SkillsOpt = Annotated[
-    Path | None,
-    typer.Option("--skills", help="Skill library (.brec). Default: the library shipped in the package."),
-]
-MethodOpt = Annotated[
-    str, typer.Option("--method", help="Activity to segment: beta, aann, s, or combined (the default).")
-]
 OutputOpt = Annotated[Path | None, typer.Option("-o", "--output", help=JSON_HELP)]
 LabelsOpt = Annotated[
     Path | None,
@@ -55,23 +44,21 @@ DeviceOpt = Annotated[str, typer.Option("--device", help="Torch device for the r
 
 @opt.with_log_options
 def segment(
-    log: LogArg,
-    skills: SkillsOpt = None,
-    method: MethodOpt = "combined",
+    log: opt.LogArgument,
+    skills: opt.Skills = None,
+    method: opt.Method = "combined",
     output: OutputOpt = None,
     labels: LabelsOpt = None,
     device: DeviceOpt = "cpu",
     *,
     import_options: ImportOptions,
 ) -> None:
-    from brec_inspect.analysis import METHODS, analyse, load_library
+    from brec_inspect.analysis import analyse, load_library
     from brec_inspect.fileio import atomic_write_text
     from brec_inspect.importers import load_log
     from brec_inspect.labels.store import LabelsWarning, read_labels
 
     options = import_options
-    if method not in METHODS:
-        raise BrecError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
     if labels is not None:
         opt.existing_path(labels)
     stream = load_log(log, options)

@@ -47,15 +47,9 @@ def register(app: typer.Typer) -> None:
 
 @opt.with_log_options
 def view(
-    log: Annotated[
-        Path, typer.Argument(help="A log: Khepera CSV, ROS1 .bag, ROS2 bag folder/.db3/.mcap, MCAP.")
-    ],
-    skills: Annotated[
-        Path | None, typer.Option("--skills", help="Skill library (.brec). Default: the bundled library.")
-    ] = None,
-    method: Annotated[
-        str, typer.Option("--method", help="Activity the segments come from: beta, aann, s or combined.")
-    ] = "combined",
+    log: opt.LogArgument,
+    skills: opt.Skills = None,
+    method: opt.Method = "combined",
     save: Annotated[
         Path | None, typer.Option("--save", help="Write the recording to FILE.rrd and open no viewer.")
     ] = None,
@@ -69,11 +63,9 @@ def view(
     import_options: ImportOptions,
 ) -> None:
     options = import_options
-    from brec_inspect.analysis import METHODS, analyse, load_library
+    from brec_inspect.analysis import analyse, load_library
     from brec_inspect.views import launch  # imports rerun: only this command pays for it
 
-    if method not in METHODS:
-        raise BrecError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
     # Where the recording goes is checked before the (slow) analysis, so a bad target fails at once.
     if save is not None:
         launch.check_rrd_target(save)
