@@ -24,7 +24,7 @@ from mcap.stream_reader import StreamReader
 from brec_inspect.errors import BrecError, LogReadError
 from brec_inspect.importers.base import ImportOptions
 from brec_inspect.importers.messages import TopicMeta
-from brec_inspect.importers.topic_log import Sink, SourceInfo, TopicLogImporter
+from brec_inspect.importers.topic_log import Sink, SourceInfo, TopicLogImporter, first_per_topic
 
 MAGIC = b"\x89MCAP0\r\n"
 ENCODINGS = ("ros1", "cdr", "protobuf", "json")
@@ -262,21 +262,11 @@ class McapSource:
         if not pending:
             return first, errors
         messages = self._messages(pending, ordered=False)
-        try:
-            for schema, channel, message in messages:
-                if channel.topic not in pending:
-                    continue
-                pending.discard(channel.topic)
-                try:
-                    first[channel.topic] = self._decoder(channel, schema)(message.data)
-                except Exception as err:
-                    errors[channel.topic] = f"the first message does not decode: {_short(err)}"
-                if not pending:
-                    break
-        finally:
-            close = getattr(messages, "close", None)
-            if close:
-                close()
+        for schema, channel, message in first_per_topic(messages, lambda m: m[1].topic, pending):
+            try:
+                first[channel.topic] = self._decoder(channel, schema)(message.data)
+            except Exception as err:
+                errors[channel.topic] = f"the first message does not decode: {_short(err)}"
         return first, errors
 
     def raw_decoder(self, topic: str) -> Callable[[bytes], Any] | None:

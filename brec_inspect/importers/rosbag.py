@@ -21,7 +21,7 @@ from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_
 from brec_inspect.errors import BrecError, LogReadError
 from brec_inspect.importers.base import ImportOptions
 from brec_inspect.importers.messages import TopicMeta, normalize_type
-from brec_inspect.importers.topic_log import Sink, SourceInfo, TopicLogImporter
+from brec_inspect.importers.topic_log import Sink, SourceInfo, TopicLogImporter, first_per_topic
 
 ROS1_MAGIC = b"#ROSBAG"
 SQLITE_MAGIC = b"SQLite format 3\x00"
@@ -182,26 +182,17 @@ class RosbagSource:
             return first, errors
         messages = self.reader.messages(connections=conns)
         try:
-            for conn, _, raw in messages:
-                if conn.topic not in pending:
-                    continue
-                pending.discard(conn.topic)
+            for conn, _, raw in first_per_topic(messages, lambda m: m[0].topic, pending):
                 try:
                     first[conn.topic] = self._decoder(conn)(raw)
                 except Exception as err:
                     errors[conn.topic] = (
                         f"the first message does not decode with its definition: {_reason(err)}"
                     )
-                if not pending:
-                    break
         except BrecError:
             raise
         except Exception as err:
             raise LogReadError(f"{self.path}: cannot read the {self.label}: {_reason(err)}") from err
-        finally:
-            close = getattr(messages, "close", None)
-            if close:
-                close()
         return first, errors
 
     def raw_decoder(self, topic: str) -> Callable[[bytes], Any] | None:

@@ -91,6 +91,25 @@ class TopicSource(Protocol):
         ...
 
 
+def first_per_topic(
+    messages: Iterable[Any], topic_of: Callable[[Any], str], pending: set[str]
+) -> Iterator[Any]:
+    """The first message of each topic in `pending` (which it empties), then stop; the reader's iterator
+    is closed however the loop ends, so a bag is not read to its end to describe a few topics."""
+    try:
+        for item in messages:
+            topic = topic_of(item)
+            if topic in pending:
+                pending.discard(topic)
+                yield item
+                if not pending:
+                    return
+    finally:
+        close = getattr(messages, "close", None)
+        if close:
+            close()
+
+
 class TopicLogImporter:
     """What every topic-based importer (ROS1, ROS2, MCAP) shares: open the file as a TopicSource, describe
     or read it, close it. A subclass names its format and says how to open and recognise its files."""
