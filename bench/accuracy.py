@@ -34,7 +34,13 @@ from rich.table import Table
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from brec_inspect.analysis import analyse, interpret_activity, load_library, training_activity  # noqa: E402
+from brec_inspect.analysis import (  # noqa: E402
+    analyse,
+    interpret_activity,
+    load_library,
+    quiet_frames,
+    training_activity,
+)
 from brec_inspect.importers import load_log  # noqa: E402
 from brec_inspect.reports.truth import read_truth  # noqa: E402
 from brec_inspect.results import Segment  # noqa: E402
@@ -129,6 +135,14 @@ class Scored:
     skills: tuple[str, ...]
     activity: dict[str, np.ndarray]  # the recognizers' (not the combination)
     training: Mapping[str, np.ndarray] | None  # the library's training activity, for calibration
+    rest_distance: np.ndarray | None  # per frame, the farthest any scaled sensor is from its rest level
+
+
+def quiet_at(s: Scored, params: SegmentationParams) -> np.ndarray | None:
+    """The quiet frames of a scored task at `params.quiet_tolerance` (what `analyse` would use)."""
+    if s.rest_distance is None or params.quiet_tolerance <= 0:
+        return None
+    return s.rest_distance <= params.quiet_tolerance
 
 
 def score_tasks(tasks: Sequence[Task], library) -> list[Scored]:
@@ -136,7 +150,12 @@ def score_tasks(tasks: Sequence[Task], library) -> list[Scored]:
     for task in tasks:
         a = analyse(task.stream, library)
         activity = {m: np.asarray(a.activity[m]) for m in RECOGNIZERS}
-        out.append(Scored(task, a.time_s, a.skills, activity, training_activity(library)))
+        distance = None
+        if library.sensor_rest is not None:
+            distance = np.abs(library.scale(a.stream)[0].x - library.sensor_rest).max(axis=1)
+            assert np.array_equal(distance <= SegmentationParams().quiet_tolerance,
+                                  quiet_frames(a.stream, library))  # fmt: skip
+        out.append(Scored(task, a.time_s, a.skills, activity, training_activity(library), distance))
     return out
 
 
@@ -189,12 +208,13 @@ def evaluate(scored: Sequence[Scored], combination: Combination, params: Segment
         activity = combination(s.activity, s.training)
         if s.task.kind == "slalom":
             ranked = interpret_activity(
-                {**s.activity, "combined": activity}, "combined", s.skills, s.time_s, params
-            )
+                {**s.activity, "combined": activity}, "combined", s.skills, s.time_s, params,
+                quiet=quiet_at(s, params),
+            )  # fmt: skip
             slaloms += 1
             slalom_ok += all(reading_rank(ranked, segs, s.time_s) is not None for _, segs in s.task.readings)
             continue
-        found = segment_activity(activity, s.skills, s.time_s, params)
+        found = segment_activity(activity, s.skills, s.time_s, params, quiet=quiet_at(s, params))
         rows.append(figures(found.segments, s.task.readings[0][1], s.time_s))
         if s.task.kind == "L":
             l_accuracy = min(l_accuracy, rows[-1].accuracy)
@@ -226,7 +246,8 @@ def report(scored: Sequence[Scored], console: Console) -> None:
             continue
         truth = s.task.readings[0][1]
         activity = {**s.activity, "combined": combine(s.activity, training=s.training)}
-        ranked = interpret_activity(activity, "combined", s.skills, s.time_s)  # exactly what `analyse` does
+        quiet = quiet_at(s, SegmentationParams())
+        ranked = interpret_activity(activity, "combined", s.skills, s.time_s, quiet=quiet)  # as analyse
         row = figures(ranked[0].segments, truth, s.time_s)
         composite_rows.append(row)
         offered = max((figures(i.segments, truth, s.time_s) for i in ranked[:TOP]), key=lambda f: f.accuracy)
@@ -237,7 +258,9 @@ def report(scored: Sequence[Scored], console: Console) -> None:
             argmax_right[m].append((round(acc * row.frames_counted), row.frames_counted))
             cells.append(f"{acc:.1%}")
         for m in RECOGNIZERS:
-            alone = figures(segment_activity(activity[m], s.skills, s.time_s).segments, truth, s.time_s)
+            alone = figures(
+                segment_activity(activity[m], s.skills, s.time_s, quiet=quiet).segments, truth, s.time_s
+            )
             per_method[m].append(alone)
             cells.append(f"{alone.accuracy:.1%}")
         table.add_row(s.task.name, str(len(s.time_s)), f"{row.accuracy:.1%}", f"{row.f1:.2f}",
@@ -260,7 +283,8 @@ def report(scored: Sequence[Scored], console: Console) -> None:
     slalom = next(s for s in scored if s.task.kind == "slalom")
     combined = combine(slalom.activity, training=slalom.training)
     ranked = interpret_activity({**slalom.activity, "combined": combined}, "combined",
-                                slalom.skills, slalom.time_s)  # fmt: skip
+                                slalom.skills, slalom.time_s,
+                                quiet=quiet_at(slalom, SegmentationParams()))  # fmt: skip
     table = Table(title="Slalom-demonstration: interpretations (best first)", title_justify="left")
     for col in ("rank", "score", "found as", "skills", *(f"vs {name}" for name, _ in slalom.task.readings)):
         table.add_column(col, justify="right" if col in ("rank", "score") else "left", overflow="fold")
@@ -315,9 +339,10 @@ def tune(scored: Sequence[Scored], console: Console) -> None:
     grid = {
         "switch_cost_s": (1.5, 2.0),
         "min_duration_s": (3.0,),
-        "lead_in_s": (0.0, 8.0, 10.0, 12.0),
-        "lead_in_penalty": (0.0, 0.05, 0.1),
-        "lead_in_min_evidence_s": (0.0, 12.0, 15.0, 18.0),
+        "lead_in_s": (6.0, 8.0, 10.0),
+        "lead_in_penalty": (0.02, 0.05),
+        "lead_in_min_evidence_s": (12.0, 15.0),
+        "quiet_tolerance": (0.0, 0.02, 0.03),
     }
     best_weights = list(dict.fromkeys(r[3] for r in stage1))[:3]
     stage2 = []

@@ -49,11 +49,21 @@ def interpret_activity(
     time_s: np.ndarray,
     params: SegmentationParams | None = None,
     search: InterpretationParams | None = None,
+    quiet: np.ndarray | None = None,
 ) -> tuple[Interpretation, ...]:
     """The ranked interpretations of `activity[method]`, with every other recognizer's own reading
-    among the candidates (bench/accuracy.py calls this too, so it measures what `analyse` does)."""
+    among the candidates (bench/accuracy.py calls this too, so it measures what `analyse` does);
+    `quiet`: the frames with nothing in sight (`quiet_frames`)."""
     others = {RECOGNIZER_NAMES[m]: activity[m] for m in RECOGNIZERS if m != method and m in activity}
-    return interpret(activity[method], skills, time_s, params, search, others)
+    return interpret(activity[method], skills, time_s, params, search, others, quiet)
+
+
+def quiet_frames(
+    stream: EventStream, library: SkillLibrary, params: SegmentationParams | None = None
+) -> np.ndarray | None:
+    """The frames of `stream` (on the library clock) with nothing in sight, at the segmentation's quiet
+    tolerance; None where the library records no rest level (older files) or the tolerance is 0."""
+    return library.quiet_frames(stream, (params or SegmentationParams()).quiet_tolerance)
 
 
 def analyse(
@@ -85,7 +95,10 @@ def analyse(
     on_clock = resample(stream, library.params.rate_hz, max_gap_s)
     activity = dict(library.score(on_clock, methods=RECOGNIZERS, device=device))
     activity[COMBINED] = combine(activity, training=training_activity(library))
-    interpretations = interpret_activity(activity, method, library.skills, on_clock.time_s, params, search)
+    quiet = quiet_frames(on_clock, library, params)
+    interpretations = interpret_activity(
+        activity, method, library.skills, on_clock.time_s, params, search, quiet
+    )
     warnings = tuple(
         f"no new sample for {g.duration_s:.3g} s from t={g.start_s:.6g} s (values held)"
         for g in on_clock.gaps

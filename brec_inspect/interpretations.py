@@ -55,46 +55,52 @@ def interpret(
     params: SegmentationParams | None = None,
     search: InterpretationParams | None = None,
     other_activity: Mapping[str, np.ndarray] | None = None,
+    quiet: np.ndarray | None = None,
 ) -> tuple[Interpretation, ...]:
     """The ranked interpretations of one activity matrix; [0] is the default segmentation.
 
     Args:
+        quiet: the frames with nothing in sight (see `segment_activity`), used by every search.
         other_activity: other recognizers' activity ({"AANN-Comparison": T × n_skills, ...}); each one's best
             segmentation becomes a candidate too (the paper's figures: AANN reads the slalom as FRW,
             FLW, FRW, ..., where other methods see one skill), scored like every other on `activity`.
     """
     params = params or SegmentationParams()
     search = search or InterpretationParams()
-    best = segment_activity(activity, skills, time_s, params)
+
+    def segment(levels, parameters, allowed=None) -> Segmentation:
+        return segment_activity(levels, skills, time_s, parameters, allowed, quiet)
+
+    best = segment(activity, params)
     candidates: list[tuple[str, Segmentation]] = [("best", best)]
 
     def add(name: str, found: Segmentation) -> None:
-        candidates.append((name, rescore(found, activity, skills, time_s, params)))
+        candidates.append((name, rescore(found, activity, skills, time_s, params, quiet)))
 
     for factor in search.granularity:
         alt = dataclasses.replace(params, switch_cost_s=params.switch_cost_s * factor)
         add(f"{'coarser' if factor > 1 else 'finer'} (switching cost ×{factor:g})",
-            segment_activity(activity, skills, time_s, alt))  # fmt: skip
+            segment(activity, alt))  # fmt: skip
     # A long lead-in can swallow a short segment whole; the literal reading (each segment starts where
     # its evidence does) is searched too, alone and with every exclusion. When the parameters have none,
     # the reading where approaches belong to the skill that follows is an alternative of its own.
     literal = dataclasses.replace(params, lead_in_s=0.0) if params.lead_in_s > 0 else None
     if literal is not None:
-        add("without lead-ins", segment_activity(activity, skills, time_s, literal))
+        add("without lead-ins", segment(activity, literal))
     elif search.lead_in_s > 0:
         led = dataclasses.replace(params, lead_in_s=search.lead_in_s, lead_in_penalty=search.lead_in_penalty)
-        add(f"with {search.lead_in_s:g}-s lead-ins", segment_activity(activity, skills, time_s, led))
+        add(f"with {search.lead_in_s:g}-s lead-ins", segment(activity, led))
     for method, levels in (other_activity or {}).items():
-        add(f"as {method} reads it", segment_activity(levels, skills, time_s, params))
+        add(f"as {method} reads it", segment(levels, params))
     if search.exclude_skills:
         for excluded in exclusions(best, search.minor_share):
             allowed = [s for s in skills if s not in excluded]
             if not allowed:
                 continue  # the best reading uses every skill: nothing else to read it as
-            add(f"without {', '.join(excluded)}", segment_activity(activity, skills, time_s, params, allowed))
+            add(f"without {', '.join(excluded)}", segment(activity, params, allowed))
             if literal is not None:
                 add(f"without {', '.join(excluded)} and lead-ins",
-                    segment_activity(activity, skills, time_s, literal, allowed))  # fmt: skip
+                    segment(activity, literal, allowed))  # fmt: skip
     return rank(candidates, search)
 
 
@@ -116,10 +122,10 @@ def exclusions(best: Segmentation, minor_share: float) -> list[list[str]]:
 
 def rescore(
     found: Segmentation, activity: np.ndarray, skills: Sequence[str], time_s: np.ndarray,
-    params: SegmentationParams,
+    params: SegmentationParams, quiet: np.ndarray | None = None,
 ) -> Segmentation:  # fmt: skip
     """The same states, scored with the default parameters."""
-    return make_segmentation(found.states, activity, skills, time_s, params)
+    return make_segmentation(found.states, activity, skills, time_s, params, quiet)
 
 
 def rank(

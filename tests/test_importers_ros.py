@@ -529,7 +529,7 @@ def test_a_library_trained_on_a_ros_format_segments_like_the_csv_pipeline(tmp_pa
     demo.write_csv(tmp_path / "l.csv")
     reference = analyse(load_log(tmp_path / "l.csv"), from_csv)
     expected = [(s.start_s, s.end_s, s.skill) for s in reference.interpretations[0].segments]
-    assert len(expected) >= 3
+    assert len({skill for *_, skill in expected}) >= 2  # a real segmentation, not one trivial segment
     for path in write_ros.write_ros_copies(tmp_path, "l", demo.time_s, demo.ir, demo.wheels, demo.pose):
         result = analyse(load_log(path), from_ros)
         assert [(s.start_s, s.end_s, s.skill) for s in result.interpretations[0].segments] == expected, (

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import io
 import json
@@ -331,3 +332,60 @@ def test_merged_training_activity_leaves_the_unmeasured_cross_terms_nan(library,
     np.testing.assert_array_equal(matrix[:2, :2], library.training_activity["aann"])
     assert matrix[2, 2] == extra.training_activity["aann"][0, 0]
     assert np.isnan(matrix[:2, 2]).all() and np.isnan(matrix[2, :2]).all()
+
+
+def test_the_rest_level_is_what_the_sensors_read_most_and_marks_quiet_frames(library, logs, tmp_path):
+    """The rest level is each scaled sensor's median over all training samples; a frame is quiet only
+    where every sensor is within the tolerance of it."""
+    demos = [load_log(logs[k]) for k in ("left1", "left2", "right")]
+    scaled = np.vstack([library.scale(resample(d, 10.0))[0].x for d in demos])
+    np.testing.assert_allclose(library.sensor_rest, np.median(scaled, axis=0))
+    probe = _probe(logs)
+    assert not library.quiet_frames(probe, 0.05).any()  # the right wall is in sight the whole time
+    span = library.scaler.high[:8] - library.scaler.low[:8]
+    rest_raw = library.scaler.low[:8] + library.sensor_rest * span
+    x = np.tile(rest_raw, (probe.n_samples, 1))
+    x[::2, 3] += 0.1 * span[3]  # every other frame one sensor sees something
+    at_rest = dataclasses.replace(probe, x=x)
+    quiet = library.quiet_frames(at_rest, 0.05)
+    assert quiet.shape == (probe.n_samples,)
+    assert quiet[1::2].all() and not quiet[::2].any()
+    assert library.quiet_frames(at_rest, 0.0) is None  # tolerance 0: quiet frames off
+    loaded = SkillLibrary.load(_save(library, tmp_path / "rest.brec"))
+    np.testing.assert_array_equal(loaded.sensor_rest, library.sensor_rest)
+
+
+def test_a_library_without_a_rest_level_loads_and_has_no_quiet_frames(library, logs, tmp_path):
+    members = _members(library)
+    arrays = dict(np.load(io.BytesIO(members["arrays.npz"])))
+    del arrays["rest/sensors"]
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    members["arrays.npz"] = buffer.getvalue()
+    manifest = json.loads(members["manifest.json"])
+    manifest["arrays"].remove("rest/sensors")
+    members["manifest.json"] = json.dumps(manifest).encode()
+    old = SkillLibrary.load(_write_zip(tmp_path / "old.brec", members))
+    assert old.sensor_rest is None and old.quiet_frames(_probe(logs), 0.02) is None
+
+
+def test_a_bad_rest_level_is_refused(library, tmp_path):
+    for bad, fragment in ((np.zeros(3), "shape"), (np.full(8, 2.0), "outside [0, 1]")):
+        members = _members(library)
+        arrays = dict(np.load(io.BytesIO(members["arrays.npz"])))
+        arrays["rest/sensors"] = bad
+        buffer = io.BytesIO()
+        np.savez(buffer, **arrays)
+        members["arrays.npz"] = buffer.getvalue()
+        _refused(_write_zip(tmp_path / "rest.brec", members), "rest/sensors", fragment)
+
+
+def test_merged_libraries_keep_a_rest_level(library, logs):
+    extra = SkillLibrary.train(
+        {"RIGHT2": [load_log(logs["right"])]}, library.params, progress=False, scaler=library.scaler
+    )
+    both = library.merged(extra)
+    assert both.sensor_rest is not None
+    low = np.minimum(library.sensor_rest, extra.sensor_rest)
+    high = np.maximum(library.sensor_rest, extra.sensor_rest)
+    assert np.all((low - 1e-12 <= both.sensor_rest) & (both.sensor_rest <= high + 1e-12))

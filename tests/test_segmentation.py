@@ -316,6 +316,72 @@ def test_a_lead_in_never_eats_the_previous_skill() -> None:
     assert [(s.skill, s.start_s) for s in led.segments] == [("FLW", 0.0), ("FRW", 13.0)]
 
 
+def after_avoid_activity() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """AVOID for 20 s, then the approach to a right wall with nothing in sight (quiet): a 1-s turn that
+    reads as FRW, 5 s of straight crossing that reads as AVOID; then 20 s of FRW along the wall. The
+    truth (as in the simulator and the paper's L-demonstration): FRW from 20 s, where the approach
+    begins."""
+    n = 460
+    time_s = np.arange(n) / RATE
+    activity = np.full((n, len(SKILLS)), 0.1)
+    activity[:200, SKILLS.index("AVOID")] = 0.9
+    activity[200:210, SKILLS.index("FRW")] = 0.9
+    activity[200:210, SKILLS.index("AVOID")] = 0.3
+    activity[210:260, SKILLS.index("AVOID")] = 0.9
+    activity[260:, SKILLS.index("FRW")] = 0.9
+    quiet = np.zeros(n, dtype=bool)
+    quiet[150:260] = True  # the end of the obstacle field is open floor too
+    return activity, time_s, quiet
+
+
+def test_on_quiet_frames_a_lead_in_may_begin_with_another_look() -> None:
+    """Without quiet frames the approach after AVOID is AVOID (no single look beats staying in it);
+    with them the FRW segment begins at the approach's first turn, not at the wall."""
+    activity, time_s, quiet = after_avoid_activity()
+    params = SegmentationParams(lead_in_s=8.0, lead_in_min_evidence_s=15.0)
+    blind = segment_activity(activity, SKILLS, time_s, params)
+    assert [(s.skill, s.start_s) for s in blind.segments] == [("AVOID", 0.0), ("FRW", 26.0)]
+    seeing = segment_activity(activity, SKILLS, time_s, params, quiet=quiet)
+    assert [(s.skill, s.start_s) for s in seeing.segments] == [("AVOID", 0.0), ("FRW", 20.0)]
+    off = segment_activity(activity, SKILLS, time_s, dataclasses.replace(params, quiet_tolerance=0.0),
+                           quiet=quiet)  # fmt: skip
+    assert off.segments == blind.segments
+    # the same frames with something in sight: the turn is not part of any single-look approach
+    seen = segment_activity(activity, SKILLS, time_s, params, quiet=np.zeros_like(quiet))
+    assert seen.segments == blind.segments
+
+
+def test_with_quiet_frames_the_evidence_minimum_keeps_a_short_segment_after_a_crossing() -> None:
+    """FLW, a quiet crossing, 4 s of FRW along a wall (not quiet), then 10 s of CORRIDOR (the
+    L-demonstration's pattern). Quiet frames take any look, so a CORRIDOR lead-in could now cover the
+    crossing and the FRW (one look would not); the minimum evidence after a lead-in (15 s, longer than
+    the CORRIDOR) is what keeps the FRW a segment of its own."""
+    n = 270
+    time_s = np.arange(n) / RATE
+    activity = np.full((n, len(SKILLS)), 0.1)
+    activity[:100, SKILLS.index("FLW")] = 0.8
+    activity[100:130, SKILLS.index("AVOID")] = 0.7
+    activity[130:170, SKILLS.index("FRW")] = 0.8
+    activity[170:, SKILLS.index("CORRIDOR")] = 0.8
+    quiet = np.zeros(n, dtype=bool)
+    quiet[100:130] = True
+    params = SegmentationParams(switch_cost_s=1.5, min_duration_s=2.0, lead_in_s=8.0)
+    found = segment_activity(activity, SKILLS, time_s, params, quiet=quiet)
+    assert [(s.skill, s.start_s) for s in found.segments] == [
+        ("FLW", 0.0), ("AVOID", 10.0), ("FRW", 13.0), ("CORRIDOR", 17.0)  # FRW too short to lead in
+    ]  # fmt: skip
+    unguarded = dataclasses.replace(params, lead_in_min_evidence_s=0.0)
+    swallowed = segment_activity(activity, SKILLS, time_s, unguarded, quiet=quiet)
+    assert [s.skill for s in swallowed.segments] == ["FLW", "CORRIDOR"]
+    one_look = segment_activity(activity, SKILLS, time_s, unguarded)
+    one_look_cuts = [(s.skill, s.start_s) for s in one_look.segments]
+    assert one_look_cuts == [("FLW", 0.0), ("FRW", 10.0), ("CORRIDOR", 17.0)]
+    with pytest.raises(BrecError, match="quiet frames have shape"):
+        segment_activity(activity, SKILLS, time_s, params, quiet=quiet[:-1])
+    with pytest.raises(BrecError, match="quiet tolerance"):
+        SegmentationParams(quiet_tolerance=-0.1)
+
+
 def test_ranking_drops_near_copies_but_keeps_another_sequence_of_skills():
     from brec_inspect.interpretations import InterpretationParams, rank
     from brec_inspect.results import Segment

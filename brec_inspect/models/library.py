@@ -134,6 +134,7 @@ class SkillLibrary:
         version: str = __version__,
         training_samples: Sequence[int] = (),
         training_activity: Mapping[str, np.ndarray] | None = None,
+        sensor_rest: np.ndarray | None = None,
     ) -> None:
         self.skills: tuple[str, ...] = tuple(skills)
         self.sensor_names: tuple[str, ...] = tuple(sensor_names)
@@ -153,6 +154,11 @@ class SkillLibrary:
         demonstrations. Raw activity levels are not comparable across skills (one model rates everything
         higher than another); the combination calibrates each column against this. NaN where unknown
         (merged libraries: a base skill's model was never run on the new skills' demonstrations)."""
+        self.sensor_rest: np.ndarray | None = None if sensor_rest is None else np.asarray(sensor_rest, float)
+        """(n_sensors,) what each scaled sensor reads with nothing in sight: its median over all training
+        demonstrations (most sensors see nothing most of the time, whatever the skill; an IR sensor's
+        noise floor, a range sensor's maximum). Frames where every sensor is near it are *quiet*, see
+        `quiet_frames`. None for libraries written before it was stored."""
 
     @property
     def channel_names(self) -> tuple[str, ...]:
@@ -210,7 +216,18 @@ class SkillLibrary:
             {"beta": beta, "aann": aann, "s": s}, __version__, samples,
         )  # fmt: skip
         library.training_activity = library._activity_on(on_clock)
+        sensors = np.vstack([stream.x for streams in scaled.values() for stream in streams])
+        library.sensor_rest = np.median(sensors, axis=0)
         return library
+
+    def quiet_frames(self, stream: EventStream, tolerance: float) -> np.ndarray | None:
+        """Per sample of `stream` (raw units), whether the robot sees nothing: every scaled sensor within
+        `tolerance` of its rest level (`sensor_rest`). None when the library has no rest level or the
+        tolerance is 0 (the segmentation then treats no frame as quiet)."""
+        if self.sensor_rest is None or tolerance <= 0:
+            return None
+        scaled, _ = self.scale(stream)
+        return np.all(np.abs(scaled.x - self.sensor_rest) <= tolerance, axis=1)
 
     def _activity_on(self, on_clock: Mapping[str, Sequence[EventStream]]) -> dict[str, np.ndarray]:
         """Mean activity of every skill's model over each skill's demonstrations (sample-weighted)."""
@@ -265,6 +282,7 @@ class SkillLibrary:
             self.training_samples + other.training_samples if n_self and n_other else (),
             _merged_activity(self.training_activity, other.training_activity, len(self.skills),
                              len(other.skills)),
+            _merged_rest(self, other),
         )  # fmt: skip
 
     # Scoring -------------------------------------------------------------------------------------------
@@ -385,6 +403,8 @@ class SkillLibrary:
         arrays = self.state_arrays()
         if self.training_activity is not None:
             arrays |= {f"{CALIBRATION}/{m}": a for m, a in self.training_activity.items()}
+        if self.sensor_rest is not None:
+            arrays[SENSOR_REST] = self.sensor_rest
         manifest["arrays"] = sorted(arrays)
         buffer = io.BytesIO()
         with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
@@ -556,6 +576,7 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Sk
     except BrecError as err:
         raise LibraryError(f"{where}: {err}") from err
     training_activity = _read_calibration(arrays, len(skills), where)
+    sensor_rest = _read_sensor_rest(arrays, len(sensors), where)
     files = tuple((e["skill"], e["file"], e["sha256"]) for e in manifest["training_files"])
     samples = tuple(
         int(e["samples"]) for e in manifest["training_files"] if isinstance(e.get("samples"), int)
@@ -563,8 +584,35 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Sk
     return SkillLibrary(
         skills, sensors, actions, scaler, params, files, recognizers,
         manifest.get("brec_inspect_version", ""), samples if len(samples) == len(files) else (),
-        training_activity,
+        training_activity, sensor_rest,
     )  # fmt: skip
+
+
+SENSOR_REST = "rest/sensors"
+"""Array: the sensors' rest level, `SkillLibrary.sensor_rest` (optional; older files lack it)."""
+
+
+def _read_sensor_rest(arrays: Mapping[str, np.ndarray], n_sensors: int, where: str) -> np.ndarray | None:
+    rest = arrays.get(SENSOR_REST)
+    if rest is None:
+        return None
+    if rest.shape != (n_sensors,):
+        raise LibraryError(f"{where}: array {SENSOR_REST!r} has shape {rest.shape}, expected ({n_sensors},)")
+    if not np.all(np.isfinite(rest)) or np.any((rest < 0) | (rest > 1)):
+        raise LibraryError(f"{where}: array {SENSOR_REST!r} holds values outside [0, 1]")
+    return rest.astype(np.float64)
+
+
+def _merged_rest(mine: SkillLibrary, theirs: SkillLibrary) -> np.ndarray | None:
+    """The rest level of two libraries together: their levels averaged, weighted by training samples
+    where both know them (the median of the pooled samples is not recoverable; the two levels are
+    normally within the sensors' noise of each other)."""
+    if mine.sensor_rest is None or theirs.sensor_rest is None:
+        return None
+    weights = [float(sum(mine.training_samples)), float(sum(theirs.training_samples))]
+    if min(weights) <= 0:
+        weights = [1.0, 1.0]
+    return np.average(np.vstack([mine.sensor_rest, theirs.sensor_rest]), axis=0, weights=weights)
 
 
 CALIBRATION = "calibration"

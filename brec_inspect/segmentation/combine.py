@@ -23,12 +23,12 @@ RECOGNIZER_NAMES: Mapping[str, str] = {"beta": "β-Comparison", "aann": "AANN-Co
 
 COMBINED = "combined"
 
-COMBINATION_WEIGHTS: Mapping[str, float] = {"beta": 1.0, "aann": 0.5, "s": 0.5}
+COMBINATION_WEIGHTS: Mapping[str, float] = {"beta": 1.0, "aann": 0.5, "s": 1.0}
 """How much each recognizer counts in the combination. Chosen by `bench/accuracy.py --tune` (tuning seeds,
-calibrated activity, jointly with the segmentation defaults, lead-ins included): β 1, AANN 0.5, S 0.5 gave
-the best pooled frame accuracy + boundary F1 among the settings that keep every L-demonstration ≥ 95 % and
-both slalom readings in the top three (tuning: 93.7 % / F1 0.75; β 1, AANN 1, S 1: 93.5 % / 0.74;
-β 1, AANN 1, S 0.5: 93.3 % / 0.71)."""
+calibrated activity, jointly with the segmentation defaults, lead-ins and quiet frames included): β 1,
+AANN 0.5, S 1 gave the best pooled frame accuracy + boundary F1 among the settings that keep every
+L-demonstration ≥ 95 % and both slalom readings in the top three (tuning: 96.8 % / F1 0.87; β 1, AANN
+0.25, S 0.5: 96.3 % / 0.85)."""
 
 MIN_SPREAD = 0.05
 """The smallest on − off gap a column is divided by (a model that tells its skill apart by less than this

@@ -29,7 +29,8 @@ class SegmentationParams:
     lead_in_s: how long a skill's segment may run before its evidence begins: the approach (crossing to
         the other wall, lining up with a corridor) belongs to the skill that follows, as in the paper's
         L-demonstration, but the skill's own demonstration never showed it (every recognizer reads open
-        floor as AVOID). A lead-in looks like one skill throughout and scores that skill's activity less
+        floor as AVOID). A lead-in looks like one skill throughout (except on quiet frames, see
+        `quiet_tolerance`) and scores that skill's activity less
         `lead_in_penalty` (so it fits a little worse than a segment of that skill, and pays only where it
         saves a switch); see `search_terms`.
     lead_in_penalty: activity per frame a lead-in gives up against a real segment of the skill it looks like.
@@ -37,15 +38,23 @@ class SegmentationParams:
         min_duration_s): one approaches a skill one then shows for a while, so two short segments in a
         row (the L-demonstration's 9-s CORRIDOR, then its 7.5-s FLW) stay two skills instead of the
         first becoming the approach to the second.
+    quiet_tolerance: how near its rest level (the library's `sensor_rest`, scaled units) every sensor must
+        read for a frame to be *quiet* (nothing in sight). On quiet frames a lead-in scores the best
+        activity of any skill (less the penalty) whatever it looks like elsewhere: with nothing in sight
+        the approach is one manoeuvre however the models read its turns, and only there. This is what
+        lets a segment after AVOID begin where its approach does: the first turn towards the next wall
+        with nothing in sight reads as FRW or FLW, the crossing after it as AVOID, and no single look
+        covers both. 0 turns quiet frames off (they are off too for libraries without a rest level).
     """
 
     switch_cost_s: float = 1.5
     min_duration_s: float = 3.0
     unknown_level: float = 0.1
     unknown_min_duration_s: float = 3.0
-    lead_in_s: float = 10.0
-    lead_in_penalty: float = 0.05
+    lead_in_s: float = 8.0
+    lead_in_penalty: float = 0.02
     lead_in_min_evidence_s: float = 15.0
+    quiet_tolerance: float = 0.03
 
     def __post_init__(self) -> None:
         if self.switch_cost_s < 0:
@@ -55,6 +64,8 @@ class SegmentationParams:
             < 0
         ):
             raise BrecError("minimum durations and the lead-in must be ≥ 0 s")
+        if not 0 <= self.quiet_tolerance <= 1:
+            raise BrecError(f"the quiet tolerance must be in [0, 1], got {self.quiet_tolerance}")
         if not 0 <= self.unknown_level <= 1:
             raise BrecError(f"the unknown level must be in [0, 1], got {self.unknown_level}")
 
@@ -87,11 +98,13 @@ def segment_activity(
     time_s: np.ndarray,
     params: SegmentationParams | None = None,
     allowed: Sequence[str] | None = None,
+    quiet: np.ndarray | None = None,
 ) -> Segmentation:
     """The best segmentation of one activity matrix (T × n_skills, columns in `skills` order).
 
     Args:
         allowed: the skills the search may use (default all); `unknown` is always allowed.
+        quiet: (T,) bool, the frames with nothing in sight (`SkillLibrary.quiet_frames`; None: none).
     """
     params = params or SegmentationParams()
     activity = np.asarray(activity, dtype=np.float64)
@@ -108,13 +121,27 @@ def segment_activity(
         if unknown_names:
             raise BrecError(f"skills {unknown_names} are not in the library {list(skills)}")
         usable = [s in allowed for s in skills] + [True]
-    terms = search_terms(activity, rate, params, np.asarray(usable[:-1]))
+    quiet = _checked_quiet(quiet, len(time_s))
+    terms = search_terms(activity, rate, params, np.asarray(usable[:-1]), quiet)
     path = best_path(state_scores(activity, params.unknown_level), allowed=usable, **terms)
-    return make_segmentation(path.states, activity, skills, time_s, params)
+    return make_segmentation(path.states, activity, skills, time_s, params, quiet)
+
+
+def _checked_quiet(quiet: np.ndarray | None, n_frames: int) -> np.ndarray | None:
+    if quiet is None:
+        return None
+    quiet = np.asarray(quiet, dtype=bool)
+    if quiet.shape != (n_frames,):
+        raise BrecError(f"the quiet frames have shape {quiet.shape}, expected ({n_frames},)")
+    return quiet
 
 
 def search_terms(
-    activity: np.ndarray, rate: float, params: SegmentationParams, usable: np.ndarray | None = None
+    activity: np.ndarray,
+    rate: float,
+    params: SegmentationParams,
+    usable: np.ndarray | None = None,
+    quiet: np.ndarray | None = None,
 ) -> dict:
     """The switching cost, minimum durations and lead-in of the search, in frames at `rate`.
 
@@ -124,6 +151,14 @@ def search_terms(
     another skill after it into one approach (the L-demonstration's 7.5-s FRW segment survives an 8-s
     lead-in). Looking like the skill being left never pays (staying in it scores the same without the
     penalty), so a lead-in never eats the previous segment's evidence.
+
+    On `quiet` frames (nothing in sight, see `SegmentationParams.quiet_tolerance`) every look scores the
+    best usable skill's activity less the penalty: a lead-in may then begin with a turn that reads as
+    another skill (the first turn towards a wall after AVOID) and go on as a crossing that reads as
+    AVOID. Where anything is in sight the lead-in keeps its one look. A quiet crossing followed by a short
+    segment of another skill can thus form one lead-in where, without quiet frames, the crossing's look
+    would have stopped it; the minimum evidence after a lead-in (`lead_in_min_evidence_s`) is what keeps
+    such a short segment (the L-demonstration's FRW) a segment of its own.
     """
     n_skills = activity.shape[1]
     usable = np.ones(n_skills, dtype=bool) if usable is None else np.asarray(usable, dtype=bool)
@@ -134,6 +169,9 @@ def search_terms(
     if lead_frames == 0 or not usable.any():
         return terms
     lead = activity[:, usable] - params.lead_in_penalty
+    if quiet is not None and params.quiet_tolerance > 0:
+        best = lead.max(axis=1, keepdims=True)
+        lead = np.where(np.asarray(quiet, dtype=bool)[:, None], best, lead)
     terms.update(
         lead_scores=lead, max_lead_frames=lead_frames, leading=[True] * n_skills + [False], lead_looks=True,
         min_led_frames=frames_for(params.lead_in_min_evidence_s, rate),
@@ -147,10 +185,12 @@ def make_segmentation(
     skills: Sequence[str],
     time_s: np.ndarray,
     params: SegmentationParams,
+    quiet: np.ndarray | None = None,
 ) -> Segmentation:
-    """Segments and score of a given state sequence, scored with `params` (so any segmentation, however
-    it was found, can be ranked against the others)."""
-    terms = search_terms(np.asarray(activity, dtype=np.float64), rate_of(time_s), params)
+    """Segments and score of a given state sequence, scored with `params` and the `quiet` frames (so
+    any segmentation, however it was found, can be ranked against the others)."""
+    quiet = _checked_quiet(quiet, len(states))
+    terms = search_terms(np.asarray(activity, dtype=np.float64), rate_of(time_s), params, quiet=quiet)
     objective = path_objective(state_scores(activity, params.unknown_level), states, **terms)
     score = objective / max(len(states), 1)
     return Segmentation(np.asarray(states), segments_of(states, activity, skills, time_s), score)
