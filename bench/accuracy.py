@@ -2,6 +2,8 @@
 
     .venv/bin/python bench/accuracy.py            the figures quoted in the README (reporting seeds)
     .venv/bin/python bench/accuracy.py --tune     the grid the defaults were chosen from (tuning seeds)
+    .venv/bin/python bench/accuracy.py --draw 4242 --tasks 20
+                                                  the same report on another draw of never-seen tasks
 
 Tasks: the L- and Slalom-demonstrations, and composite tasks from brec_inspect.simulator
 (random sequences of skills, 1500–3000 samples, new geometry, a new demonstrator and new noise; never used
@@ -373,17 +375,29 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--tune", action="store_true", help="grid-search on the tuning seeds instead")
     parser.add_argument("--tasks", type=int, default=10, help="composite tasks (default 10)")
     parser.add_argument("--skills", type=Path, default=None, help="skill library (default: the shipped one)")
+    parser.add_argument(
+        "--draw",
+        type=int,
+        default=None,
+        help="report on composites drawn from this seed and paper cases simulated with the next three seeds "
+        "(default: the reporting draw and the sample logs)",
+    )
     args = parser.parse_args(argv)
     console = Console(highlight=False, width=200)
-    report_draws = {seed for _, seed, _ in composite_tasks(REPORT_SEED, args.tasks)}
+    report_seed = REPORT_SEED if args.draw is None else args.draw
+    report_draws = {seed for _, seed, _ in composite_tasks(report_seed, args.tasks)}
     tune_draws = {seed for _, seed, _ in composite_tasks(TUNE_SEED, args.tasks)}
     assert not report_draws & tune_draws, "tuning and reporting tasks must differ"
+    if args.draw is not None and {args.draw + i for i in (1, 2, 3)} & set(TUNE_PAPER_SEEDS):
+        parser.error(f"--draw {args.draw} would reuse the tuning seeds {TUNE_PAPER_SEEDS}")
     library = load_library(args.skills)
     started = time.perf_counter()
     if args.tune:
         tasks = build_tasks(TUNE_SEED, args.tasks, paper_seeds=TUNE_PAPER_SEEDS)
-    else:
+    elif args.draw is None:
         tasks = build_tasks(REPORT_SEED, args.tasks, paper_seeds=None)
+    else:
+        tasks = build_tasks(args.draw, args.tasks, paper_seeds=[args.draw + i for i in (1, 2, 3)])
     scored = score_tasks(tasks, library)
     console.print(f"{len(tasks)} tasks simulated and scored in {time.perf_counter() - started:.1f} s")
     calibrated = "calibrated on the library's training activity" if training_activity(library) else "raw"

@@ -149,6 +149,17 @@ def _edit_manifest(library: SkillLibrary, tmp_path: Path, edit) -> Path:
     return _write_zip(tmp_path / "edited.brec", members)
 
 
+def _with_arrays(library: SkillLibrary, edit) -> dict[str, bytes]:
+    """The library's zip members with `edit(arrays)` applied to its .npz (arrays: name -> ndarray)."""
+    members = _members(library)
+    arrays = dict(np.load(io.BytesIO(members["arrays.npz"])))
+    edit(arrays)
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)  # object arrays are stored pickled
+    members["arrays.npz"] = buffer.getvalue()
+    return members
+
+
 def _refused(path: Path, *fragments: str) -> str:
     with pytest.raises(LibraryError) as err:
         SkillLibrary.load(path)
@@ -184,34 +195,24 @@ def test_a_wrong_format_version_is_refused(library, tmp_path):
 
 
 def test_a_missing_array_is_refused(library, tmp_path):
-    members = _members(library)
-    arrays = dict(np.load(io.BytesIO(members["arrays.npz"])))
-    del arrays["aann/RIGHT/w2"]
-    buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
-    members["arrays.npz"] = buffer.getvalue()
+    members = _with_arrays(library, lambda arrays: arrays.pop("aann/RIGHT/w2"))
     _refused(_write_zip(tmp_path / "missing.brec", members), "missing array", "aann/RIGHT/w2")
 
 
 def test_a_pickle_inside_is_refused(library, tmp_path):
-    members = _members(library)
-    arrays = dict(np.load(io.BytesIO(members["arrays.npz"])))
-    arrays["s/LEFT/parent"] = np.array([{"payload": "os.system"}], dtype=object)
-    buffer = io.BytesIO()
-    np.savez(buffer, **arrays)  # object arrays are stored pickled
-    members["arrays.npz"] = buffer.getvalue()
+    members = _with_arrays(
+        library,
+        lambda arrays: arrays.update({"s/LEFT/parent": np.array([{"payload": "os.system"}], dtype=object)}),
+    )
     _refused(_write_zip(tmp_path / "pickled.brec", members), "s/LEFT/parent", "Python objects")
     extra = {**_members(library), "model.pkl": b"\x80\x04K\x01."}
     _refused(_write_zip(tmp_path / "extra.brec", extra), "model.pkl")
 
 
 def test_a_misshaped_array_is_refused(library, tmp_path):
-    members = _members(library)
-    arrays = dict(np.load(io.BytesIO(members["arrays.npz"])))
-    arrays["beta/LEFT/w1"] = np.zeros((3, 5), np.float32)
-    buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
-    members["arrays.npz"] = buffer.getvalue()
+    members = _with_arrays(
+        library, lambda arrays: arrays.update({"beta/LEFT/w1": np.zeros((3, 5), np.float32)})
+    )
     _refused(_write_zip(tmp_path / "shape.brec", members), "beta/LEFT/w1", "shape")
 
 
@@ -356,12 +357,7 @@ def test_the_rest_level_is_what_the_sensors_read_most_and_marks_quiet_frames(lib
 
 
 def test_a_library_without_a_rest_level_loads_and_has_no_quiet_frames(library, logs, tmp_path):
-    members = _members(library)
-    arrays = dict(np.load(io.BytesIO(members["arrays.npz"])))
-    del arrays["rest/sensors"]
-    buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
-    members["arrays.npz"] = buffer.getvalue()
+    members = _with_arrays(library, lambda arrays: arrays.pop("rest/sensors"))
     manifest = json.loads(members["manifest.json"])
     manifest["arrays"].remove("rest/sensors")
     members["manifest.json"] = json.dumps(manifest).encode()
@@ -371,12 +367,7 @@ def test_a_library_without_a_rest_level_loads_and_has_no_quiet_frames(library, l
 
 def test_a_bad_rest_level_is_refused(library, tmp_path):
     for bad, fragment in ((np.zeros(3), "shape"), (np.full(8, 2.0), "outside [0, 1]")):
-        members = _members(library)
-        arrays = dict(np.load(io.BytesIO(members["arrays.npz"])))
-        arrays["rest/sensors"] = bad
-        buffer = io.BytesIO()
-        np.savez(buffer, **arrays)
-        members["arrays.npz"] = buffer.getvalue()
+        members = _with_arrays(library, lambda arrays, bad=bad: arrays.update({"rest/sensors": bad}))
         _refused(_write_zip(tmp_path / "rest.brec", members), "rest/sensors", fragment)
 
 

@@ -296,12 +296,10 @@ def test_a_lead_in_keeps_one_look_and_cannot_swallow_a_short_segment() -> None:
     """FLW, a 3-s crossing that looks like AVOID, 4 s of FRW, then CORRIDOR (the L-demonstration's
     pattern): an 8-s lead-in of CORRIDOR would have to look like AVOID and then FRW, so the FRW segment
     stays and takes the crossing as its own approach."""
-    time_s = np.arange(300) / RATE
-    activity = np.full((300, len(SKILLS)), 0.1)
-    activity[:100, SKILLS.index("FLW")] = 0.8
-    activity[100:130, SKILLS.index("AVOID")] = 0.7
-    activity[130:170, SKILLS.index("FRW")] = 0.8
-    activity[170:, SKILLS.index("CORRIDOR")] = 0.8
+    activity, time_s = stepwise_activity(
+        300,
+        [(0, 100, "FLW", 0.8), (100, 130, "AVOID", 0.7), (130, 170, "FRW", 0.8), (170, 300, "CORRIDOR", 0.8)],
+    )
     params = SegmentationParams(
         switch_cost_s=1.5, min_duration_s=2.0, lead_in_s=8.0, lead_in_min_evidence_s=0.0
     )
@@ -321,17 +319,21 @@ def after_avoid_activity() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     reads as FRW, 5 s of straight crossing that reads as AVOID; then 20 s of FRW along the wall. The
     truth (as in the simulator and the paper's L-demonstration): FRW from 20 s, where the approach
     begins."""
-    n = 460
-    time_s = np.arange(n) / RATE
-    activity = np.full((n, len(SKILLS)), 0.1)
-    activity[:200, SKILLS.index("AVOID")] = 0.9
-    activity[200:210, SKILLS.index("FRW")] = 0.9
-    activity[200:210, SKILLS.index("AVOID")] = 0.3
-    activity[210:260, SKILLS.index("AVOID")] = 0.9
-    activity[260:, SKILLS.index("FRW")] = 0.9
-    quiet = np.zeros(n, dtype=bool)
+    activity, time_s = stepwise_activity(
+        460, [(0, 200, "AVOID", 0.9), (200, 210, "FRW", 0.9), (200, 210, "AVOID", 0.3),
+              (210, 260, "AVOID", 0.9), (260, 460, "FRW", 0.9)],
+    )  # fmt: skip
+    quiet = np.zeros(len(time_s), dtype=bool)
     quiet[150:260] = True  # the end of the obstacle field is open floor too
     return activity, time_s, quiet
+
+
+def stepwise_activity(n: int, spans: list[tuple[int, int, str, float]]) -> tuple[np.ndarray, np.ndarray]:
+    """n frames at 0.1 for every skill, except `level` for `skill` on frames [start, stop) of each span."""
+    activity = np.full((n, len(SKILLS)), 0.1)
+    for start, stop, skill, level in spans:
+        activity[start:stop, SKILLS.index(skill)] = level
+    return activity, np.arange(n) / RATE
 
 
 def test_on_quiet_frames_a_lead_in_may_begin_with_another_look() -> None:
@@ -356,14 +358,11 @@ def test_with_quiet_frames_the_evidence_minimum_keeps_a_short_segment_after_a_cr
     L-demonstration's pattern). Quiet frames take any look, so a CORRIDOR lead-in could now cover the
     crossing and the FRW (one look would not); the minimum evidence after a lead-in (15 s, longer than
     the CORRIDOR) is what keeps the FRW a segment of its own."""
-    n = 270
-    time_s = np.arange(n) / RATE
-    activity = np.full((n, len(SKILLS)), 0.1)
-    activity[:100, SKILLS.index("FLW")] = 0.8
-    activity[100:130, SKILLS.index("AVOID")] = 0.7
-    activity[130:170, SKILLS.index("FRW")] = 0.8
-    activity[170:, SKILLS.index("CORRIDOR")] = 0.8
-    quiet = np.zeros(n, dtype=bool)
+    activity, time_s = stepwise_activity(
+        270,
+        [(0, 100, "FLW", 0.8), (100, 130, "AVOID", 0.7), (130, 170, "FRW", 0.8), (170, 270, "CORRIDOR", 0.8)],
+    )
+    quiet = np.zeros(len(time_s), dtype=bool)
     quiet[100:130] = True
     params = SegmentationParams(switch_cost_s=1.5, min_duration_s=2.0, lead_in_s=8.0)
     found = segment_activity(activity, SKILLS, time_s, params, quiet=quiet)
