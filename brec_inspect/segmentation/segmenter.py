@@ -44,7 +44,9 @@ class SegmentationParams:
         the approach is one manoeuvre however the models read its turns, and only there. This is what
         lets a segment after AVOID begin where its approach does: the first turn towards the next wall
         with nothing in sight reads as FRW or FLW, the crossing after it as AVOID, and no single look
-        covers both. 0 turns quiet frames off (they are off too for libraries without a rest level).
+        covers both. 0 turns quiet frames off (they are off too for libraries without a rest level);
+        do so for a library whose demonstrations see something most of the time, where the median
+        reading is not "nothing in sight".
     """
 
     switch_cost_s: float = 1.5
