@@ -112,4 +112,5 @@ def analyse(
         interpretations=interpretations,
         library=library.summary(library_path),
         warnings=warnings,
+        quiet=quiet,
     )

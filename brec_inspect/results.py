@@ -98,7 +98,9 @@ class Analysis:
     `stream` is the log on the analysis clock (resampled, in the log's own units, for display);
     `activity[method]` is a T × n_skills matrix of activity levels α_t ∈ [0, 1], columns in `skills` order,
     rows aligned with `stream.time_s`. `segmenting_method` names the activity the segments came from.
-    `interpretations[0].segments == segments`.
+    `interpretations[0].segments == segments`. `quiet` marks the samples with nothing in sight (every
+    sensor at the library's rest level; None when the library records none), where a segment's lead-in
+    may look like any skill (`SegmentationParams.quiet_tolerance`); the viewer shows them as a lane.
     """
 
     log: str
@@ -109,6 +111,7 @@ class Analysis:
     interpretations: tuple[Interpretation, ...]
     library: LibrarySummary
     warnings: tuple[str, ...] = field(default_factory=tuple)
+    quiet: np.ndarray | None = None
 
     @property
     def segments(self) -> tuple[Segment, ...]:

@@ -457,6 +457,51 @@ def test_cli_save_matches_the_stream_and_the_segment_json(cli_recording) -> None
     assert len(entities[recording.POINT_LOG].column("TextLog:text")) == len(boundaries)
 
 
+def test_cli_shows_where_nothing_is_in_sight_as_a_lane(cli_recording) -> None:
+    """The L-demonstration's crossings see nothing: the lane's spans are the quiet frames `analyse`
+    finds with the shipped library."""
+    from brec_inspect.analysis import analyse, load_library
+    from brec_inspect.importers import load_log
+
+    _, entities, _ = cli_recording
+    analysis = analyse(load_log(L_DEMO), load_library())
+    assert analysis.quiet is not None and 0 < analysis.quiet.sum() < len(analysis.quiet)
+    spans = recording.nothing_in_sight(analysis)
+    lane = entities[recording.QUIET]
+    states = [row[0] if row else "" for row in lane.column("StateChange:state")]
+    times = lane.column("time").astype("timedelta64[ns]").astype(np.int64) / 1e9
+    expected_states, expected_times = [], []
+    for k, span in enumerate(spans):
+        if k and span.start_s > spans[k - 1].end_s + 1e-9:
+            expected_states.append("")
+            expected_times.append(spans[k - 1].end_s)
+        expected_states.append(recording.QUIET_STATE)
+        expected_times.append(span.start_s)
+    assert states == [*expected_states, ""]
+    np.testing.assert_allclose(times, [*expected_times, spans[-1].end_s], atol=1e-9)
+    quiet_samples = sum(round((s.end_s - s.start_s) * analysis.rate_hz) for s in spans)
+    assert quiet_samples == int(analysis.quiet.sum())
+
+
+def test_nothing_in_sight_spans_follow_the_quiet_samples(tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    analysis = make_analysis(n=20, pose=False)
+    quiet = np.zeros(20, dtype=bool)
+    quiet[[0, 1, 5, 6, 7, 19]] = True
+    spans = recording.nothing_in_sight(replace(analysis, quiet=quiet))
+    np.testing.assert_allclose([(s.start_s, s.end_s) for s in spans], [(0.0, 0.2), (0.5, 0.8), (1.9, 2.0)])
+    assert recording.nothing_in_sight(replace(analysis, quiet=np.zeros(20, dtype=bool))) == ()
+    assert recording.nothing_in_sight(analysis) == ()  # no rest level: no lane
+    path = launch.save_recording(replace(analysis, quiet=quiet), tmp_path / "quiet.rrd")
+    assert recording.QUIET in read_recording(path)
+    views = read_recording(path, blueprint=True).values()
+    names = [
+        e.static["ViewBlueprint:display_name"][0] for e in views if "ViewBlueprint:display_name" in e.static
+    ]
+    assert any(name.endswith("then where nothing is in sight") for name in names)
+
+
 def test_cli_shows_the_labels_file_as_its_own_lane(cli_recording) -> None:
     _, entities, _ = cli_recording
     lane = entities[recording.LABELS]

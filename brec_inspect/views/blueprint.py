@@ -55,11 +55,16 @@ def build_blueprint(analysis: Analysis, has_labels: bool = False) -> rrb.Bluepri
             axis_y=rrb.ScalarAxis(range=(-0.02, 1.02), zoom_lock=True),
         )
         plots.append((view, 205 if k == 0 else 110))
-    n_lanes = len(analysis.interpretations) + int(has_labels)
+    has_quiet = bool(rec.nothing_in_sight(analysis))
+    n_lanes = len(analysis.interpretations) + int(has_labels) + int(has_quiet)
     lanes = rrb.StateTimelineView(
         origin="/",
-        contents=[rec.SEGMENTS + "/**"] + ([rec.LABELS] if has_labels else []),
-        name="Segments: suggested, then alternatives" + (", then your labels" if has_labels else ""),
+        contents=[rec.SEGMENTS + "/**"]
+        + ([rec.LABELS] if has_labels else [])
+        + ([rec.QUIET] if has_quiet else []),
+        name="Segments: suggested, then alternatives"
+        + (", then your labels" if has_labels else "")
+        + (", then where nothing is in sight" if has_quiet else ""),
         time_view=whole_log_axis(),
     )
     points = rrb.TextLogView(

@@ -13,6 +13,7 @@ writes 3x faster and 2.4x smaller than an entity per series):
     /segmentation/log                          one text-log entry per segmentation point
     /segments/<lane>                           suggested segments, then the alternatives, best first
     /labels/user                               the user's labels (their own lane)
+    /context/nothing_in_sight                  the spans with nothing in sight (quiet frames), a lane
     /path/trail, /path/robot                   the robot's path in 2D, when the log has one
 """
 
@@ -42,6 +43,7 @@ POINTS = "/segmentation/points"
 POINT_LOG = "/segmentation/log"
 SEGMENTS = "/segments"
 LABELS = "/labels/user"
+QUIET = "/context/nothing_in_sight"
 PATH = "/path"
 
 METHOD_TITLES = {
@@ -135,6 +137,9 @@ def log_analysis(
         log_segment_lane(rec, clock, lane, interp.segments, analysis.skills, by="skill")
     if labels:
         log_segment_lane(rec, clock, LABELS, labels, analysis.skills, by="label")
+    quiet_spans = nothing_in_sight(analysis)
+    if quiet_spans:
+        log_segment_lane(rec, clock, QUIET, quiet_spans, analysis.skills)
     if stream.pose is not None:
         _log_path(rec, every_sample, stream.pose, analysis.segments, clock, analysis.skills)
 
@@ -260,6 +265,28 @@ def log_segment_lane(
     t.append(segments[-1].end_s)
     states.append("")
     rec.send_columns(path, indexes=clock.columns(np.asarray(t)), columns=rr.StateChange.columns(state=states))
+
+
+QUIET_STATE = "nothing in sight"
+
+
+def nothing_in_sight(analysis: Analysis) -> tuple[Segment, ...]:
+    """The runs of quiet samples as spans (each ends where the next sample starts), so the lane shows
+    where a suggested segment may have begun with an approach that looks like any skill."""
+    if analysis.quiet is None or not np.any(analysis.quiet):
+        return ()
+    t = analysis.time_s
+    period = 1.0 / analysis.rate_hz if len(t) > 1 else 0.1
+    ends = np.append(t[1:], t[-1] + period)
+    quiet = np.asarray(analysis.quiet, dtype=bool)
+    change = np.flatnonzero(np.diff(quiet.astype(np.int8))) + 1
+    starts = np.concatenate([[0], change])
+    stops = np.concatenate([change, [len(quiet)]])
+    return tuple(
+        Segment(float(t[a]), float(ends[b - 1]), QUIET_STATE, 1.0)
+        for a, b in zip(starts, stops, strict=True)
+        if quiet[a]
+    )
 
 
 def path_points(pose: np.ndarray) -> np.ndarray:
