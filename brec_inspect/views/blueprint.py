@@ -86,7 +86,7 @@ def build_blueprint(analysis: Analysis, has_labels: bool = False) -> rrb.Bluepri
     # Shares are the heights (px) each panel wants in a ~1150 px high viewer: a lane with its title is
     # ~40 px, a text-log row ~20 px (up to six shown; it scrolls); a taller window scales them all.
     n_points = max(len(analysis.segments) - 1, 1)
-    shares = [s for _, s in plots] + [50 + 40 * n_lanes, 80 + 20 * min(n_points, 6)]
+    shares = [s for _, s in plots] + [60 + 40 * n_lanes, 80 + 20 * min(n_points, 6)]
     layout: rrb.Container = rrb.Vertical(*views, row_shares=shares)
     if analysis.stream.pose is not None:
         layout = rrb.Horizontal(layout, _path_view(analysis), column_shares=[3.0, 1.0])

@@ -13,7 +13,7 @@ writes 3x faster and 2.4x smaller than an entity per series):
     /segmentation/log                          one text-log entry per segmentation point
     /segments/<lane>                           suggested segments, then the alternatives, best first
     /labels/user                               the user's labels (their own lane)
-    /context/nothing_in_sight                  the spans with nothing in sight (quiet frames), a lane
+    /sight/nothing_in_sight                    the spans with nothing in sight (quiet frames), a lane
     /path/trail, /path/robot                   the robot's path in 2D, when the log has one
 """
 
@@ -43,7 +43,7 @@ POINTS = "/segmentation/points"
 POINT_LOG = "/segmentation/log"
 SEGMENTS = "/segments"
 LABELS = "/labels/user"
-QUIET = "/context/nothing_in_sight"
+QUIET = "/sight/nothing_in_sight"
 PATH = "/path"
 
 METHOD_TITLES = {
