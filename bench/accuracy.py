@@ -138,6 +138,7 @@ class Scored:
     activity: dict[str, np.ndarray]  # the recognizers' (not the combination)
     training: Mapping[str, np.ndarray] | None  # the library's training activity, for calibration
     rest_distance: np.ndarray | None  # per frame, the farthest any scaled sensor is from its rest level
+    hold_s: tuple[float, ...] | None  # how long each skill may hold a quiet run (the library's)
 
 
 def quiet_at(s: Scored, params: SegmentationParams) -> np.ndarray | None:
@@ -157,7 +158,8 @@ def score_tasks(tasks: Sequence[Task], library) -> list[Scored]:
             distance = np.abs(library.scale(a.stream)[0].x - library.sensor_rest).max(axis=1)
             assert np.array_equal(distance <= SegmentationParams().quiet_tolerance,
                                   quiet_frames(a.stream, library))  # fmt: skip
-        out.append(Scored(task, a.time_s, a.skills, activity, training_activity(library), distance))
+        training = training_activity(library)
+        out.append(Scored(task, a.time_s, a.skills, activity, training, distance, library.quiet_hold_s))
     return out
 
 
@@ -211,12 +213,14 @@ def evaluate(scored: Sequence[Scored], combination: Combination, params: Segment
         if s.task.kind == "slalom":
             ranked = interpret_activity(
                 {**s.activity, "combined": activity}, "combined", s.skills, s.time_s, params,
-                quiet=quiet_at(s, params),
+                quiet=quiet_at(s, params), hold_s=s.hold_s,
             )  # fmt: skip
             slaloms += 1
             slalom_ok += all(reading_rank(ranked, segs, s.time_s) is not None for _, segs in s.task.readings)
             continue
-        found = segment_activity(activity, s.skills, s.time_s, params, quiet=quiet_at(s, params))
+        found = segment_activity(
+            activity, s.skills, s.time_s, params, quiet=quiet_at(s, params), hold_s=s.hold_s
+        )
         rows.append(figures(found.segments, s.task.readings[0][1], s.time_s))
         if s.task.kind == "L":
             l_accuracy = min(l_accuracy, rows[-1].accuracy)
@@ -249,7 +253,9 @@ def report(scored: Sequence[Scored], console: Console) -> None:
         truth = s.task.readings[0][1]
         activity = {**s.activity, "combined": combine(s.activity, training=s.training)}
         quiet = quiet_at(s, SegmentationParams())
-        ranked = interpret_activity(activity, "combined", s.skills, s.time_s, quiet=quiet)  # as analyse
+        ranked = interpret_activity(  # exactly what `analyse` does
+            activity, "combined", s.skills, s.time_s, quiet=quiet, hold_s=s.hold_s
+        )
         row = figures(ranked[0].segments, truth, s.time_s)
         composite_rows.append(row)
         offered = max((figures(i.segments, truth, s.time_s) for i in ranked[:TOP]), key=lambda f: f.accuracy)
@@ -261,7 +267,9 @@ def report(scored: Sequence[Scored], console: Console) -> None:
             cells.append(f"{acc:.1%}")
         for m in RECOGNIZERS:
             alone = figures(
-                segment_activity(activity[m], s.skills, s.time_s, quiet=quiet).segments, truth, s.time_s
+                segment_activity(activity[m], s.skills, s.time_s, quiet=quiet, hold_s=s.hold_s).segments,
+                truth,
+                s.time_s,
             )
             per_method[m].append(alone)
             cells.append(f"{alone.accuracy:.1%}")
@@ -286,7 +294,8 @@ def report(scored: Sequence[Scored], console: Console) -> None:
     combined = combine(slalom.activity, training=slalom.training)
     ranked = interpret_activity({**slalom.activity, "combined": combined}, "combined",
                                 slalom.skills, slalom.time_s,
-                                quiet=quiet_at(slalom, SegmentationParams()))  # fmt: skip
+                                quiet=quiet_at(slalom, SegmentationParams()),
+                                hold_s=slalom.hold_s)  # fmt: skip
     table = Table(title="Slalom-demonstration: interpretations (best first)", title_justify="left")
     for col in ("rank", "score", "found as", "skills", *(f"vs {name}" for name, _ in slalom.task.readings)):
         table.add_column(col, justify="right" if col in ("rank", "score") else "left", overflow="fold")
@@ -344,7 +353,8 @@ def tune(scored: Sequence[Scored], console: Console) -> None:
         "lead_in_s": (6.0, 8.0, 10.0),
         "lead_in_penalty": (0.02, 0.05),
         "lead_in_min_evidence_s": (12.0, 15.0),
-        "quiet_tolerance": (0.0, 0.02, 0.03),
+        "quiet_tolerance": (0.02, 0.03),
+        "quiet_hold": (False, True),
     }
     best_weights = list(dict.fromkeys(r[3] for r in stage1))[:3]
     stage2 = []

@@ -50,12 +50,14 @@ def interpret_activity(
     params: SegmentationParams | None = None,
     search: InterpretationParams | None = None,
     quiet: np.ndarray | None = None,
+    hold_s: Sequence[float] | None = None,
 ) -> tuple[Interpretation, ...]:
     """The ranked interpretations of `activity[method]`, with every other recognizer's own reading
     among the candidates (bench/accuracy.py calls this too, so it measures what `analyse` does);
-    `quiet`: the frames with nothing in sight (`quiet_frames`)."""
+    `quiet`: the frames with nothing in sight (`quiet_frames`), `hold_s`: how long each skill may hold
+    them (`SkillLibrary.quiet_hold_s`)."""
     others = {RECOGNIZER_NAMES[m]: activity[m] for m in RECOGNIZERS if m != method and m in activity}
-    return interpret(activity[method], skills, time_s, params, search, others, quiet)
+    return interpret(activity[method], skills, time_s, params, search, others, quiet, hold_s)
 
 
 def quiet_frames(
@@ -97,7 +99,7 @@ def analyse(
     activity[COMBINED] = combine(activity, training=training_activity(library))
     quiet = quiet_frames(on_clock, library, params)
     interpretations = interpret_activity(
-        activity, method, library.skills, on_clock.time_s, params, search, quiet
+        activity, method, library.skills, on_clock.time_s, params, search, quiet, library.quiet_hold_s
     )
     warnings = tuple(
         f"no new sample for {g.duration_s:.3g} s from t={g.start_s:.6g} s (values held)"

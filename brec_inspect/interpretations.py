@@ -21,6 +21,7 @@ import numpy as np
 
 from brec_inspect.results import UNKNOWN_SKILL, Interpretation
 from brec_inspect.segmentation import Segmentation, SegmentationParams, make_segmentation, segment_activity
+from brec_inspect.segmentation.segmenter import held_activity
 
 
 @dataclass(frozen=True)
@@ -56,17 +57,22 @@ def interpret(
     search: InterpretationParams | None = None,
     other_activity: Mapping[str, np.ndarray] | None = None,
     quiet: np.ndarray | None = None,
+    hold_s: Sequence[float] | None = None,
 ) -> tuple[Interpretation, ...]:
     """The ranked interpretations of one activity matrix; [0] is the default segmentation.
 
     Args:
         quiet: the frames with nothing in sight (see `segment_activity`), used by every search.
+        hold_s: how long each skill may hold a quiet run (see `segment_activity`). The holds of the
+            default segmentation make the activity every reading is searched and scored on, so all
+            are ranked by one objective, whose exact optimum is the default segmentation.
         other_activity: other recognizers' activity ({"AANN-Comparison": T × n_skills, ...}); each one's best
             segmentation becomes a candidate too (the paper's figures: AANN reads the slalom as FRW,
             FLW, FRW, ..., where other methods see one skill), scored like every other on `activity`.
     """
     params = params or SegmentationParams()
     search = search or InterpretationParams()
+    activity = held_activity(activity, skills, time_s, params, quiet, hold_s)
 
     def segment(levels, parameters, allowed=None) -> Segmentation:
         return segment_activity(levels, skills, time_s, parameters, allowed, quiet)

@@ -56,7 +56,10 @@ def test_analysis_has_every_recognizer_on_the_library_clock(l_analysis, library)
         assert np.all((levels >= 0) & (levels <= 1))
     assert a.segmenting_method == "combined"
     assert a.segments == a.interpretations[0].segments
-    found = segment_activity(a.activity["combined"], a.skills, a.time_s)
+    assert a.quiet is not None and a.quiet.shape == a.time_s.shape
+    found = segment_activity(
+        a.activity["combined"], a.skills, a.time_s, quiet=a.quiet, hold_s=library.quiet_hold_s
+    )
     assert a.segments == found.segments
 
 
@@ -116,7 +119,10 @@ def test_one_recognizer_can_be_chosen(library) -> None:
 
     a = analyse(load_log(L_DEMO), library, method="aann")
     assert a.segmenting_method == "aann"
-    assert a.segments == segment_activity(a.activity["aann"], a.skills, a.time_s).segments
+    found = segment_activity(
+        a.activity["aann"], a.skills, a.time_s, quiet=a.quiet, hold_s=library.quiet_hold_s
+    )
+    assert a.segments == found.segments
     with pytest.raises(BrecError, match="--method"):
         analyse(load_log(L_DEMO), library, method="gamma")
 

@@ -258,6 +258,10 @@ def test_the_default_library_loads_and_matches_the_sample_demonstrations():
         sample = SAMPLE_SKILLS / Path(file).name
         if sample.exists():
             assert hashlib.sha256(sample.read_bytes()).hexdigest() == digest, f"{skill}: run `make library`"
+    # The open-floor skills go on for seconds with nothing in sight, the corridor never does.
+    hold = dict(zip(library.skills, library.quiet_hold_s, strict=True))
+    assert hold["AVOID"] > 3.0 and hold["SLALOM"] > 3.0 and hold["CORRIDOR"] == 0.0
+    assert max(hold["FLW"], hold["FRW"]) < min(hold["AVOID"], hold["SLALOM"])
 
 
 # Extending a library ---------------------------------------------------------------------------------------
@@ -380,3 +384,36 @@ def test_merged_libraries_keep_a_rest_level(library, logs):
     low = np.minimum(library.sensor_rest, extra.sensor_rest)
     high = np.maximum(library.sensor_rest, extra.sensor_rest)
     assert np.all((low - 1e-12 <= both.sensor_rest) & (both.sensor_rest <= high + 1e-12))
+
+
+def test_each_skill_holds_quiet_runs_as_long_as_its_demonstrations_do(library, logs, tmp_path):
+    from brec_inspect.segmentation.quiet import DEFAULT_QUIET_TOLERANCE, hold_seconds
+
+    demos = {"LEFT": ("left1", "left2"), "RIGHT": ("right",)}
+    for skill, hold in zip(library.skills, library.quiet_hold_s, strict=True):
+        masks = [
+            np.all(
+                np.abs(library.scale(resample(load_log(logs[k]), 10.0))[0].x - library.sensor_rest)
+                <= DEFAULT_QUIET_TOLERANCE,
+                axis=1,
+            )
+            for k in demos[skill]
+        ]
+        assert hold == pytest.approx(hold_seconds(masks, 10.0))
+    loaded = SkillLibrary.load(_save(library, tmp_path / "hold.brec"))
+    assert loaded.quiet_hold_s == library.quiet_hold_s
+    extra = SkillLibrary.train(
+        {"RIGHT2": [load_log(logs["right"])]}, library.params, progress=False, scaler=library.scaler
+    )
+    assert library.merged(extra).quiet_hold_s == library.quiet_hold_s + extra.quiet_hold_s
+
+
+def test_a_missing_or_bad_hold_array(library, tmp_path):
+    members = _with_arrays(library, lambda arrays: arrays.pop("rest/hold_s"))
+    manifest = json.loads(members["manifest.json"])
+    manifest["arrays"].remove("rest/hold_s")
+    members["manifest.json"] = json.dumps(manifest).encode()
+    assert SkillLibrary.load(_write_zip(tmp_path / "old.brec", members)).quiet_hold_s is None
+    for bad, fragment in ((np.zeros(5), "shape"), (np.array([-1.0, 1.0]), "≥ 0 s")):
+        members = _with_arrays(library, lambda arrays, bad=bad: arrays.update({"rest/hold_s": bad}))
+        _refused(_write_zip(tmp_path / "hold.brec", members), "rest/hold_s", fragment)

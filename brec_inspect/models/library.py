@@ -32,6 +32,7 @@ from brec_inspect.models.beta import BetaComparison
 from brec_inspect.models.network_recognizer import fit_jointly
 from brec_inspect.models.s_comparison import DEFAULT_CREATION_THRESHOLD, DEFAULT_ERROR_TOLERANCE, SComparison
 from brec_inspect.results import LibrarySummary
+from brec_inspect.segmentation.quiet import DEFAULT_QUIET_TOLERANCE, hold_seconds
 from brec_inspect.stream import DEFAULT_RATE_HZ, ChannelScaler, EventStream, resample
 
 FORMAT = "brec-skill-library"
@@ -135,6 +136,7 @@ class SkillLibrary:
         training_samples: Sequence[int] = (),
         training_activity: Mapping[str, np.ndarray] | None = None,
         sensor_rest: np.ndarray | None = None,
+        quiet_hold_s: Sequence[float] | None = None,
     ) -> None:
         self.skills: tuple[str, ...] = tuple(skills)
         self.sensor_names: tuple[str, ...] = tuple(sensor_names)
@@ -159,6 +161,12 @@ class SkillLibrary:
         demonstrations (most sensors see nothing most of the time, whatever the skill; an IR sensor's
         noise floor, a range sensor's maximum). Frames where every sensor is near it are *quiet*, see
         `quiet_frames`. None for libraries written before it was stored."""
+        self.quiet_hold_s: tuple[float, ...] | None = (
+            None if quiet_hold_s is None else tuple(float(h) for h in quiet_hold_s)
+        )
+        """Per skill, how long (s) its segments may hold a quiet run that follows them: the 90th
+        percentile of the quiet runs' lengths in its demonstrations, at the default quiet tolerance
+        (brec_inspect.segmentation.quiet). None for libraries written before it was stored."""
 
     @property
     def channel_names(self) -> tuple[str, ...]:
@@ -218,7 +226,15 @@ class SkillLibrary:
         library.training_activity = library._activity_on(on_clock)
         sensors = np.vstack([stream.x for streams in scaled.values() for stream in streams])
         library.sensor_rest = np.median(sensors, axis=0)
+        library.quiet_hold_s = tuple(
+            hold_seconds([library._quiet(stream.x) for stream in scaled[skill]], params.rate_hz)
+            for skill in library.skills
+        )
         return library
+
+    def _quiet(self, scaled_x: np.ndarray, tolerance: float = DEFAULT_QUIET_TOLERANCE) -> np.ndarray:
+        assert self.sensor_rest is not None
+        return np.all(np.abs(scaled_x - self.sensor_rest) <= tolerance, axis=1)
 
     def quiet_frames(self, stream: EventStream, tolerance: float) -> np.ndarray | None:
         """Per sample of `stream` (raw units), whether the robot sees nothing: every scaled sensor within
@@ -226,8 +242,7 @@ class SkillLibrary:
         tolerance is 0 (the segmentation then treats no frame as quiet)."""
         if self.sensor_rest is None or tolerance <= 0:
             return None
-        scaled, _ = self.scale(stream)
-        return np.all(np.abs(scaled.x - self.sensor_rest) <= tolerance, axis=1)
+        return self._quiet(self.scale(stream)[0].x, tolerance)
 
     def _activity_on(self, on_clock: Mapping[str, Sequence[EventStream]]) -> dict[str, np.ndarray]:
         """Mean activity of every skill's model over each skill's demonstrations (sample-weighted)."""
@@ -283,6 +298,8 @@ class SkillLibrary:
             _merged_activity(self.training_activity, other.training_activity, len(self.skills),
                              len(other.skills)),
             _merged_rest(self, other),
+            None if self.quiet_hold_s is None or other.quiet_hold_s is None
+            else self.quiet_hold_s + other.quiet_hold_s,
         )  # fmt: skip
 
     # Scoring -------------------------------------------------------------------------------------------
@@ -405,6 +422,8 @@ class SkillLibrary:
             arrays |= {f"{CALIBRATION}/{m}": a for m, a in self.training_activity.items()}
         if self.sensor_rest is not None:
             arrays[SENSOR_REST] = self.sensor_rest
+        if self.quiet_hold_s is not None:
+            arrays[QUIET_HOLD] = np.asarray(self.quiet_hold_s, dtype=np.float64)
         manifest["arrays"] = sorted(arrays)
         buffer = io.BytesIO()
         with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
@@ -577,6 +596,7 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Sk
         raise LibraryError(f"{where}: {err}") from err
     training_activity = _read_calibration(arrays, len(skills), where)
     sensor_rest = _read_sensor_rest(arrays, len(sensors), where)
+    quiet_hold = _read_quiet_hold(arrays, len(skills), where)
     files = tuple((e["skill"], e["file"], e["sha256"]) for e in manifest["training_files"])
     samples = tuple(
         int(e["samples"]) for e in manifest["training_files"] if isinstance(e.get("samples"), int)
@@ -584,7 +604,7 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Sk
     return SkillLibrary(
         skills, sensors, actions, scaler, params, files, recognizers,
         manifest.get("brec_inspect_version", ""), samples if len(samples) == len(files) else (),
-        training_activity, sensor_rest,
+        training_activity, sensor_rest, quiet_hold,
     )  # fmt: skip
 
 
@@ -601,6 +621,21 @@ def _read_sensor_rest(arrays: Mapping[str, np.ndarray], n_sensors: int, where: s
     if not np.all(np.isfinite(rest)) or np.any((rest < 0) | (rest > 1)):
         raise LibraryError(f"{where}: array {SENSOR_REST!r} holds values outside [0, 1]")
     return rest.astype(np.float64)
+
+
+QUIET_HOLD = "rest/hold_s"
+"""Array: per skill, how long it may hold a quiet run, `SkillLibrary.quiet_hold_s` (optional)."""
+
+
+def _read_quiet_hold(arrays: Mapping[str, np.ndarray], n_skills: int, where: str) -> tuple[float, ...] | None:
+    hold = arrays.get(QUIET_HOLD)
+    if hold is None:
+        return None
+    if hold.shape != (n_skills,):
+        raise LibraryError(f"{where}: array {QUIET_HOLD!r} has shape {hold.shape}, expected ({n_skills},)")
+    if not np.all(np.isfinite(hold)) or np.any(hold < 0):
+        raise LibraryError(f"{where}: array {QUIET_HOLD!r} must hold durations ≥ 0 s")
+    return tuple(float(h) for h in hold)
 
 
 def _merged_rest(mine: SkillLibrary, theirs: SkillLibrary) -> np.ndarray | None:

@@ -23,12 +23,13 @@ RECOGNIZER_NAMES: Mapping[str, str] = {"beta": "β-Comparison", "aann": "AANN-Co
 
 COMBINED = "combined"
 
-COMBINATION_WEIGHTS: Mapping[str, float] = {"beta": 1.0, "aann": 0.5, "s": 1.0}
-"""How much each recognizer counts in the combination. Chosen by `bench/accuracy.py --tune` (tuning seeds,
-calibrated activity, jointly with the segmentation defaults, lead-ins and quiet frames included): β 1,
-AANN 0.5, S 1 gave the best pooled frame accuracy + boundary F1 among the settings that keep every
-L-demonstration ≥ 95 % and both slalom readings in the top three (tuning: 96.8 % / F1 0.87; β 1, AANN
-0.25, S 0.5: 96.3 % / 0.85)."""
+COMBINATION_WEIGHTS: Mapping[str, float] = {"beta": 1.0, "aann": 1.0, "s": 1.0}
+"""How much each recognizer counts in the combination: equally. Chosen by `bench/accuracy.py --tune
+--tasks 30` (tuning seeds, calibrated activity, jointly with the segmentation defaults, lead-ins, quiet
+frames and holds included): β 1, AANN 1, S 1 gave the best pooled frame accuracy + boundary F1 among the
+settings that keep every L-demonstration ≥ 95 % and both slalom readings in the top three (96.8 % /
+F1 0.88 on 30 tuning composites; β 1, AANN 0.25, S 0.5: 96.4 % / 0.88; β 1, AANN 0.5, S 1: 96.3 % /
+0.88)."""
 
 MIN_SPREAD = 0.05
 """The smallest on − off gap a column is divided by (a model that tells its skill apart by less than this

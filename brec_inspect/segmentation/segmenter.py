@@ -9,6 +9,7 @@ import numpy as np
 
 from brec_inspect.errors import BrecError
 from brec_inspect.results import UNKNOWN_SKILL, Segment
+from brec_inspect.segmentation.quiet import DEFAULT_QUIET_TOLERANCE, hold_quiet
 from brec_inspect.segmentation.search import best_path, path_objective, runs_of
 from brec_inspect.stream import DEFAULT_RATE_HZ
 
@@ -47,6 +48,11 @@ class SegmentationParams:
         covers both. 0 turns quiet frames off (they are off too for libraries without a rest level);
         do so for a library whose demonstrations see something most of the time, where the median
         reading is not "nothing in sight".
+    quiet_hold: let a segment hold the first seconds of a quiet run that follows it, as long as its
+        skill's demonstrations stay quiet (the library's `quiet_hold_s`, see
+        brec_inspect.segmentation.quiet): the slalom is not over when the last cone goes out of sight,
+        and open floor reads as AVOID better than as SLALOM, so without holds most SLALOM segments that
+        end on open floor ended 2.5–3.7 s early.
     """
 
     switch_cost_s: float = 1.5
@@ -56,7 +62,8 @@ class SegmentationParams:
     lead_in_s: float = 8.0
     lead_in_penalty: float = 0.02
     lead_in_min_evidence_s: float = 15.0
-    quiet_tolerance: float = 0.03
+    quiet_tolerance: float = DEFAULT_QUIET_TOLERANCE
+    quiet_hold: bool = True
 
     def __post_init__(self) -> None:
         if self.switch_cost_s < 0:
@@ -101,14 +108,57 @@ def segment_activity(
     params: SegmentationParams | None = None,
     allowed: Sequence[str] | None = None,
     quiet: np.ndarray | None = None,
+    hold_s: Sequence[float] | None = None,
 ) -> Segmentation:
     """The best segmentation of one activity matrix (T × n_skills, columns in `skills` order).
 
     Args:
         allowed: the skills the search may use (default all); `unknown` is always allowed.
         quiet: (T,) bool, the frames with nothing in sight (`SkillLibrary.quiet_frames`; None: none).
+        hold_s: per skill, how long its segments may hold a quiet run that follows them
+            (`SkillLibrary.quiet_hold_s`; None: no holds). With holds the search runs twice: the
+            first finds which segment is in progress when each quiet run begins, the second searches
+            the activity that `held_activity` makes of it.
     """
     params = params or SegmentationParams()
+    activity, time_s, usable = _checked(activity, skills, time_s, allowed)
+    quiet = _checked_quiet(quiet, len(time_s))
+    activity = held_activity(activity, skills, time_s, params, quiet, hold_s, allowed)
+    states = _search(activity, time_s, params, usable, quiet)
+    return make_segmentation(states, activity, skills, time_s, params, quiet)
+
+
+def held_activity(
+    activity: np.ndarray,
+    skills: Sequence[str],
+    time_s: np.ndarray,
+    params: SegmentationParams,
+    quiet: np.ndarray | None,
+    hold_s: Sequence[float] | None,
+    allowed: Sequence[str] | None = None,
+) -> np.ndarray:
+    """The activity the search scores once segments hold the quiet runs that follow them (see
+    brec_inspect.segmentation.quiet): each quiet run's first hold_s[k] seconds score as the best skill
+    for k, the skill of the segment the search (without holds) has in progress when the run begins.
+    Unchanged without quiet frames, holds, or with `params.quiet_hold` off."""
+    activity, time_s, usable = _checked(activity, skills, time_s, allowed)
+    if quiet is None or hold_s is None or not params.quiet_hold or params.quiet_tolerance <= 0:
+        return activity
+    if len(hold_s) != len(skills):
+        raise BrecError(f"{len(hold_s)} hold times for {len(skills)} skills {list(skills)}")
+    rate = rate_of(time_s)
+    hold_frames = [round(max(float(h), 0.0) * rate) for h in hold_s]
+    if not any(hold_frames):
+        return activity
+    quiet = _checked_quiet(quiet, len(time_s))
+    states = _search(activity, time_s, params, usable, quiet)
+    return hold_quiet(activity, states, quiet, hold_frames)
+
+
+def _checked(
+    activity: np.ndarray, skills: Sequence[str], time_s: np.ndarray, allowed: Sequence[str] | None
+) -> tuple[np.ndarray, np.ndarray, list[bool]]:
+    """The activity and clock as float arrays, and the states the search may use (skills + unknown)."""
     activity = np.asarray(activity, dtype=np.float64)
     time_s = np.asarray(time_s, dtype=np.float64)
     if activity.ndim != 2 or activity.shape != (len(time_s), len(skills)):
@@ -116,17 +166,24 @@ def segment_activity(
             f"activity has shape {activity.shape}, expected ({len(time_s)}, {len(skills)}) "
             f"for skills {list(skills)}"
         )
-    rate = rate_of(time_s)
     usable = [True] * (len(skills) + 1)
     if allowed is not None:
         unknown_names = sorted(set(allowed) - set(skills) - {UNKNOWN_SKILL})
         if unknown_names:
             raise BrecError(f"skills {unknown_names} are not in the library {list(skills)}")
         usable = [s in allowed for s in skills] + [True]
-    quiet = _checked_quiet(quiet, len(time_s))
-    terms = search_terms(activity, rate, params, np.asarray(usable[:-1]), quiet)
-    path = best_path(state_scores(activity, params.unknown_level), allowed=usable, **terms)
-    return make_segmentation(path.states, activity, skills, time_s, params, quiet)
+    return activity, time_s, usable
+
+
+def _search(
+    activity: np.ndarray,
+    time_s: np.ndarray,
+    params: SegmentationParams,
+    usable: list[bool],
+    quiet: np.ndarray | None,
+) -> np.ndarray:
+    terms = search_terms(activity, rate_of(time_s), params, np.asarray(usable[:-1]), quiet)
+    return best_path(state_scores(activity, params.unknown_level), allowed=usable, **terms).states
 
 
 def _checked_quiet(quiet: np.ndarray | None, n_frames: int) -> np.ndarray | None:
