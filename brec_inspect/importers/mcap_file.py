@@ -13,6 +13,7 @@ import io
 import json
 import os
 from collections.abc import Callable, Collection, Iterable, Iterator, Mapping
+from functools import partial
 from pathlib import Path
 from types import SimpleNamespace
 from typing import IO, Any
@@ -24,14 +25,18 @@ from mcap.stream_reader import StreamReader
 from brec_inspect.errors import BrecError, LogReadError
 from brec_inspect.importers.base import ImportOptions
 from brec_inspect.importers.messages import TopicMeta
-from brec_inspect.importers.topic_log import Sink, SourceInfo, TopicLogImporter, first_per_topic
+from brec_inspect.importers.topic_log import (
+    Sink,
+    SourceInfo,
+    TopicLogImporter,
+    Undecodable,
+    cached_decoder,
+    first_per_topic,
+    topic_problem,
+)
 
 MAGIC = b"\x89MCAP0\r\n"
 ENCODINGS = ("ros1", "cdr", "protobuf", "json")
-
-
-class _Undecodable(Exception):
-    pass
 
 
 def _namespace(obj: dict) -> SimpleNamespace:
@@ -43,7 +48,7 @@ def _json_decoder(data: bytes | memoryview) -> Any:
 
 
 def make_decoder(channel: Channel, schema: Schema | None) -> Callable[[bytes], Any]:
-    """The decoder for a channel's messages; _Undecodable naming the encoding and schema if there is none."""
+    """The decoder for a channel's messages; Undecodable naming the encoding and schema if there is none."""
     enc = channel.message_encoding
     schema_enc = schema.encoding if schema else ""
     name = schema.name if schema else "(no schema)"
@@ -77,21 +82,21 @@ def make_decoder(channel: Channel, schema: Schema | None) -> Callable[[bytes], A
 
             decoder = ProtobufFactory().decoder_for(enc, schema)
         else:
-            raise _Undecodable(
+            raise Undecodable(
                 f"message encoding {enc!r} with schema {name!r} ({schema_enc or 'no schema encoding'}) "
                 f"is not one "
                 f"brec-inspect decodes ({', '.join(ENCODINGS)}; cdr needs a ros2msg or ros2idl schema)"
             )
-    except _Undecodable:
+    except Undecodable:
         raise
     except Exception as err:  # the decoder libraries raise many types on a schema they cannot parse
         if schema is not None and b"\n---" in schema.data:
-            raise _Undecodable(
+            raise Undecodable(
                 f"its schema {name!r} is a service definition (request --- response), not a message"
             ) from None
-        raise _Undecodable(f"its {schema_enc} schema {name!r} does not parse: {_short(err)}") from None
+        raise Undecodable(f"its {schema_enc} schema {name!r} does not parse: {_short(err)}") from None
     if decoder is None:
-        raise _Undecodable(f"no decoder for message encoding {enc!r} with schema {name!r} ({schema_enc})")
+        raise Undecodable(f"no decoder for message encoding {enc!r} with schema {name!r} ({schema_enc})")
     return decoder
 
 
@@ -191,16 +196,7 @@ class McapSource:
             raise LogReadError(f"{self.path}: cannot read the MCAP file: {_short(err)}") from err
 
     def _decoder(self, channel: Channel, schema: Schema | None) -> Callable:
-        found = self._decoders.get(channel.id)
-        if found is None:
-            try:
-                found = make_decoder(channel, schema)
-            except _Undecodable as err:
-                found = str(err)
-            self._decoders[channel.id] = found
-        if isinstance(found, str):
-            raise _Undecodable(found)
-        return found
+        return cached_decoder(self._decoders, channel.id, lambda: make_decoder(channel, schema))
 
     # ------------------------------------------------------------------------------------------- topics
 
@@ -233,14 +229,7 @@ class McapSource:
             schemas = [self._schemas.get(c.schema_id) for c in channels]
             types = sorted({s.name if s else "" for s in schemas})
             encodings = sorted({c.message_encoding for c in channels})
-            error = None
-            if len(types) > 1:
-                error = f"the topic carries several types: {', '.join(types)}"
-            else:
-                try:
-                    self._decoder(channels[0], schemas[0])
-                except _Undecodable as err:
-                    error = str(err)
+            error = topic_problem(types, partial(self._decoder, channels[0], schemas[0]))
             topics.append(
                 TopicMeta(
                     name,
@@ -280,7 +269,7 @@ class McapSource:
             if route is None:
                 try:
                     route = decoders[channel.id] = (self._decoder(channel, schema), sinks[channel.topic])
-                except _Undecodable as err:
+                except Undecodable as err:
                     raise LogReadError(f"{self.path}: {channel.topic}: {err}") from None
             decode, sink = route
             try:

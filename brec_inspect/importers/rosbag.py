@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Callable, Collection, Iterable, Mapping
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +22,15 @@ from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_
 from brec_inspect.errors import BrecError, LogReadError
 from brec_inspect.importers.base import ImportOptions
 from brec_inspect.importers.messages import TopicMeta, normalize_type
-from brec_inspect.importers.topic_log import Sink, SourceInfo, TopicLogImporter, first_per_topic
+from brec_inspect.importers.topic_log import (
+    Sink,
+    SourceInfo,
+    TopicLogImporter,
+    Undecodable,
+    cached_decoder,
+    first_per_topic,
+    topic_problem,
+)
 
 ROS1_MAGIC = b"#ROSBAG"
 SQLITE_MAGIC = b"SQLite format 3\x00"
@@ -46,10 +55,6 @@ def typestore_for(distro: str):
     if key not in DISTROS:
         raise BrecError(f"--ros-distro {distro!r} is not known; choose one of {', '.join(sorted(DISTROS))}")
     return get_typestore(DISTROS[key])
-
-
-class _Undecodable(Exception):
-    """A connection's messages cannot be decoded; the text says why (schema, encoding)."""
 
 
 class RosbagSource:
@@ -80,17 +85,9 @@ class RosbagSource:
     # ------------------------------------------------------------------------------------------- decoding
 
     def _decoder(self, conn: Connection) -> Callable[[bytes], Any]:
-        """The deserializer of a connection, built once per message definition; _Undecodable if impossible."""
+        """The deserializer of a connection, built once per message definition; Undecodable if impossible."""
         key = (conn.msgtype, conn.msgdef.format, conn.msgdef.data)
-        if key not in self._decoders:
-            try:
-                self._decoders[key] = self._build_decoder(conn)
-            except _Undecodable as err:
-                self._decoders[key] = str(err)
-        found = self._decoders[key]
-        if isinstance(found, str):
-            raise _Undecodable(found)
-        return found
+        return cached_decoder(self._decoders, key, lambda: self._build_decoder(conn))
 
     def _build_decoder(self, conn: Connection) -> Callable[[bytes], Any]:
         msgtype = conn.msgtype
@@ -99,7 +96,7 @@ class RosbagSource:
                 self._default_store = typestore_for(self.distro)
             store = self._default_store
             if msgtype not in store.fielddefs:
-                raise _Undecodable(
+                raise Undecodable(
                     f"the bag has no definition of {msgtype} and the ROS {self.distro} typestore "
                     f"does not know it "
                     "(--ros-distro picks another)"
@@ -115,14 +112,14 @@ class RosbagSource:
                 store.register(types)
             except Exception as err:  # rosbags' parsers raise several types on bad text
                 if "\n---" in conn.msgdef.data:
-                    raise _Undecodable(
+                    raise Undecodable(
                         f"its schema {msgtype!r} is a service definition (request --- response), "
                         "not a message"
                     ) from None
                 text = " ".join(str(err).split())[:160] or type(err).__name__
-                raise _Undecodable(f"its {fmt} schema {msgtype!r} does not parse: {text}") from None
+                raise Undecodable(f"its {fmt} schema {msgtype!r} does not parse: {text}") from None
             if msgtype not in store.fielddefs:
-                raise _Undecodable(f"its {fmt} schema does not define {msgtype!r}")
+                raise Undecodable(f"its {fmt} schema does not define {msgtype!r}")
         deserialize = store.deserialize_ros1 if self.ros1 else store.deserialize_cdr
 
         def decode(raw: bytes, deserialize: Callable = deserialize, msgtype: str = msgtype) -> Any:
@@ -141,14 +138,7 @@ class RosbagSource:
         topics = []
         for name, conns in by_topic.items():
             types = sorted({c.msgtype for c in conns})
-            error = None
-            if len(types) > 1:
-                error = f"the topic carries several types: {', '.join(types)}"
-            else:
-                try:
-                    self._decoder(conns[0])
-                except _Undecodable as err:
-                    error = str(err)
+            error = topic_problem(types, partial(self._decoder, conns[0]))
             # rosbags writes ROS1 types as 'pkg/msg/Name'; show them as the bag has them ('pkg/Name').
             shown = normalize_type(types[0]) if self.ros1 else types[0]
             topics.append(
@@ -174,7 +164,7 @@ class RosbagSource:
         for c in conns:
             try:
                 self._decoder(c)
-            except _Undecodable as err:
+            except Undecodable as err:
                 errors[c.topic] = str(err)
                 pending.discard(c.topic)
         conns = [c for c in conns if c.topic in pending]
@@ -203,7 +193,7 @@ class RosbagSource:
         try:
             decoders = {id(self._decoder(c)) for c in conns}
             return self._decoder(conns[0]) if len(decoders) == 1 else None
-        except _Undecodable:
+        except Undecodable:
             return None
 
     def stream(self, sinks: Mapping[str, Sink], raw_topics: Collection[str] = ()) -> None:
@@ -213,7 +203,7 @@ class RosbagSource:
         for c in conns:
             try:
                 routes[c.id] = (None if c.topic in raw_set else self._decoder(c), sinks[c.topic])
-            except _Undecodable as err:
+            except Undecodable as err:
                 raise LogReadError(f"{self.path}: {c.topic}: {err}") from None
         t0 = self.info().start_ns or 0
         t = t0

@@ -8,7 +8,7 @@ checks them (NaN/inf, header time going backwards) and aligns them on the event 
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Callable, Collection, Iterable, Iterator, Mapping
+from collections.abc import Callable, Collection, Hashable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -89,6 +89,36 @@ class TopicSource(Protocol):
             LogReadError: the file cannot be read further, or a message cannot be decoded (topic, time).
         """
         ...
+
+
+class Undecodable(Exception):
+    """A topic's messages cannot be decoded; the text says why (schema, encoding)."""
+
+
+def cached_decoder(cache: dict, key: Hashable, build: Callable[[], Callable]) -> Callable:
+    """The decoder `build()` makes for `key`, built once; a failure is remembered too and raised again as
+    Undecodable each time, so a bad schema is parsed once, not once per message."""
+    if key not in cache:
+        try:
+            cache[key] = build()
+        except Undecodable as err:
+            cache[key] = str(err)
+    found = cache[key]
+    if isinstance(found, str):
+        raise Undecodable(found)
+    return found
+
+
+def topic_problem(types: Sequence[str], decoder: Callable[[], object]) -> str | None:
+    """Why a topic cannot be read, or None: several message types on one topic, or no `decoder()` for
+    its one type."""
+    if len(types) > 1:
+        return f"the topic carries several types: {', '.join(types)}"
+    try:
+        decoder()
+    except Undecodable as err:
+        return str(err)
+    return None
 
 
 def first_per_topic(

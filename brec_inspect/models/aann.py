@@ -33,7 +33,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from brec_inspect.errors import BrecError
-from brec_inspect.models.nets import NetTask, NetWeights, predict
+from brec_inspect.models.nets import NetWeights, predict
 from brec_inspect.models.network_recognizer import NetworkRecognizer
 from brec_inspect.stream import EventStream
 
@@ -57,14 +57,8 @@ class AANNComparison(NetworkRecognizer):
 
     name = "aann"
 
-    def network_tasks(self, demonstrations: Mapping[str, Sequence[EventStream]]) -> list[NetTask]:
-        tasks = []
-        for skill, streams in demonstrations.items():
-            if not streams:
-                raise BrecError(f"skill {skill!r} has no demonstrations")
-            e = np.vstack([s.events for s in streams])
-            tasks.append(NetTask(e, e, self._seed_for(skill)))
-        return tasks
+    def net_data(self, stream: EventStream) -> tuple[np.ndarray, np.ndarray]:
+        return stream.events, stream.events  # auto-associative: e_t → e_t
 
     def adopt_networks(
         self, demonstrations: Mapping[str, Sequence[EventStream]], weights: Sequence[NetWeights]

@@ -22,8 +22,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from brec_inspect.errors import BrecError
-from brec_inspect.models.nets import NetTask, NetWeights, predict
+from brec_inspect.models.nets import NetWeights, predict
 from brec_inspect.models.network_recognizer import NetworkRecognizer
 from brec_inspect.stream import EventStream
 
@@ -61,15 +60,8 @@ class BetaComparison(NetworkRecognizer):
 
     name = "beta"
 
-    def network_tasks(self, demonstrations: Mapping[str, Sequence[EventStream]]) -> list[NetTask]:
-        tasks = []
-        for skill, streams in demonstrations.items():
-            if not streams:
-                raise BrecError(f"skill {skill!r} has no demonstrations")
-            x = np.vstack([s.x for s in streams])
-            y = np.vstack([s.y for s in streams])
-            tasks.append(NetTask(x, y, self._seed_for(skill)))
-        return tasks
+    def net_data(self, stream: EventStream) -> tuple[np.ndarray, np.ndarray]:
+        return stream.x, stream.y  # the controller β: x → y
 
     def adopt_networks(
         self, demonstrations: Mapping[str, Sequence[EventStream]], weights: Sequence[NetWeights]

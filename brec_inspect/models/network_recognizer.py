@@ -12,6 +12,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from brec_inspect.errors import BrecError
 from brec_inspect.models import defaults
 from brec_inspect.models.base import ProgressFn
 from brec_inspect.models.nets import BATCH_SIZE, LEARNING_RATE, NetTask, NetWeights, train_networks
@@ -42,7 +43,8 @@ class NetworkRecognizer:
         self.learning_rate = learning_rate
 
     # What a subclass defines -------------------------------------------------------------------------
-    def network_tasks(self, demonstrations: Mapping[str, Sequence[EventStream]]) -> list[NetTask]:
+    def net_data(self, stream: EventStream) -> tuple[np.ndarray, np.ndarray]:
+        """What a skill's net learns from one demonstration: (inputs, targets), a row per sample."""
         raise NotImplementedError
 
     def adopt_networks(
@@ -52,6 +54,16 @@ class NetworkRecognizer:
         raise NotImplementedError
 
     # The shared protocol -----------------------------------------------------------------------------
+    def network_tasks(self, demonstrations: Mapping[str, Sequence[EventStream]]) -> list[NetTask]:
+        """One net per skill, trained on all its demonstrations' `net_data` together."""
+        tasks = []
+        for skill, streams in demonstrations.items():
+            if not streams:
+                raise BrecError(f"skill {skill!r} has no demonstrations")
+            inputs, targets = zip(*(self.net_data(s) for s in streams), strict=True)
+            tasks.append(NetTask(np.vstack(inputs), np.vstack(targets), self._seed_for(skill)))
+        return tasks
+
     def fit(
         self, demonstrations: Mapping[str, Sequence[EventStream]], progress: ProgressFn | None = None
     ) -> NetworkRecognizer:

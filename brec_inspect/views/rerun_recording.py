@@ -29,6 +29,7 @@ import rerun as rr
 
 from brec_inspect.colors import skill_color
 from brec_inspect.results import Analysis, Interpretation, Segment
+from brec_inspect.segmentation.quiet import quiet_runs
 from brec_inspect.stream import EventStream
 
 TIME = "time"
@@ -278,15 +279,8 @@ def nothing_in_sight(analysis: Analysis) -> tuple[Segment, ...]:
     t = analysis.time_s
     period = 1.0 / analysis.rate_hz if len(t) > 1 else 0.1
     ends = np.append(t[1:], t[-1] + period)
-    quiet = np.asarray(analysis.quiet, dtype=bool)
-    change = np.flatnonzero(np.diff(quiet.astype(np.int8))) + 1
-    starts = np.concatenate([[0], change])
-    stops = np.concatenate([change, [len(quiet)]])
-    return tuple(
-        Segment(float(t[a]), float(ends[b - 1]), QUIET_STATE, 1.0)
-        for a, b in zip(starts, stops, strict=True)
-        if quiet[a]
-    )
+    runs = quiet_runs(analysis.quiet)
+    return tuple(Segment(float(t[a]), float(ends[b - 1]), QUIET_STATE, 1.0) for a, b in runs)
 
 
 def path_points(pose: np.ndarray) -> np.ndarray:
