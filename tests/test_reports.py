@@ -304,6 +304,23 @@ def _pages(out: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted(out.glob("*.html"))}
 
 
+def _page_differences(out: Path, reference: Path) -> list[str]:
+    """The pages of `out` that differ from `reference`'s, each with its first differing line: a short
+    message (pytest's own diff of two multi-megabyte pages takes longer than the whole suite)."""
+    mine, theirs = _pages(out), _pages(reference)
+    found = [f"{name}: only in one run" for name in sorted(set(mine) ^ set(theirs))]
+    for name in sorted(set(mine) & set(theirs)):
+        if mine[name] != theirs[name]:
+            a, b = mine[name].splitlines(), theirs[name].splitlines()
+            line = next(
+                (i for i, (x, y) in enumerate(zip(a, b, strict=False)) if x != y), min(len(a), len(b))
+            )
+            x = a[line][:200] if line < len(a) else b""
+            y = b[line][:200] if line < len(b) else b""
+            found.append(f"{name}, line {line + 1}: {x!r} != {y!r}")
+    return found
+
+
 def test_batch_writes_pages_and_files(inline_run: Path) -> None:
     names = sorted(p.name for p in inline_run.iterdir())
     for stem in ("l_demonstration", "slalom_demonstration"):
@@ -335,7 +352,7 @@ def test_two_processes_give_the_same_pages(
     run_batch(
         expand_logs([str(batch_logs)]), ReportOptions(str(tmp_path), library=library), jobs=2, progress=False
     )
-    assert _pages(tmp_path) == _pages(inline_run)
+    assert _page_differences(tmp_path, inline_run) == []
 
 
 @pytest.mark.slow
@@ -349,7 +366,7 @@ def test_a_dask_cluster_gives_the_same_pages(
         result = run_batch(expand_logs([str(batch_logs)]), ReportOptions(str(tmp_path), library=library),
                            scheduler=cluster.scheduler_address, progress=False)  # fmt: skip
     assert len(result.failed) == 1
-    assert _pages(tmp_path) == _pages(inline_run)
+    assert _page_differences(tmp_path, inline_run) == []
 
 
 def test_cli_report_shows_labels_and_sets_the_exit_code(
