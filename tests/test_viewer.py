@@ -390,6 +390,7 @@ def test_web_viewer_listens_on_localhost_only(saved) -> None:
     finally:
         viewer.stop()
     assert viewer.process.poll() is not None
+    assert not viewer.output.exists(), "the viewer's log outlived it"
 
 
 # ---------------------------------------------------------------- the command, on the sample log

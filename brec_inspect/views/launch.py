@@ -148,6 +148,12 @@ class WebViewer:
         return f"http://{LOCALHOST}:{self.web_port}/?url={urllib.parse.quote(source, safe='')}"
 
     def stop(self) -> None:
+        """End the viewer and remove its log (it only matters while the viewer runs)."""
+        self._end()
+        with contextlib.suppress(OSError):
+            self.output.unlink()
+
+    def _end(self) -> None:
         if self.process.poll() is None:
             self.process.terminate()
             try:
@@ -177,9 +183,10 @@ def start_web_viewer(rrd: Path, web_port: int | None = None, grpc_port: int | No
     deadline = time.monotonic() + ready_timeout_s
     while not (_listening(web_port) and _listening(grpc_port)):
         if process.poll() is not None or time.monotonic() > deadline:
-            viewer.stop()
+            viewer._end()
             lines = [ln for ln in output.read_text(errors="replace").splitlines() if ln.strip()]
             last = lines[-1].strip() if lines else "no output"
+            viewer.stop()
             raise BrecError(f"the Rerun web viewer did not start on {LOCALHOST}:{web_port}: {last}")
         time.sleep(0.1)
     return viewer
@@ -200,8 +207,6 @@ def serve_web(rrd: Path, announce: Callable[[str], None] = print) -> None:
         viewer.stop()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-        with contextlib.suppress(OSError):
-            viewer.output.unlink()
 
 
 def _raise_interrupt(signum: int, frame: object) -> None:
