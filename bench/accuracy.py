@@ -14,8 +14,9 @@ from TUNE_SEED.
 
 Per task and overall: frame accuracy of the default segmentation (ignoring ±1 s around true boundaries),
 boundary F1 (±2 s), the number of segments found vs the truth, each recognizer's frame-wise arg-max
-accuracy and the accuracy of segmenting each recognizer's activity alone; for the Slalom-demonstration,
-which interpretations among the top three match each of its two readings.
+accuracy and the accuracy of segmenting each recognizer's activity alone; per skill, how its true ends
+were found (within ±2 s, early or late, the median offset); for the Slalom-demonstration, which
+interpretations among the top three match each of its two readings.
 """
 
 from __future__ import annotations
@@ -49,9 +50,11 @@ from brec_inspect.results import Segment  # noqa: E402
 from brec_inspect.segmentation import SegmentationParams, segment_activity  # noqa: E402
 from brec_inspect.segmentation.combine import COMBINATION_WEIGHTS, RECOGNIZERS, combine  # noqa: E402
 from brec_inspect.segmentation.metrics import (  # noqa: E402
+    BoundaryOffset,
     argmax_labels,
     boundaries_of,
     boundary_f1,
+    boundary_offsets,
     frame_accuracy,
     frame_labels,
     near_boundaries,
@@ -244,6 +247,7 @@ def report(scored: Sequence[Scored], console: Console) -> None:
                 "argmax AANN", "argmax S", "argmax comb.", "seg β", "seg AANN", "seg S"):  # fmt: skip
         table.add_column(col, justify="left" if col == "task" else "right")
     composite_rows: list[Figures] = []
+    offsets: list[BoundaryOffset] = []
     best_offered: list[Figures] = []
     per_method: dict[str, list[Figures]] = {m: [] for m in RECOGNIZERS}
     argmax_right: dict[str, list[tuple[int, int]]] = {m: [] for m in (*RECOGNIZERS, "combined")}
@@ -258,6 +262,7 @@ def report(scored: Sequence[Scored], console: Console) -> None:
         )
         row = figures(ranked[0].segments, truth, s.time_s)
         composite_rows.append(row)
+        offsets += boundary_offsets(ranked[0].segments, truth)
         offered = max((figures(i.segments, truth, s.time_s) for i in ranked[:TOP]), key=lambda f: f.accuracy)
         best_offered.append(offered)
         cells = [f"{offered.accuracy:.1%}"]
@@ -288,6 +293,7 @@ def report(scored: Sequence[Scored], console: Console) -> None:
     mean_acc = float(np.mean([r.accuracy for r in composite_rows]))
     mean_f1 = float(np.mean([r.f1 for r in composite_rows]))
     console.print(f"mean over tasks: frame accuracy {mean_acc:.1%}, boundary F1 {mean_f1:.2f}")
+    console.print(offset_table(offsets))
     console.print(f"target frame accuracy ≥ 95 %: {'met' if acc >= 0.95 else 'NOT met'} ({acc:.1%}); "
                   f"target boundary F1 ≥ 0.9: {'met' if f1 >= 0.9 else 'NOT met'} ({f1:.2f})")  # fmt: skip
     slalom = next(s for s in scored if s.task.kind == "slalom")
@@ -309,6 +315,30 @@ def report(scored: Sequence[Scored], console: Console) -> None:
         rank = reading_rank(ranked, segs, slalom.time_s)
         where = f"rank {rank}" if rank else f"NOT among the top {TOP}"
         console.print(f"slalom reading {name!r} (≥ {READING_MATCH:.0%} of frames): {where}")
+
+
+def offset_table(offsets: Sequence[BoundaryOffset], tolerance_s: float = 2.0) -> Table:
+    """Per skill, how the true ends of its segments were found: within ±tolerance_s, early or late by more
+    (the nearest found boundary), and the median offset. F1 counts the misses; this says which way they go."""
+    table = Table(title="Where each skill's true ends were found (nearest found boundary, found − true)",
+                  title_justify="left")  # fmt: skip
+    for col in (
+        "skill ending",
+        "true ends",
+        f"within ±{tolerance_s:g} s",
+        "early",
+        "late",
+        "median offset s",
+    ):
+        table.add_column(col, justify="left" if col == "skill ending" else "right")
+    for skill in sorted({o.ending for o in offsets}):
+        values = np.asarray([o.offset_s for o in offsets if o.ending == skill and o.offset_s is not None])
+        n = sum(o.ending == skill for o in offsets)
+        within = int(np.sum(np.abs(values) <= tolerance_s + 1e-9))
+        early, late = int(np.sum(values < -tolerance_s - 1e-9)), int(np.sum(values > tolerance_s + 1e-9))
+        median = f"{np.median(values):+.1f}" if values.size else "-"
+        table.add_row(skill, str(n), f"{within} ({within / n:.0%})", str(early), str(late), median)
+    return table
 
 
 def tune(scored: Sequence[Scored], console: Console) -> None:

@@ -16,6 +16,7 @@ from brec_inspect.segmentation.metrics import (
     argmax_labels,
     boundaries_of,
     boundary_f1,
+    boundary_offsets,
     frame_accuracy,
     frame_labels,
 )
@@ -187,6 +188,24 @@ def test_boundary_f1_matches_each_true_point_once() -> None:
     assert boundary_f1([], []).f1 == 1.0
     assert boundary_f1([5.0], []).f1 == 0.0
     assert boundary_f1([10.0], [12.5]).f1 == 0.0
+
+
+def test_boundary_offsets_say_which_way_each_true_point_was_missed() -> None:
+    truth = [Segment(0.0, 10.0, "SLALOM", 1.0), Segment(10.0, 20.0, "FRW", 1.0),
+             Segment(20.0, 25.0, "FRW", 1.0), Segment(25.0, 40.0, "AVOID", 1.0)]  # fmt: skip
+    found = [
+        Segment(0.0, 6.5, "SLALOM", 1.0),
+        Segment(6.5, 26.0, "FRW", 1.0),
+        Segment(26.0, 40.0, "AVOID", 1.0),
+    ]
+    offsets = boundary_offsets(found, truth)  # 20.0 is no boundary: FRW goes on
+    assert [(o.time_s, o.ending, o.starting) for o in offsets] == [
+        (10.0, "SLALOM", "FRW"),
+        (25.0, "FRW", "AVOID"),
+    ]
+    assert [o.offset_s for o in offsets] == [pytest.approx(-3.5), pytest.approx(1.0)]
+    assert [o.offset_s for o in boundary_offsets([Segment(0.0, 40.0, "FRW", 1.0)], truth)] == [None, None]
+    assert boundary_offsets(found, [Segment(0.0, 40.0, "FRW", 1.0)]) == []
 
 
 def test_frame_accuracy_ignores_the_margin_around_true_boundaries() -> None:

@@ -86,6 +86,32 @@ def boundary_f1(
     return BoundaryScore(precision, recall, f1, matched)
 
 
+@dataclass(frozen=True)
+class BoundaryOffset:
+    """A true segmentation point, the skills either side of it, and how far the nearest predicted point is
+    (predicted − true, s; None when nothing was predicted)."""
+
+    time_s: float
+    ending: str
+    starting: str
+    offset_s: float | None
+
+
+def boundary_offsets(predicted: Sequence[Segment], truth: Sequence[Segment]) -> list[BoundaryOffset]:
+    """For every true segmentation point, the signed distance to the nearest predicted one. Unlike F1,
+    which only says whether a point was found within the tolerance, this says *which way* the misses go:
+    a skill whose ends are found consistently early or late shows it here."""
+    found = np.asarray(boundaries_of(predicted), dtype=np.float64)
+    ordered = sorted(truth, key=lambda s: s.start_s)
+    offsets = []
+    for a, b in itertools.pairwise(ordered):
+        if a.skill == b.skill:
+            continue
+        offset = float(found[np.argmin(np.abs(found - b.start_s))] - b.start_s) if found.size else None
+        offsets.append(BoundaryOffset(b.start_s, a.skill, b.skill, offset))
+    return offsets
+
+
 def argmax_labels(activity: np.ndarray, skills: Sequence[str]) -> np.ndarray:
     """Each frame's most active skill: the paper's "looking only at the maximum levels at each time"."""
     return np.asarray(skills, dtype=object)[np.argmax(activity, axis=1)]
