@@ -59,6 +59,7 @@ from brec_inspect.segmentation.metrics import (  # noqa: E402
     frame_labels,
     near_boundaries,
 )
+from brec_inspect.segmentation.quiet import sensor_tolerances  # noqa: E402
 from brec_inspect.simulator import (  # noqa: E402
     simulate_composite_task,
     simulate_l_demonstration,
@@ -140,15 +141,17 @@ class Scored:
     skills: tuple[str, ...]
     activity: dict[str, np.ndarray]  # the recognizers' (not the combination)
     training: Mapping[str, np.ndarray] | None  # the library's training activity, for calibration
-    rest_distance: np.ndarray | None  # per frame, the farthest any scaled sensor is from its rest level
+    rest_distance: np.ndarray | None  # (T, n_sensors): how far each scaled sensor is from its rest level
+    side: np.ndarray  # (n_sensors,) bool: the library's side sensors
     hold_s: tuple[float, ...] | None  # how long each skill may hold a quiet run (the library's)
 
 
 def quiet_at(s: Scored, params: SegmentationParams) -> np.ndarray | None:
-    """The quiet frames of a scored task at `params.quiet_tolerance` (what `analyse` would use)."""
+    """The quiet frames of a scored task at `params`' quiet tolerances (what `analyse` would use)."""
     if s.rest_distance is None or params.quiet_tolerance <= 0:
         return None
-    return s.rest_distance <= params.quiet_tolerance
+    limits = sensor_tolerances(s.side, params.quiet_tolerance, params.side_quiet_tolerance)
+    return np.all(s.rest_distance <= limits, axis=1)
 
 
 def score_tasks(tasks: Sequence[Task], library) -> list[Scored]:
@@ -158,11 +161,13 @@ def score_tasks(tasks: Sequence[Task], library) -> list[Scored]:
         activity = {m: np.asarray(a.activity[m]) for m in RECOGNIZERS}
         distance = None
         if library.sensor_rest is not None:
-            distance = np.abs(library.scale(a.stream)[0].x - library.sensor_rest).max(axis=1)
-            assert np.array_equal(distance <= SegmentationParams().quiet_tolerance,
-                                  quiet_frames(a.stream, library))  # fmt: skip
+            distance = np.abs(library.scale(a.stream)[0].x - library.sensor_rest)
         training = training_activity(library)
-        out.append(Scored(task, a.time_s, a.skills, activity, training, distance, library.quiet_hold_s))
+        scored = Scored(task, a.time_s, a.skills, activity, training, distance, library.side_mask,
+                        library.quiet_hold_s)  # fmt: skip
+        assert distance is None or np.array_equal(quiet_at(scored, SegmentationParams()),
+                                                  quiet_frames(a.stream, library))  # fmt: skip
+        out.append(scored)
     return out
 
 
@@ -384,6 +389,7 @@ def tune(scored: Sequence[Scored], console: Console) -> None:
         "lead_in_penalty": (0.02, 0.05),
         "lead_in_min_evidence_s": (12.0, 15.0),
         "quiet_tolerance": (0.02, 0.03),
+        "side_quiet_tolerance": (0.03, 0.06),
         "quiet_hold": (False, True),
     }
     best_weights = list(dict.fromkeys(r[3] for r in stage1))[:3]

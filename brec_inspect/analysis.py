@@ -64,8 +64,9 @@ def quiet_frames(
     stream: EventStream, library: SkillLibrary, params: SegmentationParams | None = None
 ) -> np.ndarray | None:
     """The frames of `stream` (on the library clock) with nothing in sight, at the segmentation's quiet
-    tolerance; None where the library records no rest level (older files) or the tolerance is 0."""
-    return library.quiet_frames(stream, (params or SegmentationParams()).quiet_tolerance)
+    tolerances; None where the library records no rest level (older files) or the tolerance is 0."""
+    params = params or SegmentationParams()
+    return library.quiet_frames(stream, params.quiet_tolerance, params.side_quiet_tolerance)
 
 
 def analyse(

@@ -231,11 +231,14 @@ def test_a_writer_killed_at_random_moments_leaves_old_or_new_whole(log):
     bak = Path(str(path) + ".bak")
     context = multiprocessing.get_context("fork")  # the child starts in milliseconds, modules already loaded
     rng = random.Random(7)
-    rounds, killed_mid_write, seen = 40, 0, set()
-    for _ in range(rounds):
+    rounds, killed_mid_write, seen = 0, 0, set()
+    # At least 40 kills, and on until both versions were seen on disk and some kill cut a save short: on a
+    # loaded machine a save takes longer, so the writer gets longer (up to 10 × 0.15 s) before each kill.
+    while rounds < 40 or (rounds < 400 and (seen != {"A", "B"} or not killed_mid_write)):
         writer = context.Process(target=_writer, args=(str(log), versions), daemon=True)
         writer.start()
-        time.sleep(rng.uniform(0.01, 0.15))
+        time.sleep(rng.uniform(0.01, 0.15) * min(1 + rounds // 40, 10))
+        rounds += 1
         os.kill(writer.pid, signal.SIGKILL)
         writer.join(5)
         assert writer.exitcode == -signal.SIGKILL

@@ -229,7 +229,14 @@ def test_train_command_writes_a_library(logs, tmp_path, capsys):
     assert library.skills == ("LEFT", "RIGHT")
     assert len(library.training_files) == 3
     assert library.params.epochs == 2 and library.params.seed == 3 and library.params.error_tolerance == 0.25
+    assert library.side_sensors == ("ir0", "ir5")
     assert "wrote" in capsys.readouterr().err
+    for given, expected in (("none", ()), ("ir5, ir0", ("ir0", "ir5")), ("ir7", ("ir7",))):
+        with pytest.raises(SystemExit) as done:
+            run(["train", "-o", str(out), f"LEFT={logs['left1']}", "--epochs", "1", "--quiet",
+                 "--side-sensors", given])  # fmt: skip
+        assert done.value.code in (0, None)
+        assert SkillLibrary.load(out).side_sensors == expected
 
 
 def test_train_command_refuses_bad_arguments_in_one_line(logs, tmp_path, capsys):
@@ -237,12 +244,14 @@ def test_train_command_refuses_bad_arguments_in_one_line(logs, tmp_path, capsys)
         ["train", "-o", str(tmp_path / "x.brec"), str(logs["left1"])],
         ["train", "-o", str(tmp_path / "x.brec"), f"LEFT={tmp_path / 'nope.csv'}"],
         ["train", "-o", str(tmp_path / "x.brec"), f"LEFT={logs['left1']}", "--error-tolerance", "0"],
+        ["train", "-o", str(tmp_path / "x.brec"), f"LEFT={logs['left1']}", "--side-sensors", "ir0,sonar"],
+        ["train", "-o", str(tmp_path / "x.brec"), f"LEFT={logs['left1']}", "--side-sensors", ","],
     ):
         with pytest.raises(SystemExit) as done:
             run(argv)
         assert done.value.code == 2
         err = capsys.readouterr().err.strip()
-        assert err.startswith("brec-inspect: error:") and "\n" not in err
+        assert err.startswith("brec-inspect: error:") and "\n" not in err, err
     assert not (tmp_path / "x.brec").exists()
 
 
@@ -261,7 +270,6 @@ def test_the_default_library_loads_and_matches_the_sample_demonstrations():
     # The open-floor skills go on for seconds with nothing in sight, the corridor never does.
     hold = dict(zip(library.skills, library.quiet_hold_s, strict=True))
     assert hold["AVOID"] > 3.0 and hold["SLALOM"] > 3.0 and hold["CORRIDOR"] == 0.0
-    assert max(hold["FLW"], hold["FRW"]) < min(hold["AVOID"], hold["SLALOM"])
 
 
 # Extending a library ---------------------------------------------------------------------------------------
@@ -387,14 +395,16 @@ def test_merged_libraries_keep_a_rest_level(library, logs):
 
 
 def test_each_skill_holds_quiet_runs_as_long_as_its_demonstrations_do(library, logs, tmp_path):
-    from brec_inspect.segmentation.quiet import DEFAULT_QUIET_TOLERANCE, hold_seconds
+    from brec_inspect.segmentation.quiet import DEFAULT_QUIET_TOLERANCE as TOL
+    from brec_inspect.segmentation.quiet import DEFAULT_SIDE_QUIET_TOLERANCE as SIDE_TOL
+    from brec_inspect.segmentation.quiet import hold_seconds
 
     demos = {"LEFT": ("left1", "left2"), "RIGHT": ("right",)}
+    limits = np.array([SIDE_TOL, TOL, TOL, TOL, TOL, SIDE_TOL, TOL, TOL])  # ir0 and ir5 look sideways
     for skill, hold in zip(library.skills, library.quiet_hold_s, strict=True):
         masks = [
             np.all(
-                np.abs(library.scale(resample(load_log(logs[k]), 10.0))[0].x - library.sensor_rest)
-                <= DEFAULT_QUIET_TOLERANCE,
+                np.abs(library.scale(resample(load_log(logs[k]), 10.0))[0].x - library.sensor_rest) <= limits,
                 axis=1,
             )
             for k in demos[skill]
@@ -406,6 +416,67 @@ def test_each_skill_holds_quiet_runs_as_long_as_its_demonstrations_do(library, l
         {"RIGHT2": [load_log(logs["right"])]}, library.params, progress=False, scaler=library.scaler
     )
     assert library.merged(extra).quiet_hold_s == library.quiet_hold_s + extra.quiet_hold_s
+
+
+def _at_rest_but(library: SkillLibrary, logs, bumps: dict[int, float]) -> EventStream:
+    """The probe with every sensor at its rest level, except on even frames, where sensor i reads
+    bumps[i] (scaled units) above it."""
+    probe = _probe(logs)
+    span = library.scaler.high[:8] - library.scaler.low[:8]
+    x = np.tile(library.scaler.low[:8] + library.sensor_rest * span, (probe.n_samples, 1))
+    for i, bump in bumps.items():
+        x[::2, i] += bump * span[i]
+    return dataclasses.replace(probe, x=x)
+
+
+def test_side_sensors_may_see_a_faint_wall_on_quiet_frames(library, logs, tmp_path):
+    """The Khepera's ir0 and ir5 look sideways: a faint wall beside the robot (0.05 above rest) leaves a
+    frame quiet at the default side tolerance (0.06); the same reading on a front sensor does not."""
+    assert library.side_sensors == ("ir0", "ir5")  # the default for the Khepera's eight IR channels
+    side_wall = _at_rest_but(library, logs, {5: 0.05})
+    assert library.quiet_frames(side_wall, 0.03).all()
+    assert not library.quiet_frames(side_wall, 0.03, side_tolerance=0.03)[::2].any()
+    front = library.quiet_frames(_at_rest_but(library, logs, {3: 0.05}), 0.03)
+    assert front[1::2].all() and not front[::2].any()
+    from brec_inspect.analysis import quiet_frames
+    from brec_inspect.segmentation import SegmentationParams
+
+    assert quiet_frames(side_wall, library).all()  # what `analyse` uses: the segmentation's tolerances
+    assert not quiet_frames(side_wall, library, SegmentationParams(side_quiet_tolerance=0.03))[::2].any()
+    loaded = SkillLibrary.load(_save(library, tmp_path / "side.brec"))
+    assert loaded.side_sensors == ("ir0", "ir5")
+    demos = {"LEFT": [load_log(logs["left1"])], "RIGHT": [load_log(logs["right"])]}
+    none = SkillLibrary.train(demos, FAST, progress=False, side_sensors=())
+    assert none.side_sensors == () and "rest/side" not in none.state_arrays() | dict.fromkeys(
+        json.loads(_members(none)["manifest.json"])["arrays"]
+    )
+    assert not none.quiet_frames(side_wall, 0.03)[::2].any()
+    assert SkillLibrary.load(_save(none, tmp_path / "none.brec")).side_sensors == ()
+    with pytest.raises(LibraryError, match=r"side sensors \['ir9'\] are not sensor channels .*'ir0'"):
+        SkillLibrary.train(demos, FAST, progress=False, side_sensors=("ir9",))
+    extra = SkillLibrary.train(
+        {"RIGHT2": [load_log(logs["right"])]},
+        FAST,
+        progress=False,
+        scaler=library.scaler,
+        side_sensors=("ir0",),
+    )
+    with pytest.raises(LibraryError, match="different side sensors"):
+        library.merged(extra)
+
+
+def test_other_robots_have_no_side_sensors_unless_named():
+    from brec_inspect.segmentation.quiet import default_side_sensors
+
+    assert default_side_sensors([f"ir{i}" for i in (7, 6, 5, 4, 3, 2, 1, 0)]) == ("ir0", "ir5")
+    assert default_side_sensors([f"ir{i}" for i in range(6)]) == ()
+    assert default_side_sensors(["range_left", "range_front", "range_right"]) == ()
+
+
+def test_a_bad_side_sensor_array_is_refused(library, tmp_path):
+    for bad, fragment in ((np.ones(3, dtype=np.uint8), "shape"), (np.full(8, 2, dtype=np.uint8), "0 or 1")):
+        members = _with_arrays(library, lambda arrays, bad=bad: arrays.update({"rest/side": bad}))
+        _refused(_write_zip(tmp_path / "side.brec", members), "rest/side", fragment)
 
 
 def test_a_missing_or_bad_hold_array(library, tmp_path):

@@ -398,6 +398,8 @@ def test_with_quiet_frames_the_evidence_minimum_keeps_a_short_segment_after_a_cr
         segment_activity(activity, SKILLS, time_s, params, quiet=quiet[:-1])
     with pytest.raises(BrecError, match="quiet tolerance"):
         SegmentationParams(quiet_tolerance=-0.1)
+    with pytest.raises(BrecError, match="side sensors' quiet tolerance"):
+        SegmentationParams(side_quiet_tolerance=1.5)
 
 
 def test_ranking_drops_near_copies_but_keeps_another_sequence_of_skills():

@@ -36,6 +36,18 @@ def register(app: typer.Typer) -> None:
     app.command("train", help=summary + "\n" + EXAMPLES, short_help=summary)(train)
 
 
+def parse_side_sensors(value: str | None) -> tuple[str, ...] | None:
+    """--side-sensors: None (the default for the log's robot), "none" (no side sensors) or NAME,NAME."""
+    if value is None:
+        return None
+    names = tuple(n.strip() for n in value.split(",") if n.strip())
+    if value.strip().lower() == "none":
+        return ()
+    if not names:
+        raise BrecError("--side-sensors takes sensor names separated by commas (e.g. ir0,ir5), or none")
+    return names
+
+
 def parse_demonstrations(pairs: list[str]) -> list[tuple[str, Path]]:
     """NAME=PATH arguments, in order; the same NAME may appear several times (several demonstrations)."""
     demos = []
@@ -90,6 +102,16 @@ def train(
             "--device", help="Where the networks train: cpu, cuda, cuda:1, mps.", rich_help_panel=_MODEL
         ),
     ] = "cpu",
+    side_sensors: Annotated[
+        str | None,
+        typer.Option(
+            "--side-sensors",
+            help="Sensors that look sideways, comma-separated: on frames with nothing in sight they may "
+            "read a faint wall beside the robot. Default: ir0,ir5 for the Khepera's eight IR channels, "
+            "none for other robots; 'none' for none.",
+            rich_help_panel=_MODEL,
+        ),
+    ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bars.")] = False,
     from_labels: Annotated[
         bool,
@@ -120,6 +142,9 @@ def train(
         creation_threshold=creation_threshold,
         error_tolerance=error_tolerance,
     )
+    sides = parse_side_sensors(side_sensors)
+    if base is not None and sides is not None:
+        raise BrecError("--side-sensors cannot be given with --base: new skills take the base library's")
     console = Console(stderr=True, highlight=False)
     demos: dict[str, list] = {}
     if from_labels:
@@ -134,7 +159,7 @@ def train(
 
         library = extend_library(SkillLibrary.load(opt.existing_path(base)), demos, progress=not quiet)
     else:
-        library = SkillLibrary.train(demos, params, progress=not quiet)
+        library = SkillLibrary.train(demos, params, progress=not quiet, side_sensors=sides)
     library.save(output)
     counts = ", ".join(f"{skill} ({len(streams)})" for skill, streams in demos.items())
     console.print(f"wrote {output}: {len(demos)} skills: {counts}")

@@ -109,7 +109,9 @@ def extend_library(
     for streams in demos.values():
         for stream in streams:
             base.check_compatible(stream)
-    new = SkillLibrary.train(demos, base.params, progress=progress, scaler=base.scaler)
+    new = SkillLibrary.train(
+        demos, base.params, progress=progress, scaler=base.scaler, side_sensors=base.side_sensors
+    )
     return base.merged(new)
 
 

@@ -32,7 +32,13 @@ from brec_inspect.models.beta import BetaComparison
 from brec_inspect.models.network_recognizer import fit_jointly
 from brec_inspect.models.s_comparison import DEFAULT_CREATION_THRESHOLD, DEFAULT_ERROR_TOLERANCE, SComparison
 from brec_inspect.results import LibrarySummary
-from brec_inspect.segmentation.quiet import DEFAULT_QUIET_TOLERANCE, hold_seconds
+from brec_inspect.segmentation.quiet import (
+    DEFAULT_QUIET_TOLERANCE,
+    DEFAULT_SIDE_QUIET_TOLERANCE,
+    default_side_sensors,
+    hold_seconds,
+    sensor_tolerances,
+)
 from brec_inspect.stream import DEFAULT_RATE_HZ, ChannelScaler, EventStream, resample
 
 FORMAT = "brec-skill-library"
@@ -137,6 +143,7 @@ class SkillLibrary:
         training_activity: Mapping[str, np.ndarray] | None = None,
         sensor_rest: np.ndarray | None = None,
         quiet_hold_s: Sequence[float] | None = None,
+        side_sensors: Sequence[str] = (),
     ) -> None:
         self.skills: tuple[str, ...] = tuple(skills)
         self.sensor_names: tuple[str, ...] = tuple(sensor_names)
@@ -165,8 +172,17 @@ class SkillLibrary:
             None if quiet_hold_s is None else tuple(float(h) for h in quiet_hold_s)
         )
         """Per skill, how long (s) its segments may hold a quiet run that follows them: the 90th
-        percentile of the quiet runs' lengths in its demonstrations, at the default quiet tolerance
+        percentile of the quiet runs' lengths in its demonstrations, at the default quiet tolerances
         (brec_inspect.segmentation.quiet). None for libraries written before it was stored."""
+        unknown = sorted(set(side_sensors) - set(self.sensor_names))
+        if unknown:
+            raise LibraryError(
+                f"side sensors {unknown} are not sensor channels of the library {list(self.sensor_names)}"
+            )
+        self.side_sensors: tuple[str, ...] = tuple(n for n in self.sensor_names if n in set(side_sensors))
+        """The sensors that look sideways: on quiet frames they may read up to the segmentation's
+        `side_quiet_tolerance` from rest (brec_inspect.segmentation.quiet). Empty for other robots and
+        for libraries written before it was stored."""
 
     @property
     def channel_names(self) -> tuple[str, ...]:
@@ -180,6 +196,7 @@ class SkillLibrary:
         params: TrainingParams | None = None,
         progress: bool = True,
         scaler: ChannelScaler | None = None,
+        side_sensors: Sequence[str] | None = None,
     ) -> SkillLibrary:
         """Learn every skill from its demonstrations (raw units, each on its own clock).
 
@@ -187,11 +204,12 @@ class SkillLibrary:
         (paper §IV: everything rescaled to [0, 1]), and the β controllers, AANNs (trained together in one
         batched run) and S pattern libraries are learned from the scaled streams. With `scaler` given
         (to extend an existing library, see `merged`) that scaler is used instead, clipping values outside
-        its range, and the demonstrations' channels are put in its order.
+        its range, and the demonstrations' channels are put in its order. `side_sensors`: the sensors that
+        look sideways (default: `default_side_sensors`, the Khepera's ir0 and ir5 or none).
 
         Raises:
             LibraryError: no skills, a skill without demonstrations, demonstrations whose channels differ,
-                or channels that do not fit the given scaler.
+                channels that do not fit the given scaler, or side sensors that are not sensor channels.
         """
         params = params or TrainingParams()
         _check_demos(demos)
@@ -202,6 +220,12 @@ class SkillLibrary:
             scaler = ChannelScaler.fit([s for streams in on_clock.values() for s in streams])
         scaled = {skill: [scaler.transform(s)[0] for s in streams] for skill, streams in on_clock.items()}
         first = next(iter(demos.values()))[0]
+        sides = default_side_sensors(first.sensor_names) if side_sensors is None else tuple(side_sensors)
+        unknown = sorted(set(sides) - set(first.sensor_names))
+        if unknown:  # before hours of training, not after
+            raise LibraryError(
+                f"side sensors {unknown} are not sensor channels of the library {list(first.sensor_names)}"
+            )
         hyper = {
             "hidden": params.hidden,
             "epochs": params.epochs,
@@ -221,7 +245,7 @@ class SkillLibrary:
         samples = [s.n_samples for streams in on_clock.values() for s in streams]
         library = cls(
             tuple(demos), first.sensor_names, first.action_names, scaler, params, files,
-            {"beta": beta, "aann": aann, "s": s}, __version__, samples,
+            {"beta": beta, "aann": aann, "s": s}, __version__, samples, side_sensors=sides,
         )  # fmt: skip
         library.training_activity = library._activity_on(on_clock)
         sensors = np.vstack([stream.x for streams in scaled.values() for stream in streams])
@@ -232,17 +256,31 @@ class SkillLibrary:
         )
         return library
 
-    def _quiet(self, scaled_x: np.ndarray, tolerance: float = DEFAULT_QUIET_TOLERANCE) -> np.ndarray:
-        assert self.sensor_rest is not None
-        return np.all(np.abs(scaled_x - self.sensor_rest) <= tolerance, axis=1)
+    @property
+    def side_mask(self) -> np.ndarray:
+        """(n_sensors,) bool: which sensors are side sensors."""
+        return np.isin(np.asarray(self.sensor_names, dtype=object), self.side_sensors)
 
-    def quiet_frames(self, stream: EventStream, tolerance: float) -> np.ndarray | None:
+    def _quiet(
+        self,
+        scaled_x: np.ndarray,
+        tolerance: float = DEFAULT_QUIET_TOLERANCE,
+        side_tolerance: float = DEFAULT_SIDE_QUIET_TOLERANCE,
+    ) -> np.ndarray:
+        assert self.sensor_rest is not None
+        limits = sensor_tolerances(self.side_mask, tolerance, side_tolerance)
+        return np.all(np.abs(scaled_x - self.sensor_rest) <= limits, axis=1)
+
+    def quiet_frames(
+        self, stream: EventStream, tolerance: float, side_tolerance: float = DEFAULT_SIDE_QUIET_TOLERANCE
+    ) -> np.ndarray | None:
         """Per sample of `stream` (raw units), whether the robot sees nothing: every scaled sensor within
-        `tolerance` of its rest level (`sensor_rest`). None when the library has no rest level or the
-        tolerance is 0 (the segmentation then treats no frame as quiet)."""
+        `tolerance` of its rest level (`sensor_rest`), the side sensors within `side_tolerance`. None
+        when the library has no rest level or the tolerance is 0 (the segmentation then treats no frame
+        as quiet)."""
         if self.sensor_rest is None or tolerance <= 0:
             return None
-        return self._quiet(self.scale(stream)[0].x, tolerance)
+        return self._quiet(self.scale(stream)[0].x, tolerance, side_tolerance)
 
     def _activity_on(self, on_clock: Mapping[str, Sequence[EventStream]]) -> dict[str, np.ndarray]:
         """Mean activity of every skill's model over each skill's demonstrations (sample-weighted)."""
@@ -280,6 +318,11 @@ class SkillLibrary:
         if mine != theirs:
             diff = [k for k, v in mine.to_dict().items() if theirs.to_dict()[k] != v]
             raise LibraryError(f"cannot merge skill libraries trained with different {', '.join(diff)}")
+        if self.side_sensors != other.side_sensors:
+            raise LibraryError(
+                f"cannot merge skill libraries with different side sensors: {list(self.side_sensors)} vs "
+                f"{list(other.side_sensors)}"
+            )
         both = sorted(set(self.skills) & set(other.skills))
         if both:
             raise LibraryError(f"cannot merge skill libraries: skill {both[0]!r} is in both")
@@ -300,6 +343,7 @@ class SkillLibrary:
             _merged_rest(self, other),
             None if self.quiet_hold_s is None or other.quiet_hold_s is None
             else self.quiet_hold_s + other.quiet_hold_s,
+            self.side_sensors,
         )  # fmt: skip
 
     # Scoring -------------------------------------------------------------------------------------------
@@ -424,6 +468,8 @@ class SkillLibrary:
             arrays[SENSOR_REST] = self.sensor_rest
         if self.quiet_hold_s is not None:
             arrays[QUIET_HOLD] = np.asarray(self.quiet_hold_s, dtype=np.float64)
+        if self.side_sensors:
+            arrays[SIDE_SENSORS] = self.side_mask.astype(np.uint8)
         manifest["arrays"] = sorted(arrays)
         buffer = io.BytesIO()
         with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
@@ -597,6 +643,7 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Sk
     training_activity = _read_calibration(arrays, len(skills), where)
     sensor_rest = _read_sensor_rest(arrays, len(sensors), where)
     quiet_hold = _read_quiet_hold(arrays, len(skills), where)
+    side = _read_side_sensors(arrays, sensors, where)
     files = tuple((e["skill"], e["file"], e["sha256"]) for e in manifest["training_files"])
     samples = tuple(
         int(e["samples"]) for e in manifest["training_files"] if isinstance(e.get("samples"), int)
@@ -604,7 +651,7 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Sk
     return SkillLibrary(
         skills, sensors, actions, scaler, params, files, recognizers,
         manifest.get("brec_inspect_version", ""), samples if len(samples) == len(files) else (),
-        training_activity, sensor_rest, quiet_hold,
+        training_activity, sensor_rest, quiet_hold, side,
     )  # fmt: skip
 
 
@@ -636,6 +683,26 @@ def _read_quiet_hold(arrays: Mapping[str, np.ndarray], n_skills: int, where: str
     if not np.all(np.isfinite(hold)) or np.any(hold < 0):
         raise LibraryError(f"{where}: array {QUIET_HOLD!r} must hold durations ≥ 0 s")
     return tuple(float(h) for h in hold)
+
+
+SIDE_SENSORS = "rest/side"
+"""Array: 1 for each side sensor, 0 for the others, `SkillLibrary.side_sensors` (optional; written when
+there are any)."""
+
+
+def _read_side_sensors(
+    arrays: Mapping[str, np.ndarray], sensors: Sequence[str], where: str
+) -> tuple[str, ...]:
+    flags = arrays.get(SIDE_SENSORS)
+    if flags is None:
+        return ()
+    if flags.shape != (len(sensors),):
+        raise LibraryError(
+            f"{where}: array {SIDE_SENSORS!r} has shape {flags.shape}, expected ({len(sensors)},)"
+        )
+    if not np.all(np.isin(flags, (0, 1))):
+        raise LibraryError(f"{where}: array {SIDE_SENSORS!r} must hold 0 or 1 per sensor")
+    return tuple(name for name, flag in zip(sensors, flags, strict=True) if flag)
 
 
 def _merged_rest(mine: SkillLibrary, theirs: SkillLibrary) -> np.ndarray | None:

@@ -24,12 +24,13 @@ RECOGNIZER_NAMES: Mapping[str, str] = {"beta": "β-Comparison", "aann": "AANN-Co
 COMBINED = "combined"
 
 COMBINATION_WEIGHTS: Mapping[str, float] = {"beta": 1.0, "aann": 1.0, "s": 1.0}
-"""How much each recognizer counts in the combination: equally. Chosen by `bench/accuracy.py --tune
---tasks 30` (tuning seeds, calibrated activity, jointly with the segmentation defaults, lead-ins, quiet
-frames and holds included): β 1, AANN 1, S 1 gave the best pooled frame accuracy + boundary F1 among the
-settings that keep every L-demonstration ≥ 95 % and both slalom readings in the top three (96.8 % /
-F1 0.88 on 30 tuning composites; β 1, AANN 0.25, S 0.5: 96.4 % / 0.88; β 1, AANN 0.5, S 1: 96.3 % /
-0.88)."""
+"""How much each recognizer counts in the combination: equally. Measured with `bench/accuracy.py --tune
+--tasks 30` (tuning seeds, calibrated activity, jointly with the segmentation defaults, side sensors
+included) and two further draws (`--draw 4242` and `--draw 9001`, 20 composites each). On the tuning
+tasks β 1, AANN 0.5, S 0.5 ranks first (97.7 % / F1 0.91 against 97.1 % / 0.90 for equal weights), but
+on the two further draws it is worse (F1 0.86 and 0.89 against 0.88 and 0.91). The difference is within
+the spread between draws, so the simplest weighting stays. For the weights, those two draws were thus
+a validation set."""
 
 MIN_SPREAD = 0.05
 """The smallest on − off gap a column is divided by (a model that tells its skill apart by less than this

@@ -7,6 +7,12 @@ slalom ends 12–17 cm past the last cone, after the turn back to the line. Each
 show how long it goes on with nothing in sight (a slalom between cones, AVOID between obstacles), so the
 library records, per skill, the `HOLD_QUANTILE` percentile of the lengths of its demonstrations' quiet runs,
 and a segment of that skill may *hold* the first that many seconds of a quiet run that follows it.
+
+Sensors that look sideways (the Khepera's ir0 and ir5, `SkillLibrary.side_sensors`) get a wider
+tolerance. They see a wall beside the robot from further off than any skill follows it, and on a narrow
+track one is faintly in sight most of the time. Counting that faint reading as "something in sight"
+made the slalom's lead-out (straight on past the last cone, a side wall a few centimetres off) not
+quiet, so no hold applied and SLALOM ended 3–8 s early.
 """
 
 from __future__ import annotations
@@ -18,6 +24,31 @@ import numpy as np
 DEFAULT_QUIET_TOLERANCE = 0.03
 """How near its rest level (scaled units) every sensor must read for a frame to be quiet (measured with
 bench/accuracy.py --tune; `SegmentationParams.quiet_tolerance`)."""
+
+DEFAULT_SIDE_QUIET_TOLERANCE = 0.06
+"""The same for the library's side sensors (measured with bench/accuracy.py --tune;
+`SegmentationParams.side_quiet_tolerance`). A simulated Khepera side sensor reads this much above its
+rest level from a wall about 4.6 cm away. A wall follower keeps the wall about 2 cm from it, where the
+sensor reads about 0.5."""
+
+KHEPERA_SENSORS: tuple[str, ...] = tuple(f"ir{i}" for i in range(8))
+"""The Khepera's eight IR channels as the importers name them (0 left … 5 right, 6–7 rear)."""
+KHEPERA_SIDE_SENSORS: tuple[str, ...] = ("ir0", "ir5")
+"""The two that point straight left and straight right (±90°)."""
+
+
+def default_side_sensors(sensor_names: Sequence[str]) -> tuple[str, ...]:
+    """The side sensors a library gets unless told otherwise: the Khepera's ir0 and ir5 for a log with
+    exactly the Khepera's eight IR channels, none for any other robot (which sensors look sideways is
+    not something the data says; `brec-inspect train --side-sensors` names them)."""
+    return KHEPERA_SIDE_SENSORS if sorted(sensor_names) == sorted(KHEPERA_SENSORS) else ()
+
+
+def sensor_tolerances(side: np.ndarray, tolerance: float, side_tolerance: float) -> np.ndarray:
+    """Per sensor, how far from its rest level it may read on a quiet frame: `side_tolerance` where
+    `side` (a boolean mask over the sensors) is set, `tolerance` elsewhere."""
+    return np.where(np.asarray(side, dtype=bool), float(side_tolerance), float(tolerance))
+
 
 HOLD_QUANTILE = 90.0
 """The percentile of a skill's quiet-run lengths it may hold (90: as long as nine in ten of the stretches

@@ -9,7 +9,7 @@ import numpy as np
 
 from brec_inspect.errors import BrecError
 from brec_inspect.results import UNKNOWN_SKILL, Segment
-from brec_inspect.segmentation.quiet import DEFAULT_QUIET_TOLERANCE, hold_quiet
+from brec_inspect.segmentation.quiet import DEFAULT_QUIET_TOLERANCE, DEFAULT_SIDE_QUIET_TOLERANCE, hold_quiet
 from brec_inspect.segmentation.search import best_path, path_objective, runs_of
 from brec_inspect.stream import DEFAULT_RATE_HZ
 
@@ -48,6 +48,9 @@ class SegmentationParams:
         covers both. 0 turns quiet frames off (they are off too for libraries without a rest level);
         do so for a library whose demonstrations see something most of the time, where the median
         reading is not "nothing in sight".
+    side_quiet_tolerance: the same for the library's side sensors (`SkillLibrary.side_sensors`, the
+        Khepera's ir0 and ir5): a wall beside the robot further off than any skill follows it still
+        counts as nothing in sight (brec_inspect.segmentation.quiet).
     quiet_hold: let a segment hold the first seconds of a quiet run that follows it, as long as its
         skill's demonstrations stay quiet (the library's `quiet_hold_s`, see
         brec_inspect.segmentation.quiet): the slalom is not over when the last cone goes out of sight,
@@ -63,6 +66,7 @@ class SegmentationParams:
     lead_in_penalty: float = 0.02
     lead_in_min_evidence_s: float = 15.0
     quiet_tolerance: float = DEFAULT_QUIET_TOLERANCE
+    side_quiet_tolerance: float = DEFAULT_SIDE_QUIET_TOLERANCE
     quiet_hold: bool = True
 
     def __post_init__(self) -> None:
@@ -75,6 +79,10 @@ class SegmentationParams:
             raise BrecError("minimum durations and the lead-in must be ≥ 0 s")
         if not 0 <= self.quiet_tolerance <= 1:
             raise BrecError(f"the quiet tolerance must be in [0, 1], got {self.quiet_tolerance}")
+        if not 0 <= self.side_quiet_tolerance <= 1:
+            raise BrecError(
+                f"the side sensors' quiet tolerance must be in [0, 1], got {self.side_quiet_tolerance}"
+            )
         if not 0 <= self.unknown_level <= 1:
             raise BrecError(f"the unknown level must be in [0, 1], got {self.unknown_level}")
 
