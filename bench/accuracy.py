@@ -13,10 +13,10 @@ tuning runs three other demonstrators of each paper case (TUNE_PAPER_SEEDS) and 
 from TUNE_SEED.
 
 Per task and overall: frame accuracy of the default segmentation (ignoring ±1 s around true boundaries),
-boundary F1 (±2 s), the number of segments found vs the truth, each recognizer's frame-wise arg-max
-accuracy and the accuracy of segmenting each recognizer's activity alone; per skill, how its true ends
-were found (within ±2 s, early or late, the median offset); for the Slalom-demonstration, which
-interpretations among the top three match each of its two readings.
+boundary F1 (±2 s) with a 95 % bootstrap interval over the tasks, the number of segments found vs the
+truth, each recognizer's frame-wise arg-max accuracy and the accuracy of segmenting each recognizer's
+activity alone; per skill, how its true ends were found (within ±2 s, early or late, the median offset);
+for the Slalom-demonstration, which interpretations among the top three match each of its two readings.
 """
 
 from __future__ import annotations
@@ -202,6 +202,19 @@ def pooled(rows: Sequence[Figures]) -> tuple[float, float]:
     return acc, (2 * p * r / (p + r) if p + r else 0.0)
 
 
+def bootstrap_interval(
+    rows: Sequence[Figures], draws: int = 2000, level: float = 0.95, seed: int = 0
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """How much the pooled figures depend on which tasks were drawn: the central `level` interval of the
+    pooled frame accuracy and boundary F1 over `draws` resamplings of the tasks with replacement."""
+    rng = np.random.default_rng(seed)
+    samples = np.array(
+        [pooled([rows[i] for i in rng.integers(0, len(rows), len(rows))]) for _ in range(draws)]
+    )
+    low, high = np.percentile(samples, [50 * (1 - level), 50 * (1 + level)], axis=0)
+    return (float(low[0]), float(high[0])), (float(low[1]), float(high[1]))
+
+
 Combination = Callable[[dict[str, np.ndarray], Mapping[str, np.ndarray] | None], np.ndarray]
 
 
@@ -298,6 +311,9 @@ def report(scored: Sequence[Scored], console: Console) -> None:
     mean_acc = float(np.mean([r.accuracy for r in composite_rows]))
     mean_f1 = float(np.mean([r.f1 for r in composite_rows]))
     console.print(f"mean over tasks: frame accuracy {mean_acc:.1%}, boundary F1 {mean_f1:.2f}")
+    (acc_low, acc_high), (f1_low, f1_high) = bootstrap_interval(composite_rows)
+    console.print(f"95 % bootstrap interval over these {len(composite_rows)} tasks: frame accuracy "
+                  f"{acc_low:.1%}–{acc_high:.1%}, boundary F1 {f1_low:.2f}–{f1_high:.2f}")  # fmt: skip
     console.print(offset_table(offsets))
     console.print(f"target frame accuracy ≥ 95 %: {'met' if acc >= 0.95 else 'NOT met'} ({acc:.1%}); "
                   f"target boundary F1 ≥ 0.9: {'met' if f1 >= 0.9 else 'NOT met'} ({f1:.2f})")  # fmt: skip
