@@ -40,9 +40,9 @@ def parse_side_sensors(value: str | None) -> tuple[str, ...] | None:
     """--side-sensors: None (the default for the log's robot), "none" (no side sensors) or NAME,NAME."""
     if value is None:
         return None
-    names = tuple(n.strip() for n in value.split(",") if n.strip())
     if value.strip().lower() == "none":
         return ()
+    names = tuple(n.strip() for n in value.split(",") if n.strip())
     if not names:
         raise BrecError("--side-sensors takes sensor names separated by commas (e.g. ir0,ir5), or none")
     return names

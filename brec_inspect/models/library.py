@@ -174,12 +174,7 @@ class SkillLibrary:
         """Per skill, how long (s) its segments may hold a quiet run that follows them: the 90th
         percentile of the quiet runs' lengths in its demonstrations, at the default quiet tolerances
         (brec_inspect.segmentation.quiet). None for libraries written before it was stored."""
-        unknown = sorted(set(side_sensors) - set(self.sensor_names))
-        if unknown:
-            raise LibraryError(
-                f"side sensors {unknown} are not sensor channels of the library {list(self.sensor_names)}"
-            )
-        self.side_sensors: tuple[str, ...] = tuple(n for n in self.sensor_names if n in set(side_sensors))
+        self.side_sensors: tuple[str, ...] = _side_sensors_among(self.sensor_names, side_sensors)
         """The sensors that look sideways: on quiet frames they may read up to the segmentation's
         `side_quiet_tolerance` from rest (brec_inspect.segmentation.quiet). Empty for other robots and
         for libraries written before it was stored."""
@@ -220,12 +215,10 @@ class SkillLibrary:
             scaler = ChannelScaler.fit([s for streams in on_clock.values() for s in streams])
         scaled = {skill: [scaler.transform(s)[0] for s in streams] for skill, streams in on_clock.items()}
         first = next(iter(demos.values()))[0]
-        sides = default_side_sensors(first.sensor_names) if side_sensors is None else tuple(side_sensors)
-        unknown = sorted(set(sides) - set(first.sensor_names))
-        if unknown:  # before hours of training, not after
-            raise LibraryError(
-                f"side sensors {unknown} are not sensor channels of the library {list(first.sensor_names)}"
-            )
+        sides = _side_sensors_among(  # checked before hours of training, not after
+            first.sensor_names,
+            default_side_sensors(first.sensor_names) if side_sensors is None else side_sensors,
+        )
         hyper = {
             "hidden": params.hidden,
             "epochs": params.epochs,
@@ -683,6 +676,20 @@ def _read_quiet_hold(arrays: Mapping[str, np.ndarray], n_skills: int, where: str
     if not np.all(np.isfinite(hold)) or np.any(hold < 0):
         raise LibraryError(f"{where}: array {QUIET_HOLD!r} must hold durations ≥ 0 s")
     return tuple(float(h) for h in hold)
+
+
+def _side_sensors_among(sensor_names: Sequence[str], side_sensors: Sequence[str]) -> tuple[str, ...]:
+    """The side sensors in the library's channel order.
+
+    Raises:
+        LibraryError: a name that is not one of the sensor channels (both lists named).
+    """
+    unknown = sorted(set(side_sensors) - set(sensor_names))
+    if unknown:
+        raise LibraryError(
+            f"side sensors {unknown} are not sensor channels of the library {list(sensor_names)}"
+        )
+    return tuple(name for name in sensor_names if name in set(side_sensors))
 
 
 SIDE_SENSORS = "rest/side"

@@ -21,6 +21,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from brec_inspect.importers.csv_khepera import CANONICAL_SENSORS
+
 DEFAULT_QUIET_TOLERANCE = 0.03
 """How near its rest level (scaled units) every sensor must read for a frame to be quiet (measured with
 bench/accuracy.py --tune; `SegmentationParams.quiet_tolerance`)."""
@@ -31,17 +33,16 @@ DEFAULT_SIDE_QUIET_TOLERANCE = 0.06
 rest level from a wall about 4.6 cm away. A wall follower keeps the wall about 2 cm from it, where the
 sensor reads about 0.5."""
 
-KHEPERA_SENSORS: tuple[str, ...] = tuple(f"ir{i}" for i in range(8))
-"""The Khepera's eight IR channels as the importers name them (0 left … 5 right, 6–7 rear)."""
 KHEPERA_SIDE_SENSORS: tuple[str, ...] = ("ir0", "ir5")
-"""The two that point straight left and straight right (±90°)."""
+"""Of the Khepera's eight IR channels as the importers name them (`CANONICAL_SENSORS`: 0 left … 5 right,
+6–7 rear), the two that point straight left and straight right (±90°)."""
 
 
 def default_side_sensors(sensor_names: Sequence[str]) -> tuple[str, ...]:
     """The side sensors a library gets unless told otherwise: the Khepera's ir0 and ir5 for a log with
     exactly the Khepera's eight IR channels, none for any other robot (which sensors look sideways is
     not something the data says; `brec-inspect train --side-sensors` names them)."""
-    return KHEPERA_SIDE_SENSORS if sorted(sensor_names) == sorted(KHEPERA_SENSORS) else ()
+    return KHEPERA_SIDE_SENSORS if sorted(sensor_names) == sorted(CANONICAL_SENSORS) else ()
 
 
 def sensor_tolerances(side: np.ndarray, tolerance: float, side_tolerance: float) -> np.ndarray:
