@@ -36,16 +36,16 @@ test: install browser
 	$(VENV)/bin/pytest -q
 
 samples: install
-	$(PY) sample_logs/generate.py
+	$(PY) -m lab.generate_samples
 
 library: install
-	$(PY) -m brec_inspect.models.default_library
+	$(PY) -m lab.default_library
 
 figures: install
-	$(PY) -m brec_inspect.reports.paper_figures
+	$(PY) -m lab.paper_figures
 
 bench: install
-	for b in bench/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+	for b in bench/[a-z]*.py; do m=$$(basename $$b .py); echo "== bench.$$m"; $(PY) -m bench.$$m || exit 1; done
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache artifacts

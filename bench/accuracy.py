@@ -1,11 +1,11 @@
 """How well brec-inspect finds the skills of demonstrations it has never seen, against simulated truth.
 
-    .venv/bin/python bench/accuracy.py            the figures quoted in the README (reporting seeds)
-    .venv/bin/python bench/accuracy.py --tune     the grid the defaults were chosen from (tuning seeds)
-    .venv/bin/python bench/accuracy.py --draw 4242 --tasks 20
+    .venv/bin/python -m bench.accuracy            the figures quoted in the README (reporting seeds)
+    .venv/bin/python -m bench.accuracy --tune     the grid the defaults were chosen from (tuning seeds)
+    .venv/bin/python -m bench.accuracy --draw 4242 --tasks 20
                                                   the same report on another draw of never-seen tasks
 
-Tasks: the L- and Slalom-demonstrations, and composite tasks from brec_inspect.simulator
+Tasks: the L- and Slalom-demonstrations, and composite tasks from lab.simulator
 (random sequences of skills, 1500–3000 samples, new geometry, a new demonstrator and new noise; never used
 for training). Reporting and tuning use disjoint seeds, so the reported figures are not tuned on: the
 report runs the sample logs' L- and Slalom-demonstrations and 10 composites drawn from REPORT_SEED; the
@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import itertools
-import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -34,22 +33,19 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from brec_inspect.analysis import (  # noqa: E402
+from brec_inspect.analysis import (
     analyse,
     interpret_activity,
     load_library,
     quiet_frames,
     training_activity,
 )
-from brec_inspect.importers import load_log  # noqa: E402
-from brec_inspect.reports.truth import read_truth  # noqa: E402
-from brec_inspect.results import Segment  # noqa: E402
-from brec_inspect.segmentation import SegmentationParams, segment_activity  # noqa: E402
-from brec_inspect.segmentation.combine import COMBINATION_WEIGHTS, RECOGNIZERS, combine  # noqa: E402
-from brec_inspect.segmentation.metrics import (  # noqa: E402
+from brec_inspect.importers import load_log
+from brec_inspect.reports.truth import read_truth
+from brec_inspect.results import Segment
+from brec_inspect.segmentation import SegmentationParams, segment_activity
+from brec_inspect.segmentation.combine import COMBINATION_WEIGHTS, RECOGNIZERS, combine
+from brec_inspect.segmentation.metrics import (
     BoundaryOffset,
     argmax_labels,
     boundaries_of,
@@ -59,13 +55,15 @@ from brec_inspect.segmentation.metrics import (  # noqa: E402
     frame_labels,
     near_boundaries,
 )
-from brec_inspect.segmentation.quiet import sensor_tolerances  # noqa: E402
-from brec_inspect.simulator import (  # noqa: E402
+from brec_inspect.segmentation.quiet import sensor_tolerances
+from brec_inspect.stream import EventStream
+from lab.simulator import (
     simulate_composite_task,
     simulate_l_demonstration,
     simulate_slalom_demonstration,
 )
-from brec_inspect.stream import EventStream  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
 
 REPORT_SEED = 20240601
 """Draws the reported composite tasks (sequences and simulator seeds)."""

@@ -7,7 +7,7 @@ geometry_msgs/Twist on /cmd_vel at 10 Hz, plus /wheel_base) in a temporary folde
 Targets (issue 4): import time <= 1.5 x floor; peak traced memory of the import <= 2 x the final arrays
 + the floor's own peak (the reader's baseline).
 
-    .venv/bin/python bench/import.py [--messages N] [--repeat R] [--no-fast-path]
+    .venv/bin/python -m bench.import [--messages N] [--repeat R] [--no-fast-path]
 """
 
 from __future__ import annotations

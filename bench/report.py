@@ -4,7 +4,7 @@ Each batch runs as a user runs it (a fresh `brec-inspect report` process, start-
 and prints the wall-clock ratio and where a log's time goes (import, scoring, plotting, writing, from
 the batch's timings.json), so the slow part is visible. Also checks both batches wrote the same pages.
 
-    .venv/bin/python bench/report.py [--logs 40] [--jobs 2] [--skills LIB]
+    .venv/bin/python -m bench.report [--logs 40] [--jobs 2] [--skills LIB]
 """
 
 from __future__ import annotations

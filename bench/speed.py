@@ -12,7 +12,7 @@
    and the command end to end (a fresh process: imports, reading the CSV, scoring, segmenting, writing the
    JSON) (target <= 20 s for the 100k stream end to end).
 
-Run: .venv/bin/python bench/speed.py [--reference-samples N]
+Run: .venv/bin/python -m bench.speed [--reference-samples N]
 """
 
 from __future__ import annotations
@@ -26,14 +26,13 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from brec_inspect.importers import load_log
+from brec_inspect.models.library import SkillLibrary, default_library_path
+from brec_inspect.models.s_comparison import SComparison, activity_from_similarity
+from brec_inspect.stream import EventStream, StreamSource, resample
+from lab.default_library import build, sample_skill_paths
 
-from brec_inspect.importers import load_log  # noqa: E402
-from brec_inspect.models.default_library import build, sample_skill_paths  # noqa: E402
-from brec_inspect.models.library import SkillLibrary, default_library_path  # noqa: E402
-from brec_inspect.models.s_comparison import SComparison, activity_from_similarity  # noqa: E402
-from brec_inspect.stream import EventStream, StreamSource, resample  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 N_STREAM = 100_000
 REFERENCE_SAMPLES = 400
@@ -67,7 +66,7 @@ def long_stream(n: int) -> EventStream:
     paper = ("l_demonstration.csv", "slalom_demonstration.csv")
     pieces = [resample(load_log(SAMPLES / f), 10.0) for f in paper]
     try:
-        from brec_inspect.simulator import simulate_composite_task
+        from lab.simulator import simulate_composite_task
 
         skills = ("FLW", "FRW", "AVOID", "CORRIDOR", "SLALOM")
         for seed in range(3):

@@ -1,6 +1,6 @@
 """The measurements the recognizers' defaults were chosen from (S-Comparison's H and σ, the AANN error unit).
 
-    .venv/bin/python bench/tune_recognizers.py [--tasks 8]
+    .venv/bin/python -m bench.tune_recognizers [--tasks 8]
 
 Trains on the sample skill demonstrations (as the default library does) and scores never-seen tasks drawn
 from bench/accuracy.py's *tuning* seeds (the L- and Slalom-demonstrations simulated anew with another
@@ -19,18 +19,15 @@ from pathlib import Path
 
 import numpy as np
 
+from bench.accuracy import TUNE_SEED, build_tasks
+from brec_inspect.importers import load_log
+from brec_inspect.models.aann import AANNComparison
+from brec_inspect.models.s_comparison import SComparison
+from brec_inspect.segmentation.metrics import boundaries_of, frame_labels, near_boundaries
+from brec_inspect.stream import ChannelScaler, resample
+from lab.default_library import SKILLS, sample_skill_paths
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "bench"))
-
-from accuracy import TUNE_SEED, build_tasks  # noqa: E402
-
-from brec_inspect.importers import load_log  # noqa: E402
-from brec_inspect.models.aann import AANNComparison  # noqa: E402
-from brec_inspect.models.default_library import SKILLS, sample_skill_paths  # noqa: E402
-from brec_inspect.models.s_comparison import SComparison  # noqa: E402
-from brec_inspect.segmentation.metrics import boundaries_of, frame_labels, near_boundaries  # noqa: E402
-from brec_inspect.stream import ChannelScaler, resample  # noqa: E402
 
 S_GRID = [(h, s) for s in (0.02, 0.025, 0.03, 0.05, 0.1, 0.2) for h in (0.0, 5.0)] + [(10.0, 0.1)]
 """(H, σ). H >= d (= 10 here) never extends a pattern: S-Comparison becomes a 1-nearest-neighbour on single

@@ -8,7 +8,7 @@
    on one clock), a fresh process as a user runs it: import, analysis and recording included.
    Target: < 25 s.
 
-    .venv/bin/python bench/view.py [--samples 1000000] [--cli-samples 100000] [--repeat 3] [--skills LIB]
+    .venv/bin/python -m bench.view [--samples 1000000] [--cli-samples 100000] [--repeat 3] [--skills LIB]
 """
 
 from __future__ import annotations
@@ -22,16 +22,14 @@ import time
 from pathlib import Path
 
 import numpy as np
+import rerun as rr
+
+from brec_inspect.results import Analysis, Interpretation, LibrarySummary, Segment
+from brec_inspect.stream import EventStream, StreamSource
+from brec_inspect.views import rerun_recording
+from brec_inspect.views.launch import save_recording
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
-
-import rerun as rr  # noqa: E402
-
-from brec_inspect.results import Analysis, Interpretation, LibrarySummary, Segment  # noqa: E402
-from brec_inspect.stream import EventStream, StreamSource  # noqa: E402
-from brec_inspect.views import rerun_recording  # noqa: E402
-from brec_inspect.views.launch import save_recording  # noqa: E402
 
 SKILLS = ("FLW", "FRW", "AVOID", "CORRIDOR", "SLALOM")
 METHODS = ("beta", "aann", "s", "combined")

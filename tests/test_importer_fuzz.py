@@ -2,13 +2,12 @@
 MCAP): every variant must end in a valid event stream or a one-line BrecError, never another exception,
 never a hang.
 
-The files are the sample copies' format, written by sample_logs/write_ros.py from the simulator's
+The files are the sample copies' format, written by lab/write_ros.py from the simulator's
 L-demonstration, shortened to 40 samples so that hundreds of variants run in seconds.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import shutil
 import signal
 import time
@@ -16,15 +15,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import REPO
 
 from brec_inspect.errors import BrecError
 from brec_inspect.importers import describe_log, load_log
-from brec_inspect.simulator import simulate_l_demonstration
-
-_spec = importlib.util.spec_from_file_location("write_ros", REPO / "sample_logs" / "write_ros.py")
-write_ros = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(write_ros)
+from lab import write_ros
+from lab.simulator import simulate_l_demonstration
 
 VARIANTS_PER_FORMAT = 75
 CASE_LIMIT_S = 5.0

@@ -3,7 +3,6 @@ through the registry (load_log / describe_log) and the real CLI."""
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import shutil
 from pathlib import Path
@@ -20,12 +19,9 @@ from brec_inspect.errors import LogReadError
 from brec_inspect.importers import describe_log, load_log
 from brec_inspect.importers.base import ImportOptions
 from brec_inspect.importers.cdr_fast import range_batch, twist_batch
-from brec_inspect.simulator import simulate_l_demonstration
 from brec_inspect.stream import resample
-
-_spec = importlib.util.spec_from_file_location("write_ros", REPO / "sample_logs" / "write_ros.py")
-write_ros = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(write_ros)
+from lab import write_ros
+from lab.simulator import simulate_l_demonstration
 
 T0 = write_ros.START_NS
 ROS2 = get_typestore(Stores.ROS2_HUMBLE)
@@ -93,7 +89,7 @@ def write_bag(path: Path, messages, ros1: bool = False, storage: str = "mcap") -
 
 @pytest.fixture(scope="module")
 def copies(tmp_path_factory):
-    """The L-demonstration as CSV and in the four ROS formats, written by sample_logs/write_ros.py."""
+    """The L-demonstration as CSV and in the four ROS formats, written by lab/write_ros.py."""
     out = tmp_path_factory.mktemp("copies")
     run = simulate_l_demonstration()
     run.write_csv(out / "l.csv")
@@ -389,7 +385,7 @@ def test_undecodable_schema_is_named(tmp_path):
     assert load_log(bag).sensor_names == ("ir0",)  # one bad schema does not block the others
     result = run_cli("info", bag, "--sensors", "/weird")
     assert_clean_error(result, "/weird", "acme_msgs/msg/Thing")
-    assert_clean_error(run_cli("info", REPO / "sample_logs" / "write_ros.py"), "write_ros.py")
+    assert_clean_error(run_cli("info", REPO / "lab" / "write_ros.py"), "write_ros.py")
 
 
 def test_nan_and_backwards_header_time_name_topic_and_message(tmp_path):
@@ -508,7 +504,7 @@ def test_a_library_trained_on_a_ros_format_segments_like_the_csv_pipeline(tmp_pa
     """Train on the skill demos as CSV and as ROS2 bags; score the L-demonstration in every format."""
     library = pytest.importorskip("brec_inspect.models.library")
     from brec_inspect.analysis import analyse
-    from brec_inspect.simulator import simulate_skill_demo
+    from lab.simulator import simulate_skill_demo
 
     csv_demos, ros_demos = {}, {}
     for skill in ("FLW", "FRW", "AVOID", "CORRIDOR", "SLALOM"):

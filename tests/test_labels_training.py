@@ -25,7 +25,7 @@ USER_NAMES = {"FLW": "left wall", "FRW": "right wall", "CORRIDOR": "corridor"}
 def l_demonstration(folder: Path) -> tuple[Path, list[Segment]]:
     """The sample L-demonstration and its truth spans (regenerated with the simulator when the sample
     logs have not been generated; the simulator is seeded, so it is the same log)."""
-    from brec_inspect.simulator import simulate_l_demonstration
+    from lab.simulator import simulate_l_demonstration
 
     run = simulate_l_demonstration()
     sample = SAMPLE_LOGS / "l_demonstration.csv"
@@ -94,7 +94,7 @@ def trained(tmp_path_factory) -> Path:
 
 
 def other_log(folder: Path):
-    from brec_inspect.simulator import simulate_composite_task
+    from lab.simulator import simulate_composite_task
 
     other = simulate_composite_task(["FLW", "FRW", "CORRIDOR", "FLW"], seed=1)  # new geometry, new noise
     path = folder / "composite.csv"
@@ -159,8 +159,8 @@ def test_labeling_a_new_log_starts_from_the_users_own_skills(trained, tmp_path):
 @pytest.mark.slow
 def test_base_library_is_extended_with_the_labeled_skills_and_its_own_skills_stay(tmp_path):
     from brec_inspect.models.library import SkillLibrary, TrainingParams
-    from brec_inspect.simulator import simulate_skill_demo
     from brec_inspect.stream import resample
+    from lab.simulator import simulate_skill_demo
 
     demos = {k: [simulate_skill_demo(k, seed=0, n_samples=600).to_stream()] for k in ("AVOID", "SLALOM")}
     base_path = tmp_path / "base.brec"

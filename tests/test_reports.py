@@ -425,7 +425,7 @@ def test_commands_other_than_report_do_not_import_matplotlib() -> None:
 def test_findings_measure_what_the_paper_describes() -> None:
     import dataclasses
 
-    from brec_inspect.reports.paper_figures import findings
+    from lab.paper_figures import findings
 
     analysis = make_analysis()
     t = analysis.time_s
@@ -444,7 +444,7 @@ def test_findings_measure_what_the_paper_describes() -> None:
 
 
 def test_paper_figures_are_regenerated(library: str | None, tmp_path: Path) -> None:
-    from brec_inspect.reports.paper_figures import FIGURES, main
+    from lab.paper_figures import FIGURES, main
 
     assert main(["--logs", str(SAMPLE_LOGS), "--out", str(tmp_path), *skills_args(library)]) == 0
     pngs = sorted(p.name for p in tmp_path.glob("fig*.png"))

@@ -9,17 +9,17 @@ import numpy as np
 import pytest
 
 from brec_inspect.errors import BrecError
-from brec_inspect.simulator import (
+from lab.simulator import (
     SimulatedRun,
     simulate_composite_task,
     simulate_l_demonstration,
     simulate_skill_demo,
     simulate_slalom_demonstration,
 )
-from brec_inspect.simulator.driver import KEYS, SKILLS
-from brec_inspect.simulator.geometry import ArenaBuilder, cast_rays, nearest, push_out
-from brec_inspect.simulator.robot import RADIUS_M
-from brec_inspect.simulator.sensors import SENSOR_MOUNT_RADIUS_M, clean_readings, noisy_readings, response
+from lab.simulator.driver import KEYS, SKILLS
+from lab.simulator.geometry import ArenaBuilder, cast_rays, nearest, push_out
+from lab.simulator.robot import RADIUS_M
+from lab.simulator.sensors import SENSOR_MOUNT_RADIUS_M, clean_readings, noisy_readings, response
 
 WALL = ArenaBuilder("one wall").wall([(0.0, -1.0), (0.0, 1.0)]).build()
 

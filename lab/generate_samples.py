@@ -1,7 +1,7 @@
 """Regenerate every bundled sample log from the seeded Khepera simulator (deterministic, a few seconds).
 
-.venv/bin/python sample_logs/generate.py            # writes beside this script
-.venv/bin/python sample_logs/generate.py --out DIR  # writes elsewhere (the tests compare the two)
+.venv/bin/python -m lab.generate_samples            # writes sample_logs/
+.venv/bin/python -m lab.generate_samples --out DIR  # writes elsewhere (the tests compare the two)
 """
 
 from __future__ import annotations
@@ -11,16 +11,16 @@ import sys
 import time
 from pathlib import Path
 
-from write_ros import write_ros_copies  # beside this script: ROS1/ROS2/MCAP copies of the demonstrations
-
-from brec_inspect.simulator.samples import generate
+from lab.simulator.samples import generate
+from lab.write_ros import write_ros_copies
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--out", type=Path, default=Path(__file__).resolve().parent, help="output folder")
+    default_out = Path(__file__).resolve().parents[1] / "sample_logs"
+    parser.add_argument("--out", type=Path, default=default_out, help="output folder")
     args = parser.parse_args(argv)
     start = time.perf_counter()
     for log, run in generate(args.out):

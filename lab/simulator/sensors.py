@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from brec_inspect.simulator.geometry import Arena, cast_rays
+from lab.simulator.geometry import Arena, cast_rays
 
 SENSOR_NAMES = tuple(f"ir{i}" for i in range(8))
 

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from brec_inspect.fileio import atomic_write_text
-from brec_inspect.simulator.driver import SKILLS
-from brec_inspect.simulator.run import SimulatedRun
-from brec_inspect.simulator.scenarios import (
+from lab.simulator.driver import SKILLS
+from lab.simulator.run import SimulatedRun
+from lab.simulator.scenarios import (
     simulate_l_demonstration,
     simulate_skill_demo,
     simulate_slalom_demonstration,

@@ -14,8 +14,8 @@ exactly and a skill library trained on the CSVs scores the ROS copies directly. 
 the matching length unit: 53 mm / 8 mm = 6.625, which makes angular.z a true rad/s and makes
 Twist → (left, right) exact for the integer wheel commands. /odom is in SI units (m, rad, m/s, rad/s).
 
-Usage (sample_logs/generate.py calls `write_ros_copies` for the demonstrations):
-    .venv/bin/python sample_logs/write_ros.py sample_logs/l_demonstration.csv ...
+Usage (lab/generate_samples.py calls `write_ros_copies` for the demonstrations):
+    .venv/bin/python -m lab.write_ros sample_logs/l_demonstration.csv ...
 """
 
 from __future__ import annotations
@@ -38,8 +38,8 @@ from rosbags.rosbag2 import Writer as Ros2Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
 from rosbags.typesys import Stores, get_typestore
 
-from brec_inspect.simulator.robot import SPEED_UNIT_M_S, WHEEL_BASE_M
 from brec_inspect.stream import EventStream
+from lab.simulator.robot import SPEED_UNIT_M_S, WHEEL_BASE_M
 
 START_NS = 1_704_067_200_000_000_000
 """2024-01-01T00:00:00Z: the copies' absolute clock (the CSVs have none), fixed: reproducible files."""

@@ -1,7 +1,7 @@
 """A deterministic Khepera simulator: the source of the bundled sample logs and of never-seen test tasks."""
 
-from brec_inspect.simulator.run import SimulatedRun, TruthReading
-from brec_inspect.simulator.scenarios import (
+from lab.simulator.run import SimulatedRun, TruthReading
+from lab.simulator.scenarios import (
     simulate_composite_task,
     simulate_l_demonstration,
     simulate_skill_demo,

@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from brec_inspect.simulator.geometry import Arena, cast_rays, nearest, resample_polyline
-from brec_inspect.simulator.robot import RADIUS_M, Motors, move
+from lab.simulator.geometry import Arena, cast_rays, nearest, resample_polyline
+from lab.simulator.robot import RADIUS_M, Motors, move
 
 SKILLS = ("FLW", "FRW", "AVOID", "CORRIDOR", "SLALOM")
 

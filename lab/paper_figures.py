@@ -1,7 +1,7 @@
 """Regenerate the paper's figures 4–9 under docs/: each recognizer's activity curves on the L- and the
 Slalom-demonstration, with the ground truth below, and print how well each recognizer did.
 
-    .venv/bin/python -m brec_inspect.reports.paper_figures [--logs sample_logs] [--out docs] [--skills LIB]
+    .venv/bin/python -m lab.paper_figures [--logs sample_logs] [--out docs] [--skills LIB]
 
 The numbers printed are what the paper describes in words: how often the most active skill is the true
 one, how active the skills that are not in the demonstration get (noise and confusion), how far each

@@ -16,8 +16,8 @@ import numpy as np
 
 from brec_inspect.errors import BrecError
 from brec_inspect.results import Segment
-from brec_inspect.simulator.driver import SKILLS, Drive, Human, Leg, drive
-from brec_inspect.simulator.geometry import (
+from lab.simulator.driver import SKILLS, Drive, Human, Leg, drive
+from lab.simulator.geometry import (
     Arena,
     ArenaBuilder,
     chamfer,
@@ -25,9 +25,9 @@ from brec_inspect.simulator.geometry import (
     polyline_offset,
     resample_polyline,
 )
-from brec_inspect.simulator.robot import RADIUS_M
-from brec_inspect.simulator.run import SimulatedRun, TruthReading, segments_from_labels
-from brec_inspect.simulator.sensors import clean_readings, noisy_readings
+from lab.simulator.robot import RADIUS_M
+from lab.simulator.run import SimulatedRun, TruthReading, segments_from_labels
+from lab.simulator.sensors import clean_readings, noisy_readings
 
 RATE_HZ = 10.0
 L_DEMONSTRATION_SEED = 1

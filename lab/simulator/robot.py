@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brec_inspect.simulator.geometry import Arena, push_out
+from lab.simulator.geometry import Arena, push_out
 
 RADIUS_M = 0.0275
 """Half the Khepera's 55 mm diameter."""

@@ -11,9 +11,9 @@ import numpy as np
 
 from brec_inspect.fileio import atomic_write_text
 from brec_inspect.results import Segment
-from brec_inspect.simulator.geometry import Arena
-from brec_inspect.simulator.sensors import SENSOR_NAMES
 from brec_inspect.stream import EventStream, StreamSource
+from lab.simulator.geometry import Arena
+from lab.simulator.sensors import SENSOR_NAMES
 
 ACTION_NAMES = ("left", "right")
 CSV_HEADER = ",".join(("time", *SENSOR_NAMES, *ACTION_NAMES))

@@ -1,6 +1,6 @@
 """Regenerate the default skill library shipped in the package, from the sample skill demonstrations.
 
-    .venv/bin/python -m brec_inspect.models.default_library          (what `make library` runs)
+    .venv/bin/python -m lab.default_library          (what `make library` runs)
 
 trains FLW, FRW, AVOID, CORRIDOR and SLALOM on sample_logs/skills/<SKILL>.csv with the default (measured)
 hyper-parameters and seed 0, and writes brec_inspect/data/default.brec, which `brec-inspect segment LOG`
@@ -21,7 +21,7 @@ from brec_inspect.models.library import SkillLibrary, TrainingParams, default_li
 SKILLS: tuple[str, ...] = ("FLW", "FRW", "AVOID", "CORRIDOR", "SLALOM")
 """The paper's five skills (§IV), in the order of the library's columns."""
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
+REPO_ROOT = Path(__file__).resolve().parents[1]
 
 
 def sample_skill_paths(root: Path = REPO_ROOT) -> dict[str, Path]:
