@@ -15,6 +15,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from brec_inspect import pipeline
 from brec_inspect.analysis import METHODS, analyse, load_library
 from brec_inspect.importers import ImportOptions, load_log
 from brec_inspect.interpretations import InterpretationParams
@@ -70,13 +71,6 @@ def analyse_log(
     params: SegmentationParams | None = None,
 ) -> Analysis:
     """Read a log and analyse it: `skills` is a library file, a loaded SkillLibrary, or None (the default
-    library). The result is what `brec-inspect segment LOG -o OUT.json` writes (`Analysis.to_json()`)."""
-    options = options or ImportOptions()
-    stream = load_log(log, options)
-    if skills is None or isinstance(skills, str | Path):
-        library = load_library(skills)
-        library_path = "(default library)" if skills is None else str(skills)
-    else:
-        library, library_path = skills, ""
-    return analyse(stream, library, method=method, device=device, library_path=library_path,
-                   params=params, max_gap_s=options.max_gap_s)  # fmt: skip
+    library). The result is what `brec-inspect segment LOG -o OUT.json` writes (`Analysis.to_json()`),
+    the user's labels (LOG.labels.json) applied."""
+    return pipeline.analyse_log(log, options, skills, method=method, device=device, params=params).analysis

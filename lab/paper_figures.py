@@ -84,21 +84,21 @@ def findings(demo: str, method: str, analysis: Analysis, reading: TruthReading) 
 
 def regenerate(logs: Path, out: Path, skills: str | None = None) -> list[Findings]:
     """Write docs/fig4_…png … fig9_…png and return the findings behind them."""
-    from brec_inspect.analysis import analyse, load_library
-    from brec_inspect.importers.registry import load_log
+    from brec_inspect.pipeline import analyse_log, resolve_library
     from brec_inspect.reports.figure import METHOD_TITLES, render_activity_figure
 
-    library = load_library(skills)
+    library, name = resolve_library(skills)
     analyses: dict[tuple[str, str], Analysis] = {}
     truths: dict[str, tuple[TruthReading, ...]] = {}
     for demo in dict.fromkeys(f[1] for f in FIGURES):
         path = logs / f"{demo}.csv"
         if not path.is_file():
-            raise BrecError(f"{path}: missing; run `.venv/bin/python sample_logs/generate.py` first")
-        stream = load_log(path)
+            raise BrecError(f"{path}: missing; run `.venv/bin/python -m lab.generate_samples` first")
         truths[demo] = read_truth(path)
         for method in RECOGNIZERS:  # each recognizer segments on its own activity
-            analyses[demo, method] = analyse(stream, library, method=method, library_path=skills or "")
+            analyses[demo, method] = analyse_log(
+                path, library=library, method=method, read_labels=False, library_name=name
+            ).analysis
     for number, demo, method, name in FIGURES:
         title = f"Figure {number}: recognition of the {name} using {METHOD_TITLES[method]}"
         png = render_activity_figure(analyses[demo, method], method, truths[demo], title=title)

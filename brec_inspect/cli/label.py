@@ -175,7 +175,7 @@ def label(
             markup=False,
         )
     if not labels_file.exists or suggest:
-        suggestions = _suggestions(log, options, skills, method, options.max_gap_s, err_console)
+        suggestions = _suggestions(log, options, skills, method, err_console)
         start = (
             edits.resuggest(start, suggestions)
             if labels_file.exists
@@ -244,15 +244,12 @@ def _finish(
 
 
 def _suggestions(
-    log: Path, options: ImportOptions, skills: Path | None, method: str, max_gap: float, err_console: Console
+    log: Path, options: ImportOptions, skills: Path | None, method: str, err_console: Console
 ) -> tuple:
     """The analysis' suggested segments, the starting point of a log's labels."""
-    from brec_inspect.analysis import analyse, load_library
-    from brec_inspect.importers import load_log
+    from brec_inspect.pipeline import analyse_log
 
-    stream = load_log(log, options)
-    library = load_library(skills)
-    analysis = analyse(stream, library, method=method, library_path=str(skills or ""), max_gap_s=max_gap)
+    analysis = analyse_log(log, options, skills, method=method, read_labels=False).analysis
     for warning in analysis.warnings:
         err_console.print(f"brec-inspect: warning: {warning}", markup=False)
     return analysis.segments

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import warnings
 from pathlib import Path
 from typing import Annotated
 
@@ -53,27 +52,16 @@ def segment(
     *,
     import_options: ImportOptions,
 ) -> None:
-    from brec_inspect.analysis import analyse, load_library
     from brec_inspect.fileio import atomic_write_text
-    from brec_inspect.importers import load_log
-    from brec_inspect.labels.store import LabelsWarning, read_labels
+    from brec_inspect.pipeline import analyse_log
 
-    options = import_options
     if labels is not None:
         opt.existing_path(labels)
-    stream = load_log(log, options)
     console = Console(highlight=False, stderr=output is not None)  # with -o, stdout stays free for pipes
-    with warnings.catch_warnings(record=True) as caught:  # a labels file made on another version of the log
-        warnings.simplefilter("always", LabelsWarning)
-        labeled = read_labels(log, labels)
-    for warning in caught:
-        console.print(f"[yellow]warning:[/yellow] {warning.message}")
-    library = load_library(skills)
-    library_path = str(skills) if skills is not None else "(default library)"
-    analysis = analyse(stream, library, method=method, device=device, library_path=library_path,
-                       max_gap_s=options.max_gap_s)  # fmt: skip
-    if labeled is not None:
-        analysis = analysis.with_labels(labeled)
+    result = analyse_log(log, import_options, skills, method=method, device=device, labels=labels)
+    for note in result.labels.notes:  # e.g. a labels file made on another version of the log
+        console.print(f"[yellow]warning:[/yellow] {note}")
+    analysis = result.analysis
     if output is not None:
         atomic_write_text(output, json.dumps(analysis.to_json()) + "\n")
         console.print(f"wrote {output} ({len(analysis.segments)} segments, "

@@ -8,7 +8,6 @@ window with nothing in it. rerun is imported here, inside the command, so other 
 from __future__ import annotations
 
 import tempfile
-import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from types import ModuleType
@@ -63,7 +62,6 @@ def view(
     import_options: ImportOptions,
 ) -> None:
     options = import_options
-    from brec_inspect.analysis import analyse, load_library
     from brec_inspect.views import launch  # imports rerun: only this command pays for it
 
     # Where the recording goes is checked before the (slow) analysis, so a bad target fails at once.
@@ -74,14 +72,14 @@ def view(
             launch.check_rrd_target(launch.rrd_beside(log), what="no display, so the recording goes to")
         except BrecError as err:
             raise BrecError(f"{err}; choose another place with --save FILE.rrd") from err
-    from brec_inspect.importers import load_log
+    if labels is not None and not labels.is_file():
+        raise BrecError(f"--labels {labels}: no such file")
+    from brec_inspect.pipeline import analyse_log
 
-    stream = load_log(log, options)
-    library = load_library(skills)
-    analysis = analyse(stream, library, method=method, library_path=str(skills or ""))
-    user_labels = _read_labels(log, labels)
-    for warning in analysis.warnings:
-        typer.echo(f"brec-inspect: warning: {warning}", err=True)
+    result = analyse_log(log, options, skills, method=method, labels=labels)
+    for note in (*result.labels.notes, *result.analysis.warnings):
+        typer.echo(f"brec-inspect: warning: {note}", err=True)
+    analysis, user_labels = result.analysis, result.labels.segments
 
     show(analysis, user_labels, log, save=save, web=web)
 
@@ -128,24 +126,3 @@ def _serve(
     with tempfile.TemporaryDirectory(prefix="brec-inspect-") as folder:
         rrd = launch.save_recording(analysis, Path(folder) / "recording.rrd", user_labels)
         launch.serve_web(rrd, announce=typer.echo)
-
-
-def _read_labels(log: Path, labels_path: Path | None) -> tuple[Segment, ...] | None:
-    """The user's labels for this log, or None. The labels store is its own part; without it, only an
-    explicit --labels is an error."""
-    if labels_path is not None and not labels_path.is_file():
-        raise BrecError(f"--labels {labels_path}: no such file")
-    try:
-        from brec_inspect.labels.store import read_labels
-    except ModuleNotFoundError as err:
-        if not (err.name or "").startswith("brec_inspect.labels"):
-            raise
-        if labels_path is not None:
-            raise BrecError(f"--labels {labels_path}: this installation cannot read labels ({err})") from err
-        return None
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        found = read_labels(log, labels_path)
-    for warning in caught:
-        typer.echo(f"brec-inspect: warning: {warning.message}", err=True)
-    return found

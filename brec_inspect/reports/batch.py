@@ -119,28 +119,25 @@ def report_log(task: LogTask, options: ReportOptions) -> LogResult:
 
 
 def _report_log(task: LogTask, options: ReportOptions, timings: dict[str, float]) -> LogResult:
-    from brec_inspect.analysis import analyse
-    from brec_inspect.importers.registry import load_log
+    from brec_inspect.pipeline import analyse_log
     from brec_inspect.reports.figure import render_report_figure
     from brec_inspect.reports.page import LinkedFile, render_log_page
     from brec_inspect.reports.truth import read_truth
 
     _single_threaded_torch()
     clock = _PhaseClock(timings)
-    with clock("import"):
-        stream = load_log(task.log, options.import_options)
-        truth = read_truth(task.log)
-        labels, notes = _user_labels(task.log)
     with clock("scoring"):
-        library, library_path = _library(options.library)
-        analysis = analyse(
-            stream, library, method=options.method, device=options.device, library_path=library_path,
-            max_gap_s=options.import_options.max_gap_s,
-        )  # fmt: skip
-        if labels:
-            analysis = analysis.with_labels(labels)
-        if notes:
-            analysis = dataclasses.replace(analysis, warnings=(*analysis.warnings, *notes))
+        library, library_name = _library(options.library)
+    result = analyse_log(
+        task.log, options.import_options, library, method=options.method, device=options.device,
+        strict_labels=False, library_name=library_name, progress=clock.stage,
+    )  # fmt: skip
+    with clock("import"):
+        truth = read_truth(task.log)
+    stream, labels = result.stream, result.labels.segments
+    analysis = result.analysis
+    if result.labels.notes:
+        analysis = dataclasses.replace(analysis, warnings=(*analysis.warnings, *result.labels.notes))
     with clock("plotting"):
         png = render_report_figure(analysis, labels=labels, truth=truth)
     with clock("writing"):
@@ -179,26 +176,6 @@ def _report_log(task: LogTask, options: ReportOptions, timings: dict[str, float]
     )
 
 
-def _user_labels(log: str) -> tuple[tuple | None, list[str]]:
-    """The user's labels of a log and what to say about them on the page: a labels file that cannot be
-    read, or was made on another version of the log, is a note there, not a reason to skip the report.
-
-    Uses the labels store's LabelsFile rather than `read_labels`, whose warning (the warnings module is
-    process-global) could land on another log's page when Dask runs tasks in threads.
-    """
-    from brec_inspect.errors import LabelsError
-    from brec_inspect.labels.store import open_labels
-
-    try:
-        labels_file = open_labels(log)
-    except LabelsError as err:
-        return None, [f"labels not shown: {_one_line(str(err))}"]
-    if not labels_file.exists:
-        return None, []
-    note = labels_file.log_warning()
-    return labels_file.labels.labeled_segments(), [_one_line(note)] if note else []
-
-
 def segments_csv(segments: Sequence) -> str:
     """The suggested segments as CSV: start_s, end_s, duration_s, skill, score, label."""
     buffer = io.StringIO()
@@ -227,23 +204,28 @@ class _PhaseClock:
     def __exit__(self, *exc: object) -> None:
         self.timings[self.phase] = self.timings.get(self.phase, 0.0) + time.perf_counter() - self.start
 
+    def stage(self, stage: str) -> _PhaseClock:
+        """The pipeline's progress hook: its stages timed as this page's phases."""
+        return self("import" if stage == "reading the log" else "scoring")
 
-_LIBRARIES: dict[tuple[str, float], object] = {}
+
+_LIBRARIES: dict[tuple[str, float], tuple[object, str]] = {}
 """Libraries already loaded in this process (a worker reports many logs with the same library)."""
 
 
 def _library(path: str | None) -> tuple[object, str]:
-    from brec_inspect.analysis import load_library
+    """The library and how the pages name it, loaded once per process and file version."""
     from brec_inspect.models.library import default_library_path
+    from brec_inspect.pipeline import resolve_library
 
     resolved = Path(path) if path else default_library_path()
     try:
         key = (str(resolved.resolve()), resolved.stat().st_mtime)
     except OSError:
-        key = (str(resolved), 0.0)  # load_library says what is wrong with it
+        key = (str(resolved), 0.0)  # resolve_library says what is wrong with it
     if key not in _LIBRARIES:
-        _LIBRARIES[key] = load_library(path)
-    return _LIBRARIES[key], str(resolved)
+        _LIBRARIES[key] = resolve_library(path)
+    return _LIBRARIES[key]
 
 
 def _single_threaded_torch() -> None:
