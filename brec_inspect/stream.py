@@ -9,7 +9,6 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -268,7 +267,3 @@ def with_lags(stream: EventStream, lags: Sequence[int] = (), differences: bool =
         columns.append(stream.x - prev)
         names += [f"d_{n}" for n in stream.sensor_names]
     return dataclasses.replace(stream, x=np.hstack(columns), sensor_names=tuple(names))
-
-
-def source_for(path: str | Path, fmt: str, channels: Mapping[str, str]) -> StreamSource:
-    return StreamSource(path=str(path), format=fmt, channels=dict(channels))

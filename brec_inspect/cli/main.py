@@ -1,7 +1,7 @@
 """`brec-inspect`: the entry point, the default command (`brec-inspect LOG` opens the viewer) and errors.
 
-Every command module defines `register(app)`; the modules listed in COMMAND_MODULES are loaded lazily so
-that `brec-inspect info` does not pay for importing rerun or matplotlib.
+Every command module defines `register(app)`. The command modules themselves are light: each imports what
+is heavy (torch, rerun, matplotlib) inside its command, so `brec-inspect info` does not pay for rerun.
 """
 
 from __future__ import annotations
@@ -87,7 +87,7 @@ def build_app() -> typer.Typer:
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    """Warnings meant for the user (a changed log, clipped values) as one line, not a Python warning."""
+    """Warnings meant for the user (e.g. a labels file made on another version of the log) as one line."""
     typer.echo(f"brec-inspect: warning: {message}", err=True)
 
 
