@@ -104,7 +104,7 @@ def main() -> int:
     sample_skill_paths()  # a clear error if the sample logs are missing
 
     print("== training the whole five-skill library on sample_logs/skills/*.csv")
-    trained, train_s = timed(build, progress=False)
+    trained, train_s = timed(build)
     print(f"  training: {train_s:.1f} s (target <= 30 s)")
     trees = trained.recognizers["s"].libraries_
     patterns = {skill: lib.n_patterns for skill, lib in zip(trained.skills, trees, strict=True)}

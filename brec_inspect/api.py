@@ -23,6 +23,7 @@ from brec_inspect.segmentation import SegmentationParams
 from brec_inspect.stream import EventStream
 
 if TYPE_CHECKING:
+    from brec_inspect.models.base import TrainingProgress
     from brec_inspect.models.library import SkillLibrary, TrainingParams
 
 __all__ = [
@@ -46,11 +47,12 @@ def train_library(
     demos: Mapping[str, Sequence[str | Path | EventStream]],
     params: TrainingParams | None = None,
     options: ImportOptions | None = None,
-    progress: bool = False,
+    progress: TrainingProgress | None = None,
 ) -> SkillLibrary:
     """Train a skill library from demonstrations: {skill: [log path or EventStream, ...]}.
 
-    Paths are read with `load_log(path, options)`; `params` defaults to the paper's settings.
+    Paths are read with `load_log(path, options)`; `params` defaults to the paper's settings;
+    `progress(stage, done, total)` is told how training goes.
     """
     from brec_inspect.models.library import SkillLibrary, TrainingParams
 

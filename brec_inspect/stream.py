@@ -154,7 +154,7 @@ def resample(
     can report them instead of bridging them silently.
     """
     if rate_hz <= 0:
-        raise BrecError(f"--rate must be positive, got {rate_hz}")
+        raise BrecError(f"rate_hz must be positive, got {rate_hz}")
     if stream.n_samples == 0:
         return stream
     t = stream.time_s - stream.time_s[0]

@@ -520,8 +520,8 @@ def test_a_library_trained_on_a_ros_format_segments_like_the_csv_pipeline(tmp_pa
         csv_demos[skill] = [load_log(tmp_path / f"{skill}.csv")]
         ros_demos[skill] = [load_log(bag)]
     params = library.TrainingParams(epochs=3, seed=0)
-    from_csv = library.SkillLibrary.train(csv_demos, params, progress=False)
-    from_ros = library.SkillLibrary.train(ros_demos, params, progress=False)
+    from_csv = library.SkillLibrary.train(csv_demos, params)
+    from_ros = library.SkillLibrary.train(ros_demos, params)
     assert np.array_equal(from_csv.scaler.low, from_ros.scaler.low)
     assert np.array_equal(from_csv.scaler.high, from_ros.scaler.high)
 

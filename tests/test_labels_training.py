@@ -164,7 +164,7 @@ def test_base_library_is_extended_with_the_labeled_skills_and_its_own_skills_sta
 
     demos = {k: [simulate_skill_demo(k, seed=0, n_samples=600).to_stream()] for k in ("AVOID", "SLALOM")}
     base_path = tmp_path / "base.brec"
-    SkillLibrary.train(demos, TrainingParams(epochs=10), progress=False).save(base_path)
+    SkillLibrary.train(demos, TrainingParams(epochs=10)).save(base_path)
     log, truth = l_demonstration(tmp_path)
     label_by_hand(log, truth)
     out = tmp_path / "extended.brec"

@@ -51,7 +51,7 @@ def logs(tmp_path_factory) -> dict[str, Path]:
 @pytest.fixture(scope="module")
 def library(logs) -> SkillLibrary:
     demos = {"LEFT": [load_log(logs["left1"]), load_log(logs["left2"])], "RIGHT": [load_log(logs["right"])]}
-    return SkillLibrary.train(demos, FAST, progress=False)
+    return SkillLibrary.train(demos, FAST)
 
 
 def _probe(logs) -> EventStream:
@@ -98,11 +98,20 @@ def test_round_trip_gives_the_same_library(library, logs, tmp_path):
     assert summary.path == str(path) and summary.skills == library.skills and summary.version
 
 
+def test_the_shipped_library_saves_back_byte_for_byte(tmp_path):
+    """The `.brec` reader and writer agree with the file in the package: read it, write it, same bytes."""
+    shipped = default_library_path().read_bytes()
+    library = SkillLibrary.load(default_library_path())
+    assert library.to_bytes() == shipped
+    library.save(tmp_path / "again.brec")
+    assert (tmp_path / "again.brec").read_bytes() == shipped
+
+
 def test_training_is_deterministic_for_a_seed(library, logs):
     demos = {"LEFT": [load_log(logs["left1"]), load_log(logs["left2"])], "RIGHT": [load_log(logs["right"])]}
-    again = SkillLibrary.train(demos, FAST, progress=False)
+    again = SkillLibrary.train(demos, FAST)
     assert again.to_bytes() == library.to_bytes()
-    other = SkillLibrary.train(demos, TrainingParams(epochs=3, error_tolerance=0.2, seed=1), progress=False)
+    other = SkillLibrary.train(demos, TrainingParams(epochs=3, error_tolerance=0.2, seed=1))
     assert not np.array_equal(other.state_arrays()["aann/LEFT/w1"], library.state_arrays()["aann/LEFT/w1"])
 
 
@@ -274,9 +283,7 @@ def test_the_default_library_loads_and_matches_the_sample_demonstrations():
 
 # Extending a library ---------------------------------------------------------------------------------------
 def test_a_library_extended_with_new_skills_scores_the_old_ones_unchanged(library, logs):
-    extra = SkillLibrary.train(
-        {"RIGHT2": [load_log(logs["right"])]}, library.params, progress=False, scaler=library.scaler
-    )
+    extra = SkillLibrary.train({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
     np.testing.assert_array_equal(extra.scaler.low, library.scaler.low)
     both = library.merged(extra)
     assert both.skills == ("LEFT", "RIGHT", "RIGHT2")
@@ -299,11 +306,11 @@ def _save(library: SkillLibrary, path: Path) -> Path:
 def test_merging_refuses_what_does_not_fit(library, logs):
     with pytest.raises(LibraryError, match="'LEFT' is in both"):
         library.merged(library)
-    other = SkillLibrary.train({"X": [load_log(logs["probe"])]}, library.params, progress=False)
+    other = SkillLibrary.train({"X": [load_log(logs["probe"])]}, library.params)
     with pytest.raises(LibraryError, match="scaled differently"):
         library.merged(other)
     slower = SkillLibrary.train(
-        {"X": [load_log(logs["probe"])]}, TrainingParams(epochs=3, error_tolerance=0.3), progress=False,
+        {"X": [load_log(logs["probe"])]}, TrainingParams(epochs=3, error_tolerance=0.3),
         scaler=library.scaler,
     )  # fmt: skip
     with pytest.raises(LibraryError, match="error_tolerance"):
@@ -312,7 +319,7 @@ def test_merging_refuses_what_does_not_fit(library, logs):
 
 def test_skill_names_that_cannot_be_array_keys_are_refused(logs):
     with pytest.raises(LibraryError, match="slashes"):
-        SkillLibrary.train({"wall/left": [load_log(logs["left1"])]}, FAST, progress=False)
+        SkillLibrary.train({"wall/left": [load_log(logs["left1"])]}, FAST)
 
 
 def test_a_member_twice_is_refused(library, tmp_path):
@@ -338,9 +345,7 @@ def test_training_activity_is_each_models_mean_on_each_skills_demos(library, log
 
 
 def test_merged_training_activity_leaves_the_unmeasured_cross_terms_nan(library, logs):
-    extra = SkillLibrary.train(
-        {"RIGHT2": [load_log(logs["right"])]}, library.params, progress=False, scaler=library.scaler
-    )
+    extra = SkillLibrary.train({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
     matrix = library.merged(extra).training_activity["aann"]
     np.testing.assert_array_equal(matrix[:2, :2], library.training_activity["aann"])
     assert matrix[2, 2] == extra.training_activity["aann"][0, 0]
@@ -384,9 +389,7 @@ def test_a_bad_rest_level_is_refused(library, tmp_path):
 
 
 def test_merged_libraries_keep_a_rest_level(library, logs):
-    extra = SkillLibrary.train(
-        {"RIGHT2": [load_log(logs["right"])]}, library.params, progress=False, scaler=library.scaler
-    )
+    extra = SkillLibrary.train({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
     both = library.merged(extra)
     assert both.sensor_rest is not None
     low = np.minimum(library.sensor_rest, extra.sensor_rest)
@@ -412,9 +415,7 @@ def test_each_skill_holds_quiet_runs_as_long_as_its_demonstrations_do(library, l
         assert hold == pytest.approx(hold_seconds(masks, 10.0))
     loaded = SkillLibrary.load(_save(library, tmp_path / "hold.brec"))
     assert loaded.quiet_hold_s == library.quiet_hold_s
-    extra = SkillLibrary.train(
-        {"RIGHT2": [load_log(logs["right"])]}, library.params, progress=False, scaler=library.scaler
-    )
+    extra = SkillLibrary.train({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
     assert library.merged(extra).quiet_hold_s == library.quiet_hold_s + extra.quiet_hold_s
 
 
@@ -446,18 +447,17 @@ def test_side_sensors_may_see_a_faint_wall_on_quiet_frames(library, logs, tmp_pa
     loaded = SkillLibrary.load(_save(library, tmp_path / "side.brec"))
     assert loaded.side_sensors == ("ir0", "ir5")
     demos = {"LEFT": [load_log(logs["left1"])], "RIGHT": [load_log(logs["right"])]}
-    none = SkillLibrary.train(demos, FAST, progress=False, side_sensors=())
+    none = SkillLibrary.train(demos, FAST, side_sensors=())
     assert none.side_sensors == () and "rest/side" not in none.state_arrays() | dict.fromkeys(
         json.loads(_members(none)["manifest.json"])["arrays"]
     )
     assert not none.quiet_frames(side_wall, 0.03)[::2].any()
     assert SkillLibrary.load(_save(none, tmp_path / "none.brec")).side_sensors == ()
     with pytest.raises(LibraryError, match=r"side sensors \['ir9'\] are not sensor channels .*'ir0'"):
-        SkillLibrary.train(demos, FAST, progress=False, side_sensors=("ir9",))
+        SkillLibrary.train(demos, FAST, side_sensors=("ir9",))
     extra = SkillLibrary.train(
         {"RIGHT2": [load_log(logs["right"])]},
         FAST,
-        progress=False,
         scaler=library.scaler,
         side_sensors=("ir0",),
     )

@@ -262,7 +262,7 @@ def library_for_tests(folder: Path) -> str | None:
     skills = sorted(p.stem for p in (SAMPLE_LOGS / "skills").glob("*.csv"))
     demos = {s: [load_log(SAMPLE_LOGS / "skills" / f"{s}.csv")] for s in skills}
     path = folder / "sample.brec"
-    SkillLibrary.train(demos, TrainingParams(epochs=20), progress=False).save(path)
+    SkillLibrary.train(demos, TrainingParams(epochs=20)).save(path)
     return str(path)
 
 

@@ -154,12 +154,15 @@ def train(
     else:
         for skill, path in parse_demonstrations(demonstrations):
             demos.setdefault(skill, []).append(load_log(opt.existing_path(path), options))
-    if base is not None:
-        from brec_inspect.labels.training import extend_library
+    from brec_inspect.cli.progress import training_bars
 
-        library = extend_library(SkillLibrary.load(opt.existing_path(base)), demos, progress=not quiet)
-    else:
-        library = SkillLibrary.train(demos, params, progress=not quiet, side_sensors=sides)
+    with training_bars(not quiet) as progress:
+        if base is not None:
+            from brec_inspect.labels.training import extend_library
+
+            library = extend_library(SkillLibrary.load(opt.existing_path(base)), demos, progress=progress)
+        else:
+            library = SkillLibrary.train(demos, params, progress=progress, side_sensors=sides)
     library.save(output)
     counts = ", ".join(f"{skill} ({len(streams)})" for skill, streams in demos.items())
     console.print(f"wrote {output}: {len(demos)} skills: {counts}")

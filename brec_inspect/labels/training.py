@@ -20,6 +20,7 @@ from brec_inspect.results import Segment
 from brec_inspect.stream import EventStream
 
 if TYPE_CHECKING:
+    from brec_inspect.models.base import TrainingProgress
     from brec_inspect.models.library import SkillLibrary, TrainingParams
 
 MIN_SAMPLES = 2
@@ -78,7 +79,7 @@ def train_from_labels(
     params: TrainingParams | None = None,
     options: ImportOptions | None = None,
     base: SkillLibrary | None = None,
-    progress: bool = True,
+    progress: TrainingProgress | None = None,
 ) -> SkillLibrary:
     """A library with one skill per label name; with `base`, those skills added to the base library."""
     from brec_inspect.models.library import SkillLibrary
@@ -90,7 +91,9 @@ def train_from_labels(
 
 
 def extend_library(
-    base: SkillLibrary, demos: Mapping[str, Sequence[EventStream]], progress: bool = True
+    base: SkillLibrary,
+    demos: Mapping[str, Sequence[EventStream]],
+    progress: TrainingProgress | None = None,
 ) -> SkillLibrary:
     """The base library plus new skills learned from `demos` on the base library's scaler and settings,
     so the base skills score exactly as before.

@@ -24,6 +24,17 @@ from brec_inspect.stream import EventStream
 ProgressFn = Callable[[int, int], None]
 """Called as progress(done, total) while a recognizer trains (epochs, or skills)."""
 
+TrainingProgress = Callable[[str, int, int], None]
+"""Called as progress(stage, done, total) while a library trains; the stage says what is counted (e.g.
+"S-Comparison pattern libraries (skills)"). The library draws nothing: a caller may draw bars."""
+
+
+def stage(progress: TrainingProgress | None, description: str) -> ProgressFn | None:
+    """The recognizer-level progress of one training stage, reported to `progress` under `description`."""
+    if progress is None:
+        return None
+    return lambda done, total: progress(description, done, total)
+
 
 class Recognizer(Protocol):
     """What the library, the CLI and the views rely on; nothing else of a recognizer is public to them."""

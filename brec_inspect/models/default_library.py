@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 from brec_inspect.errors import BrecError
+from brec_inspect.models.base import TrainingProgress
 from brec_inspect.models.library import SkillLibrary, TrainingParams, default_library_path
 
 SKILLS: tuple[str, ...] = ("FLW", "FRW", "AVOID", "CORRIDOR", "SLALOM")
@@ -38,7 +39,7 @@ def sample_skill_paths(root: Path = REPO_ROOT) -> dict[str, Path]:
 
 
 def build(
-    root: Path = REPO_ROOT, params: TrainingParams | None = None, progress: bool = True
+    root: Path = REPO_ROOT, params: TrainingParams | None = None, progress: TrainingProgress | None = None
 ) -> SkillLibrary:
     """Train the default library on the sample skill demonstrations under `root`."""
     from brec_inspect.importers import load_log
@@ -53,6 +54,8 @@ def build(
 
 
 def main(argv: list[str] | None = None) -> int:
+    from brec_inspect.cli.progress import training_bars
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("-o", "--output", type=Path, default=default_library_path(), help="library to write")
     parser.add_argument("--root", type=Path, default=REPO_ROOT, help="folder holding sample_logs/")
@@ -60,7 +63,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     start = time.perf_counter()
     try:
-        library = build(args.root, progress=not args.quiet)
+        with training_bars(not args.quiet) as progress:
+            library = build(args.root, progress=progress)
         library.save(args.output)
     except BrecError as err:
         print(f"default_library: error: {err}", file=sys.stderr)

@@ -275,7 +275,7 @@ class SComparison:
 
 def _check_tolerance(error_tolerance: float) -> None:
     if not error_tolerance > 0:
-        raise BrecError(f"--error-tolerance (σ) must be positive, got {error_tolerance}")
+        raise BrecError(f"error_tolerance (σ) must be positive, got {error_tolerance}")
 
 
 def _grow(a: np.ndarray, capacity: int, fill: int | None = None) -> np.ndarray:

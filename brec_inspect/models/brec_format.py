@@ -1,0 +1,423 @@
+"""The `.brec` file: how a skill library is written to bytes and read back, refusing anything unexpected.
+
+A `.brec` is a zip holding exactly two members: `manifest.json` (format version, skills, channels and their
+roles, the fitted scaler, the rate, hyper-parameters, every training file with its sha256, the
+brec-inspect version) and `arrays.npz` (the learned numbers: network weights, pattern trees, and what the
+library stores for the calibration and the quiet frames). Nothing in it is executed or unpickled, so a
+library from a stranger is as safe to open as a CSV: arrays are read with `allow_pickle=False` and only
+numeric dtypes are accepted; every name, shape and type in the manifest is checked before use, and
+anything unexpected is refused with a LibraryError saying what and where. Member dates are fixed, so the
+same library always gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import re
+import zipfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from brec_inspect import __version__
+from brec_inspect.errors import BrecError, LibraryError
+from brec_inspect.models.aann import ERROR_SCALE_QUANTILE, AANNComparison
+from brec_inspect.models.beta import BetaComparison
+from brec_inspect.models.s_comparison import SComparison
+from brec_inspect.models.training_params import TrainingParams
+from brec_inspect.stream import ChannelScaler
+
+if TYPE_CHECKING:
+    from brec_inspect.models.library import SkillLibrary
+
+FORMAT = "brec-skill-library"
+FORMAT_VERSION = 1
+MANIFEST = "manifest.json"
+ARRAYS = "arrays.npz"
+METHODS: tuple[str, ...] = ("beta", "aann", "s")
+"""The recognizers every library holds, in the order `score` returns them by default."""
+
+_FIXED_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
+"""Zip members get this date, so the same library always gives the same bytes."""
+_MAX_MEMBER_BYTES = 1 << 30
+"""A member that would unpack to more than this is refused (a library is kilobytes to a few megabytes)."""
+SKILL_NAME = re.compile(r"[^/\\\x00-\x1f]{1,100}")
+"""A skill name: 1–100 characters, no slashes or control characters (names become array keys)."""
+
+CALIBRATION = "calibration"
+"""Arrays `calibration/<method>`: the library's training activity (optional; older files lack it)."""
+SENSOR_REST = "rest/sensors"
+"""Array: the sensors' rest level, `SkillLibrary.sensor_rest` (optional; older files lack it)."""
+QUIET_HOLD = "rest/hold_s"
+"""Array: per skill, how long it may hold a quiet run, `SkillLibrary.quiet_hold_s` (optional)."""
+SIDE_SENSORS = "rest/side"
+"""Array: 1 for each side sensor, 0 for the others, `SkillLibrary.side_sensors` (optional; written when
+there are any)."""
+
+
+@dataclass(frozen=True)
+class LibraryContents:
+    """Everything a `.brec` file holds, checked: the arguments of `SkillLibrary(...)`, by name."""
+
+    skills: tuple[str, ...]
+    sensor_names: tuple[str, ...]
+    action_names: tuple[str, ...]
+    scaler: ChannelScaler
+    params: TrainingParams
+    training_files: tuple[tuple[str, str, str], ...]
+    recognizers: dict[str, BetaComparison | AANNComparison | SComparison]
+    version: str
+    training_samples: tuple[int, ...]
+    training_activity: dict[str, np.ndarray] | None
+    sensor_rest: np.ndarray | None
+    quiet_hold_s: tuple[float, ...] | None
+    side_sensors: tuple[str, ...]
+
+    def as_arguments(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+# Writing ------------------------------------------------------------------------------------------------
+def manifest_of(library: SkillLibrary) -> dict:
+    """The manifest `library_bytes` writes (without its "arrays" list)."""
+    beta = library.recognizers["beta"]
+    aann = library.recognizers["aann"]
+    s = library.recognizers["s"]
+    assert isinstance(beta, BetaComparison) and isinstance(aann, AANNComparison)
+    assert isinstance(s, SComparison)
+    wheels = None if beta.wheels_ is None else [library.action_names[i] for i in beta.wheels_]
+    return {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "brec_inspect_version": library.version,
+        "skills": list(library.skills),
+        "channels": [{"name": n, "role": "sensor"} for n in library.sensor_names]
+        + [{"name": n, "role": "action"} for n in library.action_names],
+        "scaler": {
+            "low": [float(v) for v in library.scaler.low],
+            "high": [float(v) for v in library.scaler.high],
+        },
+        "rate_hz": float(library.params.rate_hz),
+        "params": library.params.to_dict(),
+        "recognizers": {
+            "beta": {**beta.hyper_parameters(), "turning_rate_wheels": wheels},
+            "aann": {**aann.hyper_parameters(), "error_scale_quantile": ERROR_SCALE_QUANTILE},
+            "s": {
+                "creation_threshold": s.creation_threshold,
+                "error_tolerance": s.error_tolerance,
+                "patterns": {k: lib.n_patterns for k, lib in zip(s.skills_, s.libraries_, strict=True)},
+            },
+        },
+        "training_files": [
+            {"skill": k, "file": f, "sha256": h, **({"samples": n} if n is not None else {})}
+            for (k, f, h), n in zip(
+                library.training_files,
+                list(library.training_samples)
+                + [None] * (len(library.training_files) - len(library.training_samples)),
+                strict=True,
+            )
+        ],
+    }
+
+
+def library_bytes(library: SkillLibrary) -> bytes:
+    """The `.brec` file of a library: the same library always gives the same bytes."""
+    manifest = manifest_of(library)
+    arrays = library.state_arrays()
+    if library.training_activity is not None:
+        arrays |= {f"{CALIBRATION}/{m}": a for m, a in library.training_activity.items()}
+    if library.sensor_rest is not None:
+        arrays[SENSOR_REST] = library.sensor_rest
+    if library.quiet_hold_s is not None:
+        arrays[QUIET_HOLD] = np.asarray(library.quiet_hold_s, dtype=np.float64)
+    if library.side_sensors:
+        arrays[SIDE_SENSORS] = library.side_mask.astype(np.uint8)
+    manifest["arrays"] = sorted(arrays)
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr(_member(MANIFEST), json.dumps(manifest, indent=1, ensure_ascii=False) + "\n")
+        z.writestr(_member(ARRAYS), _npz_bytes(arrays))
+    return buffer.getvalue()
+
+
+def _member(name: str) -> zipfile.ZipInfo:
+    info = zipfile.ZipInfo(name, date_time=_FIXED_ZIP_TIME)
+    info.compress_type = zipfile.ZIP_DEFLATED
+    info.external_attr = 0o644 << 16
+    return info
+
+
+def _npz_bytes(arrays: Mapping[str, np.ndarray]) -> bytes:
+    """An .npz (a zip of .npy files) with fixed member dates, so the same arrays give the same bytes."""
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
+        for name in sorted(arrays):
+            npy = io.BytesIO()
+            np.lib.format.write_array(npy, np.ascontiguousarray(arrays[name]), allow_pickle=False)
+            z.writestr(_member(f"{name}.npy"), npy.getvalue())
+    return buffer.getvalue()
+
+
+# Reading, checked ----------------------------------------------------------------------------------------
+def read_library(path: str | Path) -> LibraryContents:
+    """Read a `.brec` file, refusing anything that is not exactly what `library_bytes` writes.
+
+    Raises:
+        LibraryError: not a zip, unexpected or missing members, a bad manifest, a wrong format
+            version, arrays holding Python objects, missing or mis-shaped arrays.
+    """
+    path = Path(path)
+    where = str(path)
+    if not path.is_file():
+        raise LibraryError(f"{where}: no such skill library file")
+    try:
+        with zipfile.ZipFile(path) as z:
+            names = z.namelist()
+            if len(set(names)) != len(names):
+                raise LibraryError(f"{where}: not a brec-inspect skill library: a member appears twice")
+            _check_sizes(z, where, "")
+            extra = sorted(set(names) - {MANIFEST, ARRAYS})
+            if extra:
+                raise LibraryError(
+                    f"{where}: not a brec-inspect skill library: unexpected member {extra[0]!r} "
+                    f"(a library holds only {MANIFEST} and {ARRAYS})"
+                )
+            for member in (MANIFEST, ARRAYS):
+                if member not in names:
+                    raise LibraryError(f"{where}: not a brec-inspect skill library: {member} is missing")
+            manifest_bytes = z.read(MANIFEST)
+            array_bytes = z.read(ARRAYS)
+    except zipfile.BadZipFile as err:
+        raise LibraryError(f"{where}: not a brec-inspect skill library (not a zip file: {err})") from err
+    manifest = _parse_manifest(manifest_bytes, where)
+    arrays = _read_arrays(array_bytes, where)
+    return _from_parts(manifest, arrays, where)
+
+
+def _parse_manifest(data: bytes, where: str) -> dict:
+    try:
+        manifest = json.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise LibraryError(f"{where}: bad manifest: {MANIFEST} is not JSON ({err})") from err
+    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
+        raise LibraryError(
+            f"{where}: bad manifest: not a brec-inspect skill library (format is not {FORMAT!r})"
+        )
+    version = manifest.get("format_version")
+    if version != FORMAT_VERSION:
+        raise LibraryError(
+            f"{where}: skill library format version {version!r}; this brec-inspect ({__version__}) reads "
+            f"version {FORMAT_VERSION} (retrain it with `brec-inspect train`)"
+        )
+    _require(manifest, "skills", list, where)
+    _require(manifest, "channels", list, where)
+    _require(manifest, "scaler", dict, where)
+    _require(manifest, "params", dict, where)
+    _require(manifest, "recognizers", dict, where)
+    _require(manifest, "training_files", list, where)
+    _require(manifest, "arrays", list, where)
+    skills = manifest["skills"]
+    if (
+        not skills
+        or not all(isinstance(s, str) and SKILL_NAME.fullmatch(s) for s in skills)
+        or len(set(skills)) != len(skills)
+    ):
+        raise LibraryError(f"{where}: bad manifest: skills must be distinct non-empty names, got {skills!r}")
+    for c in manifest["channels"]:
+        if not (
+            isinstance(c, dict) and isinstance(c.get("name"), str) and c.get("role") in ("sensor", "action")
+        ):
+            raise LibraryError(f"{where}: bad manifest: channel entry {c!r} needs a name and a role")
+    n = len(manifest["channels"])
+    for key in ("low", "high"):
+        values = manifest["scaler"].get(key)
+        if not (isinstance(values, list) and len(values) == n and all(_is_number(v) for v in values)):
+            raise LibraryError(f"{where}: bad manifest: scaler {key!r} must be {n} numbers")
+    for entry in manifest["training_files"]:
+        if not (
+            isinstance(entry, dict)
+            and all(isinstance(entry.get(k), str) for k in ("skill", "file", "sha256"))
+        ):
+            raise LibraryError(f"{where}: bad manifest: training file entry {entry!r}")
+    if not isinstance(manifest.get("brec_inspect_version", ""), str):
+        raise LibraryError(f"{where}: bad manifest: brec_inspect_version is not a string")
+    return manifest
+
+
+def _read_arrays(data: bytes, where: str) -> dict[str, np.ndarray]:
+    try:
+        npz = np.load(io.BytesIO(data), allow_pickle=False)
+    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as err:
+        raise LibraryError(f"{where}: {ARRAYS} is not a NumPy .npz archive ({err})") from err
+    if not isinstance(npz, np.lib.npyio.NpzFile):
+        raise LibraryError(f"{where}: {ARRAYS} is not a NumPy .npz archive")
+    _check_sizes(npz.zip, where, f" in {ARRAYS}")
+    arrays = {}
+    with npz:
+        for name in npz.files:
+            try:
+                a = npz[name]
+            except ValueError as err:  # "Object arrays cannot be loaded when allow_pickle=False"
+                raise LibraryError(
+                    f"{where}: array {name!r} holds Python objects (pickled data); refused, libraries hold "
+                    "only numbers"
+                ) from err
+            except Exception as err:
+                raise LibraryError(f"{where}: array {name!r} cannot be read ({err})") from err
+            if a.dtype.kind not in "fiu":
+                raise LibraryError(f"{where}: array {name!r} has dtype {a.dtype}; only numbers are accepted")
+            arrays[name] = a
+    return arrays
+
+
+def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> LibraryContents:
+    skills = tuple(manifest["skills"])
+    channels = manifest["channels"]
+    sensors = tuple(c["name"] for c in channels if c["role"] == "sensor")
+    actions = tuple(c["name"] for c in channels if c["role"] == "action")
+    if not sensors or not actions:
+        raise LibraryError(f"{where}: bad manifest: a library needs sensor and action channels")
+    params = TrainingParams.from_dict(manifest["params"], where)
+    listed = manifest["arrays"]
+    missing = sorted(set(listed) - set(arrays))
+    if missing:
+        raise LibraryError(
+            f"{where}: missing array {missing[0]!r} (the manifest lists it, {ARRAYS} lacks it)"
+        )
+    unlisted = sorted(set(arrays) - set(listed))
+    if unlisted:
+        raise LibraryError(f"{where}: array {unlisted[0]!r} is not listed in the manifest")
+    n_x, n_y = len(sensors), len(actions)
+    expected: dict[str, tuple[int | None, ...]] = {"aann/error_scale": (len(skills),)}
+    h = params.hidden
+    for s in skills:
+        expected |= {
+            f"beta/{s}/w1": (n_x, h), f"beta/{s}/b1": (h,), f"beta/{s}/w2": (h, n_y), f"beta/{s}/b2": (n_y,),
+            f"aann/{s}/w1": (n_x + n_y, h), f"aann/{s}/b1": (h,), f"aann/{s}/w2": (h, n_x + n_y),
+            f"aann/{s}/b2": (n_x + n_y,), f"s/{s}/parent": (None,), f"s/{s}/element": (None, n_x + n_y),
+        }  # fmt: skip
+    for name, shape in expected.items():
+        if name not in arrays:
+            raise LibraryError(f"{where}: missing array {name!r}")
+        got = arrays[name].shape
+        if len(got) != len(shape) or any(w is not None and w != g for w, g in zip(shape, got, strict=True)):
+            raise LibraryError(f"{where}: array {name!r} has shape {got}, expected {shape}")
+        if not np.all(np.isfinite(arrays[name])):
+            raise LibraryError(f"{where}: array {name!r} holds NaN or infinite values")
+    scaler = ChannelScaler(
+        sensors + actions,
+        np.asarray(manifest["scaler"]["low"], dtype=np.float64),
+        np.asarray(manifest["scaler"]["high"], dtype=np.float64),
+    )
+    try:
+        recognizers = recognizers_from_arrays(skills, actions, arrays, params)
+        for skill, lib in zip(skills, recognizers["s"].libraries_, strict=True):  # type: ignore[union-attr]
+            if len(lib.parent) and lib.parent.min() < -1:
+                raise BrecError(f"pattern tree of {skill!r} is inconsistent")
+    except BrecError as err:
+        raise LibraryError(f"{where}: {err}") from err
+    training_activity = _read_calibration(arrays, len(skills), where)
+    sensor_rest = _read_sensor_rest(arrays, len(sensors), where)
+    quiet_hold = _read_quiet_hold(arrays, len(skills), where)
+    side = _read_side_sensors(arrays, sensors, where)
+    files = tuple((e["skill"], e["file"], e["sha256"]) for e in manifest["training_files"])
+    samples = tuple(
+        int(e["samples"]) for e in manifest["training_files"] if isinstance(e.get("samples"), int)
+    )
+    return LibraryContents(
+        skills, sensors, actions, scaler, params, files, recognizers,
+        manifest.get("brec_inspect_version", ""), samples if len(samples) == len(files) else (),
+        training_activity, sensor_rest, quiet_hold, side,
+    )  # fmt: skip
+
+
+def _read_sensor_rest(arrays: Mapping[str, np.ndarray], n_sensors: int, where: str) -> np.ndarray | None:
+    rest = arrays.get(SENSOR_REST)
+    if rest is None:
+        return None
+    if rest.shape != (n_sensors,):
+        raise LibraryError(f"{where}: array {SENSOR_REST!r} has shape {rest.shape}, expected ({n_sensors},)")
+    if not np.all(np.isfinite(rest)) or np.any((rest < 0) | (rest > 1)):
+        raise LibraryError(f"{where}: array {SENSOR_REST!r} holds values outside [0, 1]")
+    return rest.astype(np.float64)
+
+
+def _read_quiet_hold(arrays: Mapping[str, np.ndarray], n_skills: int, where: str) -> tuple[float, ...] | None:
+    hold = arrays.get(QUIET_HOLD)
+    if hold is None:
+        return None
+    if hold.shape != (n_skills,):
+        raise LibraryError(f"{where}: array {QUIET_HOLD!r} has shape {hold.shape}, expected ({n_skills},)")
+    if not np.all(np.isfinite(hold)) or np.any(hold < 0):
+        raise LibraryError(f"{where}: array {QUIET_HOLD!r} must hold durations ≥ 0 s")
+    return tuple(float(h) for h in hold)
+
+
+def _read_side_sensors(
+    arrays: Mapping[str, np.ndarray], sensors: Sequence[str], where: str
+) -> tuple[str, ...]:
+    flags = arrays.get(SIDE_SENSORS)
+    if flags is None:
+        return ()
+    if flags.shape != (len(sensors),):
+        raise LibraryError(
+            f"{where}: array {SIDE_SENSORS!r} has shape {flags.shape}, expected ({len(sensors)},)"
+        )
+    if not np.all(np.isin(flags, (0, 1))):
+        raise LibraryError(f"{where}: array {SIDE_SENSORS!r} must hold 0 or 1 per sensor")
+    return tuple(name for name, flag in zip(sensors, flags, strict=True) if flag)
+
+
+def _read_calibration(
+    arrays: Mapping[str, np.ndarray], n_skills: int, where: str
+) -> dict[str, np.ndarray] | None:
+    names = {m: f"{CALIBRATION}/{m}" for m in METHODS}
+    present = [m for m, name in names.items() if name in arrays]
+    if not present:
+        return None
+    if len(present) != len(METHODS):
+        missing = sorted(set(METHODS) - set(present))
+        raise LibraryError(f"{where}: missing array {names[missing[0]]!r}")
+    out = {}
+    for method, name in names.items():
+        a = arrays[name]
+        if a.shape != (n_skills, n_skills):
+            raise LibraryError(
+                f"{where}: array {name!r} has shape {a.shape}, expected {(n_skills, n_skills)}"
+            )
+        if np.any(np.isinf(a)) or np.any((a < 0) | (a > 1)):
+            raise LibraryError(f"{where}: array {name!r} holds values outside [0, 1]")
+        out[method] = a.astype(np.float64)
+    return out
+
+
+def recognizers_from_arrays(
+    skills: Sequence[str], actions: Sequence[str], arrays: Mapping[str, np.ndarray], params: TrainingParams
+) -> dict[str, BetaComparison | AANNComparison | SComparison]:
+    net_hyper = {"hidden": params.hidden, "epochs": params.epochs, "seed": params.seed, "device": "cpu"}
+    return {
+        "beta": BetaComparison.from_state(skills, actions, arrays, **net_hyper),
+        "aann": AANNComparison.from_state(skills, arrays, **net_hyper),
+        "s": SComparison.from_state(skills, arrays, params.creation_threshold, params.error_tolerance),
+    }
+
+
+def _check_sizes(z: zipfile.ZipFile, where: str, inside: str) -> None:
+    for info in z.infolist():
+        if info.file_size > _MAX_MEMBER_BYTES:
+            raise LibraryError(
+                f"{where}: member {info.filename!r}{inside} would unpack to {info.file_size} bytes; refused"
+            )
+
+
+def _require(manifest: dict, key: str, kind: type, where: str) -> None:
+    if not isinstance(manifest.get(key), kind):
+        raise LibraryError(f"{where}: bad manifest: {key!r} is missing or not a {kind.__name__}")
+
+
+def _is_number(v: object) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and bool(np.isfinite(v))
