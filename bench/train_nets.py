@@ -3,14 +3,14 @@
 Both train the same ten nets (a β controller and an AANN per skill of the default library, on
 sample_logs/skills/*.csv prepared as `SkillLibrary.train` prepares them: resampled, scaled to [0, 1]) with
 the same seeds and hyper-parameters (paper §IV: 5 hidden nodes, 100 epochs; mini-batches of 32, Adam 0.01):
-the product's trainer (brec_inspect.models.nets.train_batched) and the gradients and Adam written out by
-hand (tests/hand_written_nets.py). They run alternately REPEATS times each in one process; printed are the
-median seconds of each (wall clock, and CPU time of the training thread, which a busy machine disturbs
-less), the ratios autograd / hand-written and the largest difference between the two sets of trained
-weights; then the same with each run in a new process, as `brec-inspect train` runs (one-time costs of
-the process included, imports of the code and data loading excluded).
-Last, the whole default library (`default_library.build`: reading the CSVs, nets, S-Comparison) is trained
-once with the product's trainer, for the figure users see.
+the product's trainer (brec_inspect.models.nets.train_batched, gradients and Adam written out by hand) and
+the same training with autograd and torch.optim.Adam (nets.train_batched_autograd). They run alternately
+REPEATS times each in one process; printed are the median seconds of each (wall clock, and CPU time of the
+training thread, which a busy machine disturbs less), the ratios autograd / hand-written and the largest
+difference between the two sets of trained weights; then the same with each run in a new process, as
+`brec-inspect train` runs (one-time costs of the process included, imports of the code and data loading
+excluded). Last, the whole default library (`default_library.build`: reading the CSVs, nets, S-Comparison)
+is trained once with the product's trainer, for the figure users see.
 
 Run: .venv/bin/python bench/train_nets.py [--repeats N] [--epochs N]
 """
@@ -30,9 +30,7 @@ import torch
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests"))  # the hand-written reference trainer
 
-from hand_written_nets import manual_steps  # noqa: E402
 
 from brec_inspect.importers import load_log  # noqa: E402
 from brec_inspect.models import defaults, nets  # noqa: E402
@@ -53,8 +51,8 @@ def library_tasks(epochs: int) -> list[nets.NetTask]:
 
 def trainers(epochs: int) -> dict[str, Callable[[nets.Batched], torch.Tensor]]:
     return {
-        "hand-written": lambda net: manual_steps(net, epochs, nets.LEARNING_RATE),
-        "autograd": lambda net: nets.train_batched(net, epochs, nets.LEARNING_RATE),
+        "hand-written": lambda net: nets.train_batched(net, epochs, nets.LEARNING_RATE),
+        "autograd": lambda net: nets.train_batched_autograd(net, epochs, nets.LEARNING_RATE),
     }
 
 
@@ -91,7 +89,9 @@ def report(title: str, wall: dict[str, list[float]], cpu: dict[str, list[float]]
             listed = ", ".join(f"{s:.2f}" for s in runs)
             print(f"  {clock:>4} {name:>12}: median {statistics.median(runs):.2f} s  (runs {listed})")
         ratio = statistics.median(runs_of["autograd"]) / statistics.median(runs_of["hand-written"])
-        print(f"  {clock:>4} autograd / hand-written: {ratio:.2f}x (autograd is the default while <= 1.5x)")
+        print(
+            f"  {clock:>4} autograd / hand-written: {ratio:.2f}x (hand-written stays the default above 1.5x)"
+        )
 
 
 def main() -> int:

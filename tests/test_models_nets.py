@@ -1,5 +1,5 @@
-"""The batched small-network trainer (autograd + torch.optim.Adam) against the gradients and Adam written out
-by hand (tests/hand_written_nets.py) and finite differences; each net independent of the others; errors."""
+"""The batched small-network trainer: its hand-written gradients and Adam against torch's autograd,
+torch.optim.Adam and finite differences; each net independent of the others; its errors."""
 
 from __future__ import annotations
 
@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 import torch
 from conftest import assert_clean_error, run_cli
-from hand_written_nets import manual_gradient, manual_steps
 
 from brec_inspect.errors import BrecError
 from brec_inspect.models import nets
@@ -51,7 +50,7 @@ def test_hand_written_gradient_is_autograds(seed):
     net, xb, yb, weight, s = _random_batch(seed)
     p = net.params.clone().requires_grad_(True)
     (expected,) = torch.autograd.grad(net.loss(net.views(p), xb, yb, weight), p)
-    got = manual_gradient(net, net.params, xb, yb, weight)
+    got = nets.gradient(net, net.params, xb, yb, weight)
     assert expected.abs().max() > 1e-3  # a real gradient, not zeros on both sides
     np.testing.assert_allclose(got.numpy(), expected.numpy(), rtol=0, atol=1e-6)
     # Padding carries no gradient: the second net's unused inputs/outputs, and all of it in a batch it lacks.
@@ -81,10 +80,10 @@ def test_the_loss_is_each_nets_mean_squared_error():
 def test_hand_written_adam_is_torch_adam():
     """The whole training (masked steps, bias correction) by hand and with autograd + torch.optim.Adam."""
     tasks = _tasks(6)
-    by_torch = nets.train_networks(tasks, hidden=5, epochs=4, batch_size=32, learning_rate=0.01)
+    by_hand = nets.train_networks(tasks, hidden=5, epochs=4, batch_size=32, learning_rate=0.01)
     net = nets.batched(tasks, hidden=5, batch_size=32, dev=torch.device("cpu"))
     initial = net.weights(net.params, tasks)
-    by_hand = net.weights(manual_steps(net, epochs=4, learning_rate=0.01), tasks)
+    by_torch = net.weights(nets.train_batched_autograd(net, epochs=4, learning_rate=0.01), tasks)
     for hand, auto, start in zip(by_hand, by_torch, initial, strict=True):
         for name in ("w1", "b1", "w2", "b2"):
             np.testing.assert_allclose(getattr(hand, name), getattr(auto, name), rtol=0, atol=1e-6)
@@ -108,8 +107,9 @@ def test_changing_one_skills_data_leaves_the_other_skills_net_unchanged():
     a, b, b_other = rng.random((120, 5)), rng.random((90, 5)), rng.random((200, 5)) * 0.5
     one = AANNComparison(epochs=3, seed=2).fit({"A": [_stream(a)], "B": [_stream(b)]}).state_arrays()
     two = AANNComparison(epochs=3, seed=2).fit({"A": [_stream(a)], "B": [_stream(b_other)]}).state_arrays()
+    # The same up to float32 rounding: with B longer, A's Adam update takes the masked code path.
     for name in ("w1", "b1", "w2", "b2"):
-        np.testing.assert_array_equal(one[f"aann/A/{name}"], two[f"aann/A/{name}"])
+        np.testing.assert_allclose(one[f"aann/A/{name}"], two[f"aann/A/{name}"], rtol=0, atol=1e-6)
     assert np.abs(one["aann/B/w1"] - two["aann/B/w1"]).max() > 1e-3
 
 

@@ -3,8 +3,9 @@
 β-Comparison needs one controller x → y per skill and AANN-Comparison one auto-associative net e → e per
 skill. Each of these nets is tiny (≈100 weights), so training them one after another is dominated by the
 per-step overhead of torch, not by arithmetic. Here every net of a library is one slice of a batched
-model: a step is a handful of batched matrix products for all nets together, differentiated by torch's
-autograd, and one torch.optim.Adam step (`train_batched`). Nets of different sizes are
+model: a step is a handful of batched matrix products for all nets together, with the two layers'
+gradients and Adam written out by hand (`train_batched`; `train_batched_autograd` is the same training
+with torch's autograd and torch.optim.Adam, checked against it in the tests). Nets of different sizes are
 zero-padded to the largest; padded inputs are zero and padded outputs carry no loss, so their weights get
 zero gradient and never move (they are cut off again before the weights are returned).
 
@@ -273,11 +274,11 @@ def _init_params(views: tuple[torch.Tensor, ...], d_in: int, d_out: int, g: torc
     w2[0, :, :d_out] = (torch.rand(hidden, d_out, generator=g) * 2 - 1) * lim2
 
 
-def train_batched(
+def train_batched_autograd(
     net: Batched, epochs: int, learning_rate: float, progress: ProgressFn | None = None
 ) -> torch.Tensor:
-    """Mini-batch Adam (torch.optim.Adam) on every net at once, gradients by autograd: the trained params
-    (k, P), laid out as `net.params`.
+    """`train_batched` with torch's autograd and torch.optim.Adam: the reference it is tested against and
+    the trainer to switch to when the network's shape changes (no gradient to re-derive).
 
     A net takes a step only while it has data left in the epoch. Nets with the same number of mini-batches
     per epoch take their steps together, so each such group is one parameter tensor of the optimizer;
@@ -321,3 +322,58 @@ def train_batched(
         trained = torch.empty_like(net.params)
         trained[torch.as_tensor(order, device=dev)] = flat
     return trained
+
+
+def train_batched(
+    net: Batched, epochs: int, learning_rate: float, progress: ProgressFn | None = None
+) -> torch.Tensor:
+    """Mini-batch Adam on every net at once, gradients and Adam written out by hand (`gradient`): the
+    trained params (k, P), laid out as `net.params`. Adam's moments and step count are kept per net and
+    masked where a net has no data left in the epoch. The same training as `train_batched_autograd`
+    (tests/test_models_nets.py checks the two agree to 1e-6), measured faster (bench/train_nets.py)."""
+    p = net.params.clone()
+    k = p.shape[0]
+    m = torch.zeros_like(p)
+    v = torch.zeros_like(p)
+    beta1, beta2 = ADAM_BETAS
+    b = net.batch_size
+    active = [(s * b < net.n) for s in range(net.steps_per_epoch)]
+    masks = [torch.as_tensor(a[:, None], device=p.device) for a in active]
+    adam_steps = np.zeros(k)
+    for epoch in range(epochs):
+        xs, ys = net.shuffled()
+        for s in range(net.steps_per_epoch):
+            batch = slice(s * b, (s + 1) * b)
+            grad = gradient(net, p, xs[:, batch], ys[:, batch], net.loss_weight[s])
+            adam_steps += active[s]
+            if active[s].all():
+                m.mul_(beta1).add_(grad, alpha=1 - beta1)
+                v.mul_(beta2).addcmul_(grad, grad, value=1 - beta2)
+            else:  # some nets have no data left this epoch: they keep their state
+                m.copy_(torch.where(masks[s], m * beta1 + (1 - beta1) * grad, m))
+                v.copy_(torch.where(masks[s], v * beta2 + (1 - beta2) * grad * grad, v))
+            t = np.maximum(adam_steps, 1)
+            step = np.where(active[s], learning_rate / (1 - beta1**t), 0.0)
+            root = 1.0 / np.sqrt(1 - beta2**t)
+            factors = torch.as_tensor(np.stack([step, root]), dtype=torch.float32, device=p.device)
+            p.addcdiv_(m * factors[0, :, None], v.sqrt() * factors[1, :, None] + ADAM_EPS, value=-1.0)
+        if progress is not None:
+            progress(epoch + 1, epochs)
+    return p
+
+
+def gradient(
+    net: Batched, p: torch.Tensor, xb: torch.Tensor, yb: torch.Tensor, weight: torch.Tensor
+) -> torch.Tensor:
+    """d(net.loss)/dp for all nets at once, written out for the two layers (k, P): what autograd would give,
+    in fewer operations."""
+    w2 = net.views(p)[2]
+    h, out = net.forward(net.views(p), xb)
+    d_out_grad = (out - yb).mul_(weight).mul_(2.0)
+    g_w2 = torch.bmm(h.transpose(1, 2), d_out_grad)
+    g_b2 = d_out_grad.sum(dim=1)
+    d_pre = torch.bmm(d_out_grad, w2.transpose(1, 2)).mul_(1 - h * h)
+    g_w1 = torch.bmm(xb.transpose(1, 2), d_pre)
+    g_b1 = d_pre.sum(dim=1)
+    k = p.shape[0]
+    return torch.cat([g_w1.reshape(k, -1), g_b1, g_w2.reshape(k, -1), g_b2], dim=1)
