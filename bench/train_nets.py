@@ -12,7 +12,7 @@ difference between the two sets of trained weights; then the same with each run 
 excluded). Last, the whole default library (`default_library.build`: reading the CSVs, nets, S-Comparison)
 is trained once with the product's trainer, for the figure users see.
 
-Run: .venv/bin/python bench/train_nets.py [--repeats N] [--epochs N]
+Run: .venv/bin/python -m bench.train_nets [--repeats N] [--epochs N]
 """
 
 from __future__ import annotations
@@ -28,16 +28,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from brec_inspect.importers import load_log
+from brec_inspect.models import defaults, nets
+from brec_inspect.models.aann import AANNComparison
+from brec_inspect.models.beta import BetaComparison
+from brec_inspect.stream import DEFAULT_RATE_HZ, ChannelScaler, resample
+from lab.default_library import build, sample_skill_paths
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-
-from brec_inspect.importers import load_log  # noqa: E402
-from brec_inspect.models import defaults, nets  # noqa: E402
-from brec_inspect.models.aann import AANNComparison  # noqa: E402
-from brec_inspect.models.beta import BetaComparison  # noqa: E402
-from brec_inspect.models.default_library import build, sample_skill_paths  # noqa: E402
-from brec_inspect.stream import DEFAULT_RATE_HZ, ChannelScaler, resample  # noqa: E402
 
 
 def library_tasks(epochs: int) -> list[nets.NetTask]:
@@ -72,7 +70,7 @@ def fresh_processes(repeats: int, epochs: int) -> None:
     runs: dict[str, list[tuple[float, float]]] = {name: [] for name in trainers(epochs)}
     for _ in range(repeats):
         for name in runs:
-            cmd = [sys.executable, __file__, "--child", name, "--epochs", str(epochs)]
+            cmd = [sys.executable, "-m", "bench.train_nets", "--child", name, "--epochs", str(epochs)]
             out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.split()
             runs[name].append((float(out[0]), float(out[1])))
     report(
