@@ -71,7 +71,7 @@ def fresh_processes(repeats: int, epochs: int) -> None:
     for _ in range(repeats):
         for name in runs:
             cmd = [sys.executable, "-m", "bench.train_nets", "--child", name, "--epochs", str(epochs)]
-            out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.split()
+            out = subprocess.run(cmd, capture_output=True, text=True, check=True, cwd=ROOT).stdout.split()
             runs[name].append((float(out[0]), float(out[1])))
     report(
         "fresh process",
