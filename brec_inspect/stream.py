@@ -22,6 +22,10 @@ DEFAULT_MAX_GAP_S = 1.0
 """A hold of the last value longer than this is reported as a gap."""
 
 
+SAME_RATE_TOLERANCE = 0.1
+"""A log whose median rate is within 10 % of the clock's is taken as logged at that rate (see resample)."""
+
+
 @dataclass(frozen=True)
 class Gap:
     """A stretch of the log with no new sample for longer than the gap limit."""
@@ -146,21 +150,31 @@ def validate(stream: EventStream) -> EventStream:
 def resample(
     stream: EventStream, rate_hz: float = DEFAULT_RATE_HZ, max_gap_s: float = DEFAULT_MAX_GAP_S
 ) -> EventStream:
-    """Put the stream on a fixed clock t_k = k / rate, holding the last value seen at or before t_k.
+    """Put the stream on a fixed clock t_k = k / rate, holding the last value seen by t_k.
 
     Holding (rather than interpolating) is what a controller reading its sensors at that clock would see,
     and it never invents values between two keyboard commands. Stretches with no new sample for longer
     than `max_gap_s` are still held (a recognizer needs a value) but are listed in `gaps`, so the caller
     can report them instead of bridging them silently.
+
+    "Seen by t_k" is "at or before t_k" for a log at another rate. A log already logged at this rate
+    (median step within `SAME_RATE_TOLERANCE` of 1 / rate) has its steps jitter by a few ms around the
+    ticks: there tick k takes the last event before t_k + half a period, so each event lands on the tick
+    nearest to it and none is dropped or doubled by the jitter.
     """
     if rate_hz <= 0:
         raise BrecError(f"--rate must be positive, got {rate_hz}")
     if stream.n_samples == 0:
         return stream
     t = stream.time_s - stream.time_s[0]
-    n_out = int(np.floor(t[-1] * rate_hz + 1e-9)) + 1
+    nearest = same_rate(stream, rate_hz)
+    # On the nearest tick, the last event may lie up to half a period before its tick.
+    n_out = int(np.floor(t[-1] * rate_hz + (0.5 if nearest else 1e-9))) + 1
     clock = np.arange(n_out, dtype=np.float64) / rate_hz
-    index = np.searchsorted(t, clock + 1e-9, side="right") - 1
+    if nearest:
+        index = np.searchsorted(t, clock + 0.5 / rate_hz, side="left") - 1
+    else:
+        index = np.searchsorted(t, clock + 1e-9, side="right") - 1
     index = np.clip(index, 0, stream.n_samples - 1)
     return dataclasses.replace(
         stream,
@@ -174,6 +188,11 @@ def resample(
             + find_gaps(t, max_gap_s)
         ),
     )
+
+
+def same_rate(stream: EventStream, rate_hz: float) -> bool:
+    """True when the stream's median step is 1 / rate_hz within SAME_RATE_TOLERANCE (see `resample`)."""
+    return stream.n_samples >= 2 and abs(stream.rate_hz / rate_hz - 1.0) <= SAME_RATE_TOLERANCE
 
 
 def _merge_gaps(gaps: Sequence[Gap]) -> tuple[Gap, ...]:

@@ -289,7 +289,7 @@ def test_joint_state_imu_arrays_and_pose(tmp_path):
     assert np.allclose(stream.pose, [[k, -k, 0.3 * k] for k in range(4)])
 
 
-def test_topics_at_different_rates_hold_the_last_value_and_report_stale_ones(tmp_path):
+def test_topics_at_different_rates_give_one_event_per_sensor_step_and_report_stale_ones(tmp_path):
     msgs = [
         ("/ir0", "sensor_msgs/msg/Range", T0 + k * 2 * 10**7, range_msg(ROS2, T0 + k * 2 * 10**7, float(k)))
         for k in range(200)
@@ -300,7 +300,15 @@ def test_topics_at_different_rates_hold_the_last_value_and_report_stale_ones(tmp
         for i, t in enumerate(cmd_times)
     ]
     bag = write_bag(tmp_path / "bag", msgs)
-    stream = load_log(bag)
+    # By default one event per sensor message (50 Hz); the command stamped at 0.35 s is the 0.34 s
+    # step's (within half a period after it).
+    steps = load_log(bag)
+    assert steps.n_samples == 200 and steps.rate_hz == pytest.approx(50.0)
+    assert np.array_equal(steps.x[:, 0], np.arange(200))
+    assert np.array_equal(steps.y[:19, 0], [0] * 17 + [1, 1]) and steps.y[34, 0] == 1 and steps.y[35, 0] == 2
+    assert len(steps.gaps) == 1 and steps.gaps[0].start_s == pytest.approx(0.7)
+    # --rate 10: resampled onto that clock, holding the last value.
+    stream = load_log(bag, ImportOptions(rate_hz=10))
     assert stream.rate_hz == pytest.approx(10.0)
     assert np.allclose(stream.time_s[:5], [0.0, 0.1, 0.2, 0.3, 0.4])
     assert np.array_equal(stream.x[:5, 0], [0, 5, 10, 15, 20])  # the 50 Hz topic: the sample at each tick

@@ -194,7 +194,8 @@ def test_quirks(logs):
         logs / "mcap" / "lichtblick_example_mouse_json.mcap",
         ImportOptions(sensors=("mouse:clientX", "mouse:clientY")),
     )
-    assert mouse.sensor_names == ("mouse.clientX", "mouse.clientY") and mouse.n_samples == 32
+    # One event per message: 111 mouse events, none merged onto a fixed clock.
+    assert mouse.sensor_names == ("mouse.clientX", "mouse.clientY") and mouse.n_samples == 111
     arrays = load_log(
         logs / "ros2_mcap" / "cdr_test", ImportOptions(sensors=("/array_topic:float64_values",))
     )
@@ -204,7 +205,7 @@ def test_quirks(logs):
         logs / "mcap" / "keelson_test_ais_protobuf.mcap",
         ImportOptions(sensors=("rise/v0/sjofartsverket/pubsub/raw/ais/nmea0183:timestamp.seconds",)),
     )
-    assert ais.n_samples == 40 and np.all(np.diff(ais.x[:, 0]) >= 0)
+    assert ais.n_samples == 1451 and np.all(np.diff(ais.x[:, 0]) >= 0)
     # Two cmd_vel topics and a wheel base: left/right per turtle.
     turtles = load_log(logs / "ros1" / "example-lz4.bag", ImportOptions(wheel_base_m=0.5))
     assert turtles.action_names == (

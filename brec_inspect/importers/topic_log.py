@@ -2,7 +2,8 @@
 
 A reader (rosbag.py, mcap_file.py) only lists topics, decodes first messages and streams decoded messages
 into callbacks. This module plans the mapping (messages.py), collects each topic's rows in small batches,
-checks them (NaN/inf, header time going backwards) and aligns them on the event clock (alignment.py).
+checks them (NaN/inf, header time going backwards) and turns them into events: one per step of the
+sensor messages (steps.py), or, with `--rate`, resampled onto a fixed event clock (alignment.py).
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ from brec_inspect.importers.messages import (
     make_plan,
     natural_key,
 )
-from brec_inspect.stream import DEFAULT_RATE_HZ, EventStream, StreamSource
+from brec_inspect.importers.steps import StepAligner
+from brec_inspect.stream import EventStream, StreamSource
 
 BATCH = 1024
 
@@ -190,10 +192,14 @@ def describe_topics(source: TopicSource, options: ImportOptions) -> LogDescripti
             if bare:
                 notes.append(f"no header stamps on {', '.join(bare)}: log time is used there")
         if plan.sensors or plan.actions:
-            rate = options.rate_hz or DEFAULT_RATE_HZ
+            clock = (
+                f"resampled onto a {options.rate_hz:g} Hz event clock holding the last value"
+                if options.rate_hz
+                else "one event per step of the " + ("sensor" if plan.sensors else "action") + " messages"
+            )
             notes.append(
-                f"{len(plan.sensors)} sensor and {len(plan.actions)} action topic(s), aligned on a "
-                f"{rate:g} Hz event clock holding the last value (stale after {options.max_gap_s:g} s); "
+                f"{len(plan.sensors)} sensor and {len(plan.actions)} action topic(s), {clock} "
+                f"(stale after {options.max_gap_s:g} s); "
                 "time: " + ("header stamps" if options.time_source == "header" else "log (receive) time")
             )
         else:
@@ -235,15 +241,19 @@ def read_topics(source: TopicSource, options: ImportOptions) -> EventStream:
             f"TOPIC or TOPIC:FIELD (topics: {shown}{', ...' if len(info.topics) > 6 else ''})"
         )
     slots, widths = _layout(plan)
-    aligner = Aligner(
-        where,
-        slots,
-        widths,
-        options.rate_hz or DEFAULT_RATE_HZ,
-        options.max_gap_s,
-        origin_ns=info.start_ns if options.time_source == "log" else None,
-        end_ns=info.end_ns if options.time_source == "log" else None,
-    )
+    aligner: Aligner | StepAligner
+    if options.rate_hz is None:
+        aligner = StepAligner(where, slots, widths, options.max_gap_s)
+    else:  # resampled onto the clock the user asked for
+        aligner = Aligner(
+            where,
+            slots,
+            widths,
+            options.rate_hz,
+            options.max_gap_s,
+            origin_ns=info.start_ns if options.time_source == "log" else None,
+            end_ns=info.end_ns if options.time_source == "log" else None,
+        )
     header_time = options.time_source == "header"
     t0 = info.start_ns or 0
     collectors = {}
@@ -336,7 +346,7 @@ class _Collector:
         where: str,
         plan: TopicPlan,
         slot: int,
-        aligner: Aligner,
+        aligner: Aligner | StepAligner,
         first: Any,
         header_time: bool,
         t0_ns: int,
