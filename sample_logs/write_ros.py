@@ -26,7 +26,7 @@ import os
 import shutil
 import sys
 import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -169,9 +169,23 @@ def _topics(log: LogArrays, ir_as_array: bool) -> list[tuple[str, str]]:
 
 
 def _messages(
-    m: _Messages, log: LogArrays, wheel_base: float, start_ns: int, ir_as_array: bool
+    m: _Messages,
+    log: LogArrays,
+    wheel_base: float,
+    start_ns: int,
+    ir_as_array: bool,
+    offsets_ns: Mapping[str, int] | None = None,
 ) -> Iterator[tuple[str, int, object]]:
-    """(topic, time ns, message) in time order; at each sample the sensors, then the command."""
+    """(topic, time ns, message) in time order; at each sample the sensors, then the command.
+
+    `offsets_ns`: per topic, nanoseconds added to its messages' times (a robot whose topics are published
+    a few ms apart); the messages are then sorted by time (stable)."""
+    if offsets_ns:
+        shifted = [(t, topic, msg) for topic, t, msg in _messages(m, log, wheel_base, start_ns, ir_as_array)]
+        shifted = [(t + offsets_ns.get(topic, 0), topic, msg) for t, topic, msg in shifted]
+        shifted.sort(key=lambda item: item[0])
+        yield from ((topic, t, msg) for t, topic, msg in shifted)
+        return
     stamps = log.stamps_ns(start_ns)
     yield "/wheel_base", int(stamps[0]), m.wheel_base(wheel_base)
     for k, t in enumerate(stamps):
@@ -208,7 +222,11 @@ def _replace(target: Path, write) -> Path:
 
 
 def write_ros1_bag(
-    path: str | Path, log: LogArrays, wheel_base: float = WHEEL_BASE_UNITS, start_ns: int = START_NS
+    path: str | Path,
+    log: LogArrays,
+    wheel_base: float = WHEEL_BASE_UNITS,
+    start_ns: int = START_NS,
+    offsets_ns: Mapping[str, int] | None = None,
 ) -> Path:
     """A ROS1 bag (format 2.0, bz2 chunks)."""
     m = _Messages(ros1=True)
@@ -228,7 +246,7 @@ def write_ros1_bag(
                 for topic, msgtype in _topics(log, ir_as_array=False)
             }
             types = dict(_topics(log, ir_as_array=False))
-            for topic, t, msg in _messages(m, log, wheel_base, start_ns, ir_as_array=False):
+            for topic, t, msg in _messages(m, log, wheel_base, start_ns, False, offsets_ns):
                 writer.write(conns[topic], t, m.serialize(msg, types[topic]))
 
     return _replace(Path(path), write)
@@ -241,6 +259,7 @@ def write_ros2_bag(
     ir_as_array: bool = False,
     wheel_base: float = WHEEL_BASE_UNITS,
     start_ns: int = START_NS,
+    offsets_ns: Mapping[str, int] | None = None,
 ) -> Path:
     """A ROS2 bag folder: mcap storage (zstd chunks) or sqlite3 (.db3)."""
     m = _Messages(ros1=False)
@@ -256,7 +275,7 @@ def write_ros2_bag(
                 topic: writer.add_connection(topic, msgtype, typestore=m.store)
                 for topic, msgtype in types.items()
             }
-            for topic, t, msg in _messages(m, log, wheel_base, start_ns, ir_as_array):
+            for topic, t, msg in _messages(m, log, wheel_base, start_ns, ir_as_array, offsets_ns):
                 writer.write(conns[topic], t, m.serialize(msg, types[topic]))
 
     return _replace(Path(path), write)
@@ -302,7 +321,11 @@ def _as_json(value):
 
 
 def write_json_mcap(
-    path: str | Path, log: LogArrays, wheel_base: float = WHEEL_BASE_UNITS, start_ns: int = START_NS
+    path: str | Path,
+    log: LogArrays,
+    wheel_base: float = WHEEL_BASE_UNITS,
+    start_ns: int = START_NS,
+    offsets_ns: Mapping[str, int] | None = None,
 ) -> Path:
     """A plain MCAP file (no profile) with JSON messages and jsonschema schemas named after the ROS types."""
     m = _Messages(ros1=False)
@@ -317,7 +340,8 @@ def write_json_mcap(
                     msgtype, "jsonschema", json.dumps(JSON_SCHEMAS[msgtype]).encode()
                 )
                 channels[topic] = writer.register_channel(topic, "json", schema)
-            for seq, (topic, t, msg) in enumerate(_messages(m, log, wheel_base, start_ns, ir_as_array=False)):
+            messages = _messages(m, log, wheel_base, start_ns, False, offsets_ns)
+            for seq, (topic, t, msg) in enumerate(messages):
                 data = json.dumps(_as_json(msg), separators=(",", ":")).encode()
                 writer.add_message(channels[topic], log_time=t, data=data, publish_time=t, sequence=seq)
             writer.finish()
@@ -326,30 +350,42 @@ def write_json_mcap(
 
 
 def write_ros_copies(
-    out_dir: str | Path, name: str, time_s, ir=None, wheels=None, pose=None, formats: Sequence[str] = FORMATS
+    out_dir: str | Path,
+    name: str,
+    time_s,
+    ir=None,
+    wheels=None,
+    pose=None,
+    formats: Sequence[str] = FORMATS,
+    offsets_ns: Mapping[str, int] | None = None,
 ) -> list[Path]:
     """The ROS copies of one log: NAME.bag, NAME_ros2_mcap/, NAME_ros2_db3/ (IR as Float32MultiArray,
     no /odom),
     NAME.mcap (JSON).
 
     `time_s` may be an EventStream (ir0..ir7, left, right, optional pose) instead of the arrays.
+    `offsets_ns` shifts each named topic's messages (see `_messages`); jittered stamps come from `time_s`.
     """
     log = LogArrays.of(time_s, ir, wheels, pose)
     out = Path(out_dir)
     written = []
     for fmt in formats:
         if fmt == "ros1":
-            written.append(write_ros1_bag(out / f"{name}.bag", log))
+            written.append(write_ros1_bag(out / f"{name}.bag", log, offsets_ns=offsets_ns))
         elif fmt == "ros2-mcap":
-            written.append(write_ros2_bag(out / f"{name}_ros2_mcap", log, storage="mcap"))
+            written.append(
+                write_ros2_bag(out / f"{name}_ros2_mcap", log, storage="mcap", offsets_ns=offsets_ns)
+            )
         elif fmt == "ros2-db3":
             # sqlite3 storage is not compressed: without /odom (its covariances dominate) it stays small.
             bare = LogArrays(log.time_s, log.ir, log.wheels, None)
             written.append(
-                write_ros2_bag(out / f"{name}_ros2_db3", bare, storage="sqlite3", ir_as_array=True)
+                write_ros2_bag(
+                    out / f"{name}_ros2_db3", bare, storage="sqlite3", ir_as_array=True, offsets_ns=offsets_ns
+                )
             )
         elif fmt == "mcap-json":
-            written.append(write_json_mcap(out / f"{name}.mcap", log))
+            written.append(write_json_mcap(out / f"{name}.mcap", log, offsets_ns=offsets_ns))
         else:
             raise ValueError(f"unknown format {fmt!r}; choose from {', '.join(FORMATS)}")
     return written

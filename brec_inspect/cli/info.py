@@ -37,8 +37,27 @@ def info(
     options = import_options
     console = Console(highlight=False)
     # The description first: for a log whose stream cannot be built, the topics found still help.
-    print_description(console, describe_log(log, options))
+    description = describe_log(log, options)
+    print_description(console, description)
+    if nothing_mapped(description, options):
+        # info describes, it does not judge: the commands that need channels refuse such a log.
+        console.print(
+            "No event stream: nothing in this log maps to sensors or actions by itself; name channels with "
+            "--sensors / --actions TOPIC or TOPIC:FIELD"
+        )
+        return
     print_stream(console, load_log(log, options), options.max_gap_s)
+
+
+def nothing_mapped(description: LogDescription, options: ImportOptions) -> bool:
+    """A log with messages in which the auto-mapping finds no sensor or action, and none was named."""
+    return (
+        options.sensors is None
+        and options.actions is None
+        and bool(description.topics)
+        and description.message_count != 0
+        and not any(t.role in ("sensor", "action") for t in description.topics)
+    )
 
 
 def print_description(console: Console, description: LogDescription) -> None:
