@@ -1,9 +1,16 @@
 """The built-in importers, in the order their `sniff` is tried (most specific magic bytes first)."""
 
-from brec_inspect.importers import csv_khepera, mcap_file, rosbag
-from brec_inspect.importers.registry import register
+from __future__ import annotations
 
-register(rosbag.Ros1BagImporter())
-register(rosbag.Ros2BagImporter())
-register(mcap_file.McapImporter())
-register(csv_khepera.KheperaCsvImporter())
+from brec_inspect.importers import csv_khepera, mcap_file, rosbag
+from brec_inspect.importers.base import Importer
+
+
+def builtin_importers() -> list[Importer]:
+    """A fresh instance of every built-in importer, in sniffing order."""
+    return [
+        rosbag.Ros1BagImporter(),
+        rosbag.Ros2BagImporter(),
+        mcap_file.McapImporter(),
+        csv_khepera.KheperaCsvImporter(),
+    ]
