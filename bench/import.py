@@ -3,7 +3,9 @@
 Writes a ROS2 mcap-storage bag with N messages (default 1,000,000: eight sensor_msgs/Range topics and
 geometry_msgs/Twist on /cmd_vel at 10 Hz, plus /wheel_base) in a temporary folder, then measures side by side:
   floor:  rosbags AnyReader reading every message and deserializing it, keeping nothing;
-  import: brec-inspect's ROS2 importer building the event stream (load_log).
+  import: brec-inspect's ROS2 importer building the event stream (load_log);
+  rerun:  `rerun mcap convert` of the same .mcap file to an .rrd (the Rerun binary bundled with the
+          rerun-sdk package, else `rerun` on PATH; skipped when there is none), for comparison.
 Targets (issue 4): import time <= 1.5 x floor; peak traced memory of the import <= 2 x the final arrays
 + the floor's own peak (the reader's baseline).
 
@@ -14,6 +16,8 @@ from __future__ import annotations
 
 import argparse
 import gc
+import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -88,6 +92,27 @@ def floor(path: Path) -> int:
     return n
 
 
+def rerun_binary() -> Path | None:
+    """The Rerun CLI binary: the one inside the rerun_cli package (rerun-sdk), else `rerun` on PATH."""
+    try:
+        import rerun_cli
+
+        bundled = Path(rerun_cli.__file__).parent / "rerun"
+        if bundled.is_file():
+            return bundled
+    except ImportError:
+        pass
+    found = shutil.which("rerun")
+    return Path(found) if found else None
+
+
+def rerun_convert(binary: Path, mcap: Path, rrd: Path) -> None:
+    """`rerun mcap convert MCAP -o RRD`; raises if it fails."""
+    subprocess.run(
+        [str(binary), "mcap", "convert", str(mcap), "-o", str(rrd)], check=True, capture_output=True
+    )
+
+
 def brec_import(path: Path):
     return load_log(path, ImportOptions())
 
@@ -130,13 +155,17 @@ def main(argv: list[str]) -> int:
             f"wrote {ticks * TOPICS + 1:,} messages ({ticks:,} ticks, {size / 1e6:.1f} MB) in "
             f"{time.perf_counter() - t0:.1f} s"
         )
-        floor_s, import_s = [], []
+        binary = rerun_binary()
+        mcap = next(path.glob("*.mcap"))
+        floor_s, import_s, rerun_s = [], [], []
         stream = None
-        for _ in range(args.repeat):  # interleaved, so machine load hits both alike
+        for _ in range(args.repeat):  # interleaved, so machine load hits all alike
             dt, n = timed(floor, path)
             floor_s.append(dt)
             dt, stream = timed(brec_import, path)
             import_s.append(dt)
+            if binary is not None:
+                rerun_s.append(timed(rerun_convert, binary, mcap, Path(tmp) / "bench.rrd")[0])
         assert stream is not None
         final = (
             stream.time_s.nbytes
@@ -145,12 +174,20 @@ def main(argv: list[str]) -> int:
             + (0 if stream.pose is None else stream.pose.nbytes)
         )
         floor_peak = traced_peak(floor, path)
+        n_events = stream.n_samples
         del stream
         import_peak = traced_peak(brec_import, path)
         f, i = min(floor_s), min(import_s)
         print(f"floor  (read + deserialize {n:,} messages): {f:.2f} s  ({f / n * 1e6:.2f} us/message)")
         print(f"import (load_log -> event stream):          {i:.2f} s  ({i / n * 1e6:.2f} us/message)")
         print(f"time ratio import / floor: {i / f:.2f}  (target <= 1.5)")
+        if rerun_s:
+            r = min(rerun_s)
+            print(f"rerun mcap convert (same .mcap -> .rrd):    {r:.2f} s  ({binary})")
+            print(f"time ratio import / rerun mcap convert: {i / r:.2f}")
+        else:
+            print("rerun mcap convert: no Rerun binary found (rerun-sdk's rerun_cli or `rerun` on PATH)")
+        print(f"events {n_events:,} (one per step of the {ticks:,} written)")
         limit = 2 * final + floor_peak
         print(
             f"final arrays {final / 1e6:.1f} MB; floor peak {floor_peak / 1e6:.1f} MB; import peak "

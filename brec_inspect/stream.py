@@ -158,23 +158,24 @@ def resample(
     can report them instead of bridging them silently.
 
     "Seen by t_k" is "at or before t_k" for a log at another rate. A log already logged at this rate
-    (median step within `SAME_RATE_TOLERANCE` of 1 / rate) has its steps jitter by a few ms around the
-    ticks: there tick k takes the last event before t_k + half a period, so each event lands on the tick
-    nearest to it and none is dropped or doubled by the jitter.
+    (median step within `SAME_RATE_TOLERANCE` of 1 / rate) is already on the clock, its steps jittering
+    by a few ms (which add up to a drift against fixed ticks): there each step of the log advances the
+    clock by its own length rounded to whole ticks, so an event is one tick, none is dropped or doubled by
+    the jitter, and only a missing step (two periods) is held.
     """
     if rate_hz <= 0:
         raise BrecError(f"--rate must be positive, got {rate_hz}")
     if stream.n_samples == 0:
         return stream
     t = stream.time_s - stream.time_s[0]
-    nearest = same_rate(stream, rate_hz)
-    # On the nearest tick, the last event may lie up to half a period before its tick.
-    n_out = int(np.floor(t[-1] * rate_hz + (0.5 if nearest else 1e-9))) + 1
-    clock = np.arange(n_out, dtype=np.float64) / rate_hz
-    if nearest:
-        index = np.searchsorted(t, clock + 0.5 / rate_hz, side="left") - 1
+    if same_rate(stream, rate_hz):
+        ticks = np.r_[0, np.cumsum(np.rint(np.diff(t) * rate_hz).astype(np.int64))]
+        n_out = int(ticks[-1]) + 1
+        index = np.searchsorted(ticks, np.arange(n_out), side="right") - 1
     else:
-        index = np.searchsorted(t, clock + 1e-9, side="right") - 1
+        n_out = int(np.floor(t[-1] * rate_hz + 1e-9)) + 1
+        index = np.searchsorted(t, np.arange(n_out, dtype=np.float64) / rate_hz + 1e-9, side="right") - 1
+    clock = np.arange(n_out, dtype=np.float64) / rate_hz
     index = np.clip(index, 0, stream.n_samples - 1)
     return dataclasses.replace(
         stream,

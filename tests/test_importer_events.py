@@ -187,3 +187,28 @@ def test_info_describes_a_log_it_cannot_map_and_the_others_refuse_it(tmp_path):
     assert_clean_error(
         run_cli("view", log, "--save", tmp_path / "x.rrd"), "no topic of a type brec-inspect maps"
     )
+
+
+def _stream(time_s: np.ndarray, x: np.ndarray) -> EventStream:
+    names = tuple(f"s{j}" for j in range(x.shape[1]))
+    return EventStream(time_s, x, np.zeros((len(time_s), 0)), names, (), write_ros_source())
+
+
+def test_resampling_a_log_already_at_the_library_rate_keeps_every_event():
+    rng = np.random.default_rng(3)
+    # Steps of 0.1 s ± 4 ms: after 3000 steps the log has drifted far more than half a period.
+    time_s = np.r_[0.0, np.cumsum(0.1 + rng.uniform(-0.004, 0.004, 2999))]
+    x = rng.normal(size=(3000, 2))
+    assert abs(time_s[-1] - 299.9) > 0.05
+    on_clock = resample(_stream(time_s, x), 10.0)
+    assert np.array_equal(on_clock.x, x)
+    assert np.array_equal(on_clock.time_s, np.arange(3000) / 10.0)
+    # A missing step is held once; everything after it stays one event per tick.
+    kept = np.r_[0:1000, 1001:3000]
+    holed = resample(_stream(time_s[kept], x[kept]), 10.0)
+    assert holed.n_samples == 3000
+    assert np.array_equal(holed.x[1000], x[999]) and np.array_equal(holed.x[1001:], x[1001:])
+    # A log at another rate is resampled as before: the last event at or before each tick.
+    fast = np.arange(400) / 40.0
+    down = resample(_stream(fast, np.arange(400.0)[:, None]), 10.0)
+    assert np.array_equal(down.x[:, 0], np.arange(0, 400, 4))
