@@ -71,7 +71,9 @@ class StepAligner:
         self.period_ns = float(np.median([_period(topics[i][0]) for i in clock]))
         starts, ends = _steps([topics[i][0] for i in clock], self.period_ns)
         # Other topics: up to half a period after the step's end, but never into the next step.
-        reach = np.minimum(ends + int(self.period_ns / 2), np.r_[starts[1:] - 1, np.iinfo(np.int64).max])
+        never = np.iinfo(np.int64).max
+        after = ends + int(self.period_ns / 2) if np.isfinite(self.period_ns) else np.full_like(ends, never)
+        reach = np.minimum(after, np.r_[starts[1:] - 1, never])
         held: dict[int, np.ndarray] = {}
         for i, (times, _) in topics.items():
             limit = ends if i in clock else reach

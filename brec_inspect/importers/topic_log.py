@@ -219,7 +219,8 @@ def describe_topics(source: TopicSource, options: ImportOptions) -> LogDescripti
 
 
 def read_topics(source: TopicSource, options: ImportOptions) -> EventStream:
-    """The log as an event stream on the event clock (raw values; see alignment.py).
+    """The log as an event stream: one event per sensor step (steps.py), or on the `--rate` clock
+    (alignment.py); raw values.
 
     Raises:
         LogReadError: no messages, nothing to map, a bad selection, undecodable or non-finite values.
