@@ -25,6 +25,7 @@ from brec_inspect.importers.alignment import Aligned, Slot, _merge, _stale_runs
 
 SAME_STEP = 0.25
 """Messages closer than this fraction of the median period belong to one step."""
+_BLOCK = 1 << 16
 CLOCK_RATE_RATIO = 1.5
 """Sensor topics within this factor of the slowest one's period are clock topics."""
 
@@ -74,11 +75,9 @@ class StepAligner:
         never = np.iinfo(np.int64).max
         after = ends + int(self.period_ns / 2) if np.isfinite(self.period_ns) else np.full_like(ends, never)
         reach = np.minimum(after, np.r_[starts[1:] - 1, never])
-        held: dict[int, np.ndarray] = {}
-        for i, (times, _) in topics.items():
-            limit = ends if i in clock else reach
-            held[i] = np.searchsorted(times, limit, side="right") - 1
-        first = max(int(np.argmax(held[i] >= 0)) if held[i][-1] >= 0 else len(starts) for i in required)
+        limits = {i: ends if i in clock else reach for i in topics}
+        # The first step at which a topic has a value: the first whose limit reaches its first message.
+        first = max(int(np.searchsorted(limits[i], topics[i][0][0], side="left")) for i in required)
         if first >= len(starts):
             raise LogReadError(f"{self.where}: no moment when every selected topic has a value")
         starts = starts[first:]
@@ -88,19 +87,20 @@ class StepAligner:
         stale: dict[str, int] = {}
         present = set()
         for i, slot in enumerate(self.slots):
-            times, values = topics[i]
-            idx = held[i][first:]
+            times, values = topics.pop(i)
             if not len(times):
                 continue
             present.add(slot.topic)
+            idx = np.searchsorted(times, limits.pop(i)[first:], side="right") - 1
             if not slot.required:
-                idx = np.where(idx < 0, 0, idx)  # the pose before its first message: its first value
+                idx[idx < 0] = 0  # the pose before its first message: its first value
             matrices[slot.matrix][:, slot.column : slot.column + slot.width] = values[idx]
             if slot.required:
                 held_since = times[idx]
                 is_stale = (starts - held_since) > self.max_gap_ns
                 stale[slot.topic] = int(np.count_nonzero(is_stale))
                 gaps.extend(_stale_runs(is_stale, held_since, starts, t0))
+            del times, values, idx
         return Aligned(
             time_s=(starts - t0) / 1e9,
             matrices=matrices,
@@ -131,33 +131,60 @@ def _clock_topics(slots: Sequence[Slot], required: list[int], times: dict[int, n
 
 
 def _steps(times: Sequence[np.ndarray], period_ns: float) -> tuple[np.ndarray, np.ndarray]:
-    """(first, last) message time of each step of the clock topics' sorted message times.
+    """(first, last) message time of each step, from the clock topics' sorted message times.
 
     Messages less than SAME_STEP periods apart form one step, except that a topic's second message at
     another time starts a new step (one message per topic and step); equal times of one topic are one
-    message logged twice.
+    message logged twice. Temporaries stay one clock-message array long (a 1M-message bag).
     """
-    t = np.concatenate(times)
-    topic = np.concatenate([np.full(len(x), k, dtype=np.int32) for k, x in enumerate(times)])
-    order = np.lexsort((topic, t))
-    t, topic = t[order], topic[order]
-    if not np.isfinite(period_ns):
-        period_ns = 0.0  # every topic has one distinct time: each distinct time is a step
-    new = np.r_[True, np.diff(t) >= SAME_STEP * period_ns]
-    group = np.cumsum(new) - 1
-    # Groups where some topic has two messages at different times are split message by message.
-    by_topic = np.lexsort((t, topic, group))
-    g, k, tt = group[by_topic], topic[by_topic], t[by_topic]
-    repeated = (g[1:] == g[:-1]) & (k[1:] == k[:-1]) & (tt[1:] != tt[:-1])
-    for gi in np.unique(g[1:][repeated]):
-        members = np.flatnonzero(group == gi)
+    if len(times) == 1:
+        t = times[0]
+    else:
+        t = np.concatenate(times)
+        t.sort()
+    window = SAME_STEP * period_ns if np.isfinite(period_ns) else 0.0
+    # Step boundaries block by block, so no temporary is as long as the messages.
+    last = len(t) - 1
+    first = np.concatenate(
+        [np.zeros(0, np.int64)]
+        + [
+            np.flatnonzero((t[j + 1 : min(j + _BLOCK, last) + 1] - t[j : min(j + _BLOCK, last)]) >= window)
+            + j
+            + 1
+            for j in range(0, last, _BLOCK)
+        ]
+    )
+    starts = np.r_[t[0], t[first]]
+    ends = np.r_[t[first - 1], t[-1]]
+    del t, first
+    # Steps where a topic has two messages at different times are split message by message.
+    flagged: set[int] = set()
+    for x in times:
+        g = np.searchsorted(starts, x, side="right") - 1
+        flagged.update(np.unique(g[1:][(g[1:] == g[:-1]) & (x[1:] != x[:-1])]).tolist())
+    if not flagged:
+        return starts, ends
+    split_starts, split_ends = [], []
+    for gi in sorted(flagged):
+        members = sorted(
+            (int(v), k)
+            for k, x in enumerate(times)
+            for v in x[np.searchsorted(x, starts[gi], "left") : np.searchsorted(x, ends[gi], "right")]
+        )
         seen: dict[int, int] = {}
-        for m in members:
-            kt, mt = int(topic[m]), int(t[m])
-            if seen and kt in seen and seen[kt] != mt:
-                new[m] = True
-                seen = {}
-            seen[kt] = mt
-    first = np.flatnonzero(new)
-    last = np.r_[first[1:] - 1, len(t) - 1]
-    return t[first], t[last]
+        begin = members[0][0]
+        previous = begin
+        for v, k in members:
+            if k in seen and seen[k] != v:
+                split_starts.append(begin)
+                split_ends.append(previous)
+                begin, seen = v, {}
+            seen[k] = v
+            previous = v
+        split_starts.append(begin)
+        split_ends.append(previous)
+    keep = np.ones(len(starts), dtype=bool)
+    keep[sorted(flagged)] = False
+    starts = np.sort(np.r_[starts[keep], np.asarray(split_starts, dtype=np.int64)])
+    ends = np.sort(np.r_[ends[keep], np.asarray(split_ends, dtype=np.int64)])
+    return starts, ends
