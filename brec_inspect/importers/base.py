@@ -16,8 +16,9 @@ class ImportOptions:
 
     `sensors` / `actions`: column names or glob patterns (CSV), or topics / `topic:field.path` (ROS, MCAP);
     None means auto-detect. `rate_hz` is the clock for logs without a time column; a topic log is
-    resampled onto it only when it is given (by default a topic log has one event per sensor step). `channel_map` renames channels (`--map old=new`) so a log from the same
-    robot under other names fits a skill library.
+    resampled onto it only when it is given (by default a topic log has one event per sensor step).
+    `channel_map` renames channels (`--map old=new`) so a log from the same robot under other names fits
+    a skill library.
     """
 
     sensors: tuple[str, ...] | None = None
