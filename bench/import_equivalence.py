@@ -7,7 +7,7 @@ whose sensors or actions differ from the CSV row, and the largest time offset fr
 the ROS1 bag and says whether their segments are identical.
 
     .venv/bin/python -m brec_inspect train -o dev.brec FLW=csv/demo_FLW.csv ...   # the five demos
-    .venv/bin/python bench/import_equivalence.py [--skills dev.brec] [--logs L_demo task01 ...]
+    .venv/bin/python -m bench.import_equivalence [--skills dev.brec] [--logs L_demo task01 ...]
 """
 
 from __future__ import annotations

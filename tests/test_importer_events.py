@@ -4,7 +4,6 @@ dev set's CSV and ROS copies; `info` on a log with nothing the auto-mapping know
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -16,10 +15,7 @@ from mcap.writer import Writer as McapWriter
 
 from brec_inspect.importers import load_log
 from brec_inspect.stream import EventStream, resample
-
-_spec = importlib.util.spec_from_file_location("write_ros", REPO / "sample_logs" / "write_ros.py")
-write_ros = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(write_ros)
+from lab import write_ros
 
 T0 = write_ros.START_NS
 DEV_SET = REPO.parent / "shared" / "devsets" / "independent_sim"
