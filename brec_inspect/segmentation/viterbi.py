@@ -18,35 +18,19 @@ from numba import njit
 _FORBIDDEN = -np.inf
 
 
-@njit(cache=True)
-def _best_other(source, k):
-    """max over j ≠ k of source[j] (ties: the lowest j), and that j (−inf and −1 when nothing else)."""
-    best, at = _FORBIDDEN, -1
-    for j in range(source.shape[0]):
-        if j != k and (at < 0 or source[j] > best):
-            best, at = source[j], j
-    return best, at
-
-
-@njit(cache=True)
-def _push(q_s, q_v, head, tail, s, value):
-    """Append (s, value) to a queue of decreasing values: drop the entries that it equals or beats (on ties
-    the later s is the shorter lead-in), so the front is the window's maximum. Returns the new tail."""
-    cap = q_s.shape[0]
-    while tail > head and q_v[(tail - 1) % cap] <= value:
-        tail -= 1
-    q_s[tail % cap] = s
-    q_v[tail % cap] = value
-    return tail + 1
-
-
-@njit(cache=True)
-def _evict(q_s, head, tail, oldest):
-    """The new head once entries before frame `oldest` have left the window."""
-    cap = q_s.shape[0]
-    while head < tail and q_s[head % cap] < oldest:
-        head += 1
-    return head
+@njit(cache=True, inline="always")
+def _top_two(source):
+    """The first maximum of source (the lowest index on ties) and the first maximum of the others: then
+    max over j ≠ k of source[j], ties to the lowest j, is source[second] for k = first, else source[first]."""
+    first = 0
+    for j in range(1, source.shape[0]):
+        if source[j] > source[first]:
+            first = j
+    second = 1 if first == 0 else 0
+    for j in range(second + 1, source.shape[0]):
+        if j != first and source[j] > source[second]:
+            second = j
+    return first, second
 
 
 @njit(cache=True)
@@ -84,16 +68,21 @@ def forward(prefix, lead_prefix, switch_cost, durations, led_durations, usable, 
     running = np.full(n_states, _FORBIDDEN)
     running_at = np.zeros(n_states, dtype=np.int64)
     other = np.empty(n_states)
-    # the queues: per (look, state) over s in [m − A, m − 1] with looks, per previous state over
-    # s in [m − A, m] without
+    # the queues (rings of decreasing values: an entry leaves when a later one equals or beats it, as the
+    # later s is the shorter lead-in, so the front is the window's maximum): per (look, state) over
+    # s in [m − A, m − 1] with looks, per previous state over s in [m − A, m] without
     n_queues = n_cols * n_states if looks else n_states + 1
-    cap = n_lead + 2
-    q_s = np.zeros((max(n_queues, 1), cap), dtype=np.int64)
-    q_v = np.zeros((max(n_queues, 1), cap))
-    q_head = np.zeros(max(n_queues, 1), dtype=np.int64)
-    q_tail = np.zeros(max(n_queues, 1), dtype=np.int64)
+    cap = 1
+    while cap < n_lead + 2:
+        cap *= 2
+    mask = cap - 1
+    q_s = np.zeros((n_queues, cap), dtype=np.int64)
+    q_v = np.zeros((n_queues, cap))
+    q_head = np.zeros(n_queues, dtype=np.int64)
+    q_tail = np.zeros(n_queues, dtype=np.int64)
     led = np.empty(n_states + 1)  # V[m, ·]
     led_from = np.zeros(n_states + 1, dtype=np.int64)
+    queued = usable & leads  # the states a lead-in may precede (the others' led windows stay forbidden)
 
     for b in range(n_frames + 1):
         if b > 0:
@@ -115,49 +104,70 @@ def forward(prefix, lead_prefix, switch_cost, durations, led_durations, usable, 
             leaving[start_col] = _FORBIDDEN
         # W[b, ·] (and V, and the look-led windows) now that E[b, ·] is known
         if looks:
+            first, second = _top_two(leaving)
             for k in range(n_states):
-                value, at = _best_other(leaving, k)
-                other[k] = value
+                at = second if k == first else first
+                other[k] = leaving[at]
                 other_from[b, k] = at
-                plain = value - prefix[b, k]
+                plain = other[k] - prefix[b, k]
                 window[b, k] = plain if usable[k] and np.isfinite(plain) else _FORBIDDEN
                 window_from[b, k] = at
                 lead_start[b, k] = b
+                if not queued[k]:
+                    continue
                 best, best_s = _FORBIDDEN, b - 1
                 for c in range(n_cols):
                     q = c * n_states + k
-                    q_head[q] = _evict(q_s[q], q_head[q], q_tail[q], b - n_lead)
-                    peak, peak_s = _FORBIDDEN, b - 1
-                    if q_head[q] < q_tail[q]:
-                        peak = q_v[q, q_head[q] % cap] + lead_prefix[b, c]
-                        peak_s = q_s[q, q_head[q] % cap]
-                    if c == 0 or peak > best:  # ties: the lower look
-                        best, best_s = peak, peak_s
+                    head, tail = q_head[q], q_tail[q]
+                    while head < tail and q_s[q, head & mask] < b - n_lead:
+                        head += 1
+                    q_head[q] = head
+                    if head < tail:
+                        peak = q_v[q, head & mask] + lead_prefix[b, c]
+                        if c == 0 or peak > best:  # ties: the lower look
+                            best, best_s = peak, q_s[q, head & mask]
                 led_value = best - prefix[b, k]
-                ok = usable[k] and leads[k] and np.isfinite(led_value)
-                window_led[b, k] = led_value if ok else _FORBIDDEN
+                window_led[b, k] = led_value if np.isfinite(led_value) else _FORBIDDEN
                 window_led_from[b, k] = other_from[best_s, k] if best_s >= 0 else 0
                 led_start[b, k] = best_s
             for k in range(n_states):
-                if np.isfinite(other[k]):
-                    for c in range(n_cols):
-                        q = c * n_states + k
-                        look = other[k] - lead_prefix[b, c]
-                        q_tail[q] = _push(q_s[q], q_v[q], q_head[q], q_tail[q], b, look)
+                if not (queued[k] and np.isfinite(other[k])):
+                    continue
+                for c in range(n_cols):
+                    q = c * n_states + k
+                    value = other[k] - lead_prefix[b, c]
+                    head, tail = q_head[q], q_tail[q]
+                    while tail > head and q_v[q, (tail - 1) & mask] <= value:
+                        tail -= 1
+                    q_s[q, tail & mask] = b
+                    q_v[q, tail & mask] = value
+                    q_tail[q] = tail + 1
             continue
+        source = leaving
         if has_lead:
             for j in range(n_states + 1):
-                q_head[j] = _evict(q_s[j], q_head[j], q_tail[j], b - n_lead)
-                q_tail[j] = _push(q_s[j], q_v[j], q_head[j], q_tail[j], b, leaving[j] - lead_prefix[b, j])
-                led[j] = q_v[j, q_head[j] % cap] + lead_prefix[b, j]
-                led_from[j] = q_s[j, q_head[j] % cap]
+                value = leaving[j] - lead_prefix[b, j]
+                head, tail = q_head[j], q_tail[j]
+                while head < tail and q_s[j, head & mask] < b - n_lead:
+                    head += 1
+                while tail > head and q_v[j, (tail - 1) & mask] <= value:
+                    tail -= 1
+                q_s[j, tail & mask] = b
+                q_v[j, tail & mask] = value
+                q_head[j], q_tail[j] = head, tail + 1
+                led[j] = q_v[j, head & mask] + lead_prefix[b, j]
+                led_from[j] = q_s[j, head & mask]
+        first, second = _top_two(leaving)
+        led_first, led_second = _top_two(led) if has_lead else (first, second)
         for k in range(n_states):
             if leads[k]:
-                value, at = _best_other(led, k)
+                at = led_second if k == led_first else led_first
+                plain = led[at] - prefix[b, k]
+                lead_start[b, k] = led_from[at]
             else:
-                value, at = _best_other(leaving, k)
-            plain = value - prefix[b, k]
+                at = second if k == first else first
+                plain = source[at] - prefix[b, k]
+                lead_start[b, k] = b
             window[b, k] = plain if usable[k] and np.isfinite(plain) else _FORBIDDEN
             window_from[b, k] = at
-            lead_start[b, k] = led_from[at] if leads[k] else b
     return final, evidence_from, window_from, lead_start, window_led_from, led_start
