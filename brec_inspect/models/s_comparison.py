@@ -31,7 +31,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.distance import cdist
 
 from brec_inspect.errors import BrecError
 from brec_inspect.models import defaults
@@ -166,35 +165,26 @@ def similarity_max(
 ) -> np.ndarray:
     """δ_max(t) over all patterns of λ, each compared with the most recent |ρ| events ending at t.
 
-    -inf where no pattern fits into the history yet (only before the first event). Vectorized per tree
-    level: δ_level(t) = δ_parent(t − 1) + term(t), over a chunk of t at a time (with enough history
-    before the chunk for the deepest pattern).
+    -inf where no pattern fits into the history yet (only before the first event). One compiled pass
+    over t (`pattern_match.similarity_rows`): δ_ρ(t) = δ_parent(ρ)(t − 1) + term(t) for every pattern,
+    `chunk` samples per call with δ(t − 1) carried between calls.
     """
+    from brec_inspect.models.pattern_match import similarity_rows
+
     _check_tolerance(error_tolerance)
     n_t, d = events.shape
     out = np.full(n_t, -np.inf)
     if library.n_patterns == 0 or n_t == 0:
         return out
-    levels = library.levels()
-    history = len(levels) - 1
+    elements_by_dim = np.ascontiguousarray(library.element.T, dtype=np.float64)
+    parent = np.ascontiguousarray(library.parent, dtype=np.int64)
+    events = np.ascontiguousarray(events, dtype=np.float64)
+    previous = np.full(library.n_patterns, -np.inf)
     scale = -1.0 / error_tolerance
-    for start in range(0, n_t, chunk):
-        stop = min(start + chunk, n_t)
-        first = max(start - history, 0)
-        window = events[first:stop]
-        best = np.full(len(window), -np.inf)
-        previous: np.ndarray | None = None
-        for members, parent_position in levels:
-            # term = d − L1(ρ(|ρ|), e_t) / σ, computed in place on the distance matrix.
-            delta = cdist(library.element[members], window, "cityblock")
-            delta *= scale
-            delta += d
-            if previous is not None:
-                delta[:, 1:] += previous[parent_position, :-1]
-                delta[:, 0] = -np.inf  # no history before the window's first event (see `first`)
-            np.maximum(best, delta.max(axis=0), out=best)
-            previous = delta
-        out[start:stop] = best[start - first :]
+    step = max(int(chunk), 1)
+    for start in range(0, n_t, step):
+        rows = slice(start, min(start + step, n_t))
+        similarity_rows(elements_by_dim, parent, events[rows], scale, float(d), previous, out[rows])
     return out
 
 
