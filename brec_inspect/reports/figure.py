@@ -15,6 +15,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
+from matplotlib.ticker import NullLocator
 
 from brec_inspect.colors import skill_color
 from brec_inspect.reports.truth import TruthReading
@@ -93,11 +94,21 @@ def render_report_figure(
         _draw_activity(ax, t, analysis.activity[method], analysis.skills, title)
     _draw_bands(axes[-1], rows, analysis.skills)
     boundaries = analysis.interpretations[0].boundaries_s if analysis.interpretations else ()
+    span = (float(t[0]) if len(t) else 0.0, float(t[-1]) if len(t) > 1 else 1.0)
     for ax in axes:
-        for b in boundaries:
-            ax.axvline(b, color="black", linewidth=0.8, linestyle="--", alpha=0.55)
-        ax.set_xlim(float(t[0]) if len(t) else 0.0, float(t[-1]) if len(t) > 1 else 1.0)
+        ax.set_xlim(*span)
         ax.tick_params(labelsize=_TICK_SIZE)
+    grid = [x for x in axes[-1].xaxis.get_major_locator().tick_values(*span) if span[0] <= x <= span[1]]
+    for ax in axes:
+        if ax is not axes[-1]:
+            # The panels above share the bottom axis's time ticks as grid lines only: one collection each
+            # instead of a tick object (two marks, a grid line, two labels) per time tick per panel.
+            ax.xaxis.set_major_locator(NullLocator())
+            ax.vlines(grid, 0, 1, transform=ax.get_xaxis_transform(), colors=_GRID_COLOR, linewidth=0.5,
+                      alpha=0.25)  # fmt: skip
+        if boundaries:
+            ax.vlines(boundaries, 0, 1, transform=ax.get_xaxis_transform(), colors="black", linewidth=0.8,
+                      linestyles="--", alpha=0.55)  # fmt: skip
     axes[-1].set_xlabel("time [s]", fontsize=_TEXT_SIZE)
     _skill_legend(fig, _legend_skills(analysis, rows), analysis.skills)
     fig.suptitle(literal(analysis.log), fontsize=10, y=1 - 0.1 / fig.get_figheight(), va="top")
@@ -107,14 +118,15 @@ def render_report_figure(
 # Fixed margins (inches) instead of constrained layout: the layout solver was 40% of a report's drawing time.
 _LEFT_IN, _RIGHT_IN, _TOP_IN, _BOTTOM_IN, _GAP_IN = 1.15, 0.75, 0.45, 0.85, 0.32
 _TEXT_SIZE, _TICK_SIZE, _SMALL_SIZE = 8.0, 7.5, 6.5
+_GRID_COLOR = "#b0b0b0"  # matplotlib's default grid colour
 
 
 def _stacked_axes(heights: Sequence[float], width_in: float, dpi: int) -> tuple[Figure, list]:
     """A figure of panels `heights` inches tall, stacked with room for each panel's title, one x axis."""
     total = sum(heights) + _GAP_IN * (len(heights) - 1) + _TOP_IN + _BOTTOM_IN
     fig = Figure(figsize=(width_in, total), dpi=dpi)
-    axes = fig.subplots(
-        len(heights), 1, sharex=True,
+    axes = fig.subplots(  # not sharex: shared axes share one locator, and only the bottom one has ticks
+        len(heights), 1,
         gridspec_kw={"height_ratios": list(heights), "hspace": _GAP_IN / (sum(heights) / len(heights))},
     )  # fmt: skip
     fig.subplots_adjust(
@@ -198,12 +210,14 @@ def _draw_bands(ax, rows: Sequence[BandRow], skills: Sequence[str]) -> None:
     min_width = (x1 - x0) * 0.025  # a span narrower than this gets no text: it would be unreadable
     for i, row in enumerate(rows):
         y = n - 1 - i
-        for seg in row.segments:
-            name = (seg.label or seg.skill) if row.use_labels else seg.skill
+        names = [(seg.label or seg.skill) if row.use_labels else seg.skill for seg in row.segments]
+        if row.segments:  # one collection per row
             ax.broken_barh(
-                [(seg.start_s, seg.duration_s)], (y + 0.1, 0.8),
-                facecolors=[rgb01(name, skills)], edgecolor="white", linewidth=0.5, alpha=0.85,
+                [(seg.start_s, seg.duration_s) for seg in row.segments], (y + 0.1, 0.8),
+                facecolors=[rgb01(name, skills) for name in names], edgecolor="white", linewidth=0.5,
+                alpha=0.85,
             )  # fmt: skip
+        for seg, name in zip(row.segments, names, strict=True):
             if seg.duration_s >= min_width:
                 ax.text(
                     seg.start_s + seg.duration_s / 2, y + 0.5, literal(name), ha="center", va="center",
