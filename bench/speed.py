@@ -8,9 +8,13 @@
    taken per sample: (reference s / reference samples) / (vectorized s / 100,000 samples). Both give the
    same activities there (max abs difference printed, must be < 1e-6). Target: >= 50x.
 2. Training time of the whole default library on the sample skill demonstrations (target <= 30 s).
-3. `brec-inspect segment` on the L-demonstration and on the 100,000-sample stream: in-process `analyse`
-   and the command end to end (a fresh process: imports, reading the CSV, scoring, segmenting, writing the
-   JSON) (target <= 20 s for the 100k stream end to end).
+3. The segmentation search on the 100,000-sample stream (the default search of its analysis): the
+   compiled search (brec_inspect.segmentation.search.best_path) against the block-wise NumPy search kept
+   in tests/reference_search.py, same inputs, same states and objective (printed); target >= 20x. Also
+   the compiler's first-call cost: a fresh process with an empty numba cache, then one with the cache.
+4. `brec-inspect segment` on the L-demonstration and on the 100,000-sample stream: in-process `analyse`
+   and the command end to end (a fresh process of this checkout: imports, reading the CSV, scoring,
+   segmenting, writing the JSON) (target <= 5 s for the 100k stream end to end).
 
 Run: .venv/bin/python bench/speed.py [--reference-samples N]
 """
@@ -18,6 +22,7 @@ Run: .venv/bin/python bench/speed.py [--reference-samples N]
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 import tempfile
@@ -97,6 +102,51 @@ def timed(fn, *args, **kwargs):
     return result, time.perf_counter() - start
 
 
+def search_side_by_side(stream: EventStream, library: SkillLibrary) -> bool:
+    """The default search of the stream's analysis, compiled and reference, best of 3 each."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    import reference_search
+
+    from brec_inspect.analysis import analyse
+    from brec_inspect.segmentation import segmenter
+
+    captured: list[tuple[np.ndarray, dict]] = []
+    compiled = segmenter.best_path
+
+    def capture(scores, **terms):
+        captured.append((scores, terms))
+        return compiled(scores, **terms)
+
+    segmenter.best_path = capture
+    try:
+        analyse(stream, library)
+    finally:
+        segmenter.best_path = compiled
+    scores, terms = captured[1]  # [0] finds where the quiet runs are held; [1] is the default search
+    ours = [timed(compiled, scores, **terms) for _ in range(3)]
+    theirs = [timed(reference_search.best_path, scores, **terms) for _ in range(3)]
+    fast, slow = min(t for _, t in ours), min(t for _, t in theirs)
+    same = np.array_equal(ours[0][0].states, theirs[0][0].states)
+    gap = abs(ours[0][0].objective - theirs[0][0].objective)
+    print(f"  compiled search:  {fast * 1000:7.1f} ms  ({len(scores):,} frames x {scores.shape[1]} states, "
+          f"{len(captured)} searches per analysis)")  # fmt: skip
+    print(f"  reference search: {slow * 1000:7.1f} ms")
+    print(f"  same states: {same}, objective difference {gap:.1e}; "
+          f"speed-up {slow / fast:.0f}x (target >= 20x)")  # fmt: skip
+    code = (
+        "import numpy as np; from brec_inspect.segmentation.search import best_path;"
+        "best_path(np.ones((9, 2)), 1.0)"
+    )
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache, "PYTHONPATH": str(ROOT)}
+        for what in ("compile (empty cache)", "load from the cache"):
+            start = time.perf_counter()
+            subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, check=True)
+            print(f"  first call in a fresh process, {what}: {time.perf_counter() - start:.2f} s "
+                  "(interpreter, imports and the call)")  # fmt: skip
+    return same and gap <= 1e-9
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description="brec-inspect speed benchmark")
     parser.add_argument("--reference-samples", type=int, default=REFERENCE_SAMPLES)
@@ -127,6 +177,9 @@ def main() -> int:
     print(f"  same values: max abs difference {diff:.2e} (must be < 1e-6)")
     print(f"  speed-up per sample: {ratio:.0f}x (target >= 50x; reference extrapolated from {n_ref} samples)")
 
+    print(f"== the segmentation search, {N_STREAM:,}-sample stream")
+    search_ok = search_side_by_side(stream, library)
+
     print("== segment (analyse: resample, three recognizers, combination, segments, interpretations)")
     try:
         from brec_inspect.analysis import analyse
@@ -140,16 +193,16 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         big_csv = Path(tmp) / "stream100k.csv"
         write_csv(stream, big_csv)
-        exe = str(Path(sys.executable).with_name("brec-inspect"))
         for log in (SAMPLES / "l_demonstration.csv", big_csv):
             out = Path(tmp) / "out.json"
             start = time.perf_counter()
-            done = subprocess.run([exe, "segment", str(log), "-o", str(out)], capture_output=True, text=True)
+            command = [sys.executable, "-m", "brec_inspect", "segment", str(log), "-o", str(out)]
+            done = subprocess.run(command, capture_output=True, text=True, cwd=ROOT)
             wall = time.perf_counter() - start
             status = "ok" if done.returncode == 0 else f"FAILED ({done.stderr.strip()[-200:]})"
             print(f"  `brec-inspect segment {log.name} -o out.json` end to end: {wall:.2f} s {status}")
-    print("  (target <= 20 s for the 100k stream end to end)")
-    return 0 if diff < 1e-6 else 1
+    print("  (target <= 5 s for the 100k stream end to end)")
+    return 0 if diff < 1e-6 and search_ok else 1
 
 
 if __name__ == "__main__":

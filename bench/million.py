@@ -1,0 +1,66 @@
+"""A day of logging (1,000,000 samples at 10 Hz) through `brec-inspect segment` and `brec-inspect LOG
+--save`, each a fresh process as a user runs it: wall-clock time and peak memory (the process's maximum
+resident set, from the kernel's accounting of the finished child).
+
+The log is the sample logs end to end on one 10 Hz clock (as bench/view.py builds it). With
+--compare-samples N the same two commands also run on the first N samples, side by side, so the cost per
+sample can be compared across sizes. Targets: `segment` <= 45 s with peak memory <= 2 GB.
+
+    .venv/bin/python bench/million.py [--samples 1000000] [--compare-samples 100000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from view import concatenated_log  # noqa: E402
+
+
+def measured(command: list[str]) -> tuple[float, float]:
+    """Wall-clock seconds and peak resident memory (GB) of one fresh process of this checkout."""
+    with tempfile.TemporaryFile() as errors:
+        start = time.perf_counter()
+        proc = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=errors)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - start
+        proc.returncode = os.waitstatus_to_exitcode(status)  # reaped by wait4: tell Popen
+        if proc.returncode != 0:
+            errors.seek(0)
+            message = errors.read().decode(errors="replace").strip()[-2000:]
+            sys.exit(f"{' '.join(command[2:])} failed ({proc.returncode}): {message}")
+    return wall, usage.ru_maxrss / 1e6  # ru_maxrss is in KiB on Linux
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--samples", type=int, default=1_000_000)
+    parser.add_argument("--compare-samples", type=int, default=0, help="also run on this many samples")
+    args = parser.parse_args()
+    sizes = [n for n in (args.compare_samples, args.samples) if n > 0]
+    with tempfile.TemporaryDirectory(prefix="brec-bench-million-") as tmp:
+        folder = Path(tmp)
+        for n in sizes:
+            log = folder / f"log{n}.csv"
+            rows = concatenated_log(log, n)
+            py = [sys.executable, "-m", "brec_inspect"]
+            seg_s, seg_gb = measured([*py, "segment", str(log), "-o", str(folder / f"seg{n}.json")])
+            view_s, view_gb = measured([*py, str(log), "--save", str(folder / f"view{n}.rrd")])
+            print(f"{rows:,} samples:")
+            print(f"  segment -o out.json: {seg_s:7.2f} s  peak {seg_gb:5.2f} GB  "
+                  f"({seg_s / rows * 1e6:5.1f} us/sample)")  # fmt: skip
+            print(f"  LOG --save out.rrd:  {view_s:7.2f} s  peak {view_gb:5.2f} GB  "
+                  f"({view_s / rows * 1e6:5.1f} us/sample)")  # fmt: skip
+        print("targets: segment of 1,000,000 samples <= 45 s with peak memory <= 2 GB")
+
+
+if __name__ == "__main__":
+    main()
