@@ -20,8 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from brec_inspect.results import UNKNOWN_SKILL, Interpretation
-from brec_inspect.segmentation import Segmentation, SegmentationParams, make_segmentation, segment_activity
-from brec_inspect.segmentation.segmenter import held_activity
+from brec_inspect.segmentation import Segmentation, SegmentationParams, make_segmentation
+from brec_inspect.segmentation.search import best_path
+from brec_inspect.segmentation.segmenter import held_activity, rate_of, search_terms, state_scores
 
 
 @dataclass(frozen=True)
@@ -74,15 +75,26 @@ def interpret(
     search = search or InterpretationParams()
     activity = held_activity(activity, skills, time_s, params, quiet, hold_s)
 
-    def segment(levels, parameters, allowed=None) -> Segmentation:
-        return segment_activity(levels, skills, time_s, parameters, allowed, quiet)
+    rate = rate_of(time_s)
+    scores = state_scores(activity, params.unknown_level)  # the same for every search of `activity`
 
-    best = segment(activity, params)
-    candidates: list[tuple[str, Segmentation]] = [("best", best)]
+    def segment(levels, parameters, allowed=None) -> np.ndarray:
+        """The states of the best segmentation of `levels` under `parameters`: the search alone, as the
+        candidate is scored once, with the default parameters, by `add`."""
+        usable = np.array([allowed is None or s in allowed for s in skills], dtype=bool)
+        same_scores = levels is activity and parameters.unknown_level == params.unknown_level
+        levels = np.asarray(levels, dtype=np.float64)
+        state_levels = scores if same_scores else state_scores(levels, parameters.unknown_level)
+        terms = search_terms(levels, rate, parameters, usable, quiet)
+        return best_path(state_levels, allowed=[*usable, True], **terms).states
 
-    def add(name: str, found: Segmentation) -> None:
-        candidates.append((name, rescore(found, activity, skills, time_s, params, quiet)))
+    candidates: list[tuple[str, Segmentation]] = []
 
+    def add(name: str, states: np.ndarray) -> None:
+        candidates.append((name, make_segmentation(states, activity, skills, time_s, params, quiet)))
+
+    add("best", segment(activity, params))
+    best = candidates[0][1]
     for factor in search.granularity:
         alt = dataclasses.replace(params, switch_cost_s=params.switch_cost_s * factor)
         add(f"{'coarser' if factor > 1 else 'finer'} (switching cost ×{factor:g})",

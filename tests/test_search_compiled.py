@@ -13,6 +13,7 @@ import pytest
 import reference_search
 from conftest import REPO, SAMPLE_LOGS
 
+from brec_inspect import interpretations
 from brec_inspect.analysis import analyse, load_library
 from brec_inspect.importers import load_log
 from brec_inspect.segmentation import segmenter
@@ -84,6 +85,7 @@ def test_every_search_of_a_sample_log_matches_the_reference(log: str, library, m
         return theirs
 
     monkeypatch.setattr(segmenter, "best_path", both)
+    monkeypatch.setattr(interpretations, "best_path", both)
     analysis = analyse(load_log(SAMPLE_LOGS / log), library)
     assert len(calls) >= 10  # the default search, the holds and the interpretations' searches
     assert len(analysis.interpretations) >= 2
