@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import SAMPLE_LOGS
 
 from brec_inspect.errors import BrecError
 from brec_inspect.models.s_comparison import (
@@ -13,7 +14,7 @@ from brec_inspect.models.s_comparison import (
     similarity_max,
     train_pattern_library,
 )
-from brec_inspect.stream import EventStream, StreamSource
+from brec_inspect.stream import EventStream, StreamSource, resample
 
 
 def alpha(delta: float, d: int = 1) -> float:
@@ -144,3 +145,36 @@ def test_bad_tolerance_and_bad_trees_are_refused():
         train_pattern_library([np.zeros((3, 1))], 0.0, 0.0)
     with pytest.raises(BrecError, match="before its parent"):
         PatternLibrary(np.array([1, -1]), np.zeros((2, 1)))
+
+
+def distance_matrix_similarity_max(lib: PatternLibrary, events: np.ndarray, sigma: float) -> np.ndarray:
+    """The per-level formulation: one distance matrix per tree level, plus the level above shifted by one
+    event (the same sums in the same order as the compiled pass, so the same bits)."""
+    from scipy.spatial.distance import cdist
+
+    best = np.full(len(events), -np.inf)
+    previous = None
+    for members, parent_position in lib.levels():
+        delta = cdist(lib.element[members], events, "cityblock")
+        delta *= -1.0 / sigma
+        delta += events.shape[1]
+        if previous is not None:
+            delta[:, 1:] += previous[parent_position, :-1]
+            delta[:, 0] = -np.inf
+        np.maximum(best, delta.max(axis=0), out=best)
+        previous = delta
+    return best
+
+
+def test_compiled_recognition_is_bit_identical_to_the_distance_matrices():
+    from brec_inspect.analysis import load_library
+    from brec_inspect.importers import load_log
+
+    library = load_library()
+    model = library.recognizers["s"]
+    stream = resample(load_log(SAMPLE_LOGS / "slalom_demonstration.csv"), library.params.rate_hz)
+    scaled, _ = library.scale(stream)
+    events = np.asarray(scaled.events, dtype=np.float64)
+    for lib in model.libraries_:
+        ours = similarity_max(lib, events, model.error_tolerance, chunk=100)
+        assert np.array_equal(ours, distance_matrix_similarity_max(lib, events, model.error_tolerance))
