@@ -107,29 +107,29 @@ def search_side_by_side(stream: EventStream, library: SkillLibrary) -> bool:
     sys.path.insert(0, str(ROOT / "tests"))
     import reference_search
 
+    from brec_inspect import interpretations
     from brec_inspect.analysis import analyse
-    from brec_inspect.segmentation import segmenter
 
     captured: list[tuple[np.ndarray, dict]] = []
-    compiled = segmenter.best_path
+    compiled = interpretations.best_path
 
     def capture(scores, **terms):
         captured.append((scores, terms))
         return compiled(scores, **terms)
 
-    segmenter.best_path = capture
+    interpretations.best_path = capture
     try:
         analyse(stream, library)
     finally:
-        segmenter.best_path = compiled
-    scores, terms = captured[1]  # [0] finds where the quiet runs are held; [1] is the default search
+        interpretations.best_path = compiled
+    scores, terms = captured[0]  # the default search; the others are the alternative readings
     ours = [timed(compiled, scores, **terms) for _ in range(3)]
     theirs = [timed(reference_search.best_path, scores, **terms) for _ in range(3)]
     fast, slow = min(t for _, t in ours), min(t for _, t in theirs)
     same = np.array_equal(ours[0][0].states, theirs[0][0].states)
     gap = abs(ours[0][0].objective - theirs[0][0].objective)
     print(f"  compiled search:  {fast * 1000:7.1f} ms  ({len(scores):,} frames x {scores.shape[1]} states, "
-          f"{len(captured)} searches per analysis)")  # fmt: skip
+          f"{len(captured) + 1} searches per analysis)")  # fmt: skip
     print(f"  reference search: {slow * 1000:7.1f} ms")
     print(f"  same states: {same}, objective difference {gap:.1e}; "
           f"speed-up {slow / fast:.0f}x (target >= 20x)")  # fmt: skip
