@@ -1,6 +1,7 @@
 """A day of logging (1,000,000 samples at 10 Hz) through `brec-inspect segment` and `brec-inspect LOG
---save`, each a fresh process as a user runs it: wall-clock time and peak memory (the process's maximum
-resident set, from the kernel's accounting of the finished child).
+--save`, each a fresh process as a user runs it: wall-clock time, CPU time (user + system, all threads:
+what the run costs on a busy machine, where wall-clock time includes the wait for a core) and peak memory
+(the process's maximum resident set), from the kernel's accounting of the finished child.
 
 The log is the sample logs end to end on one 10 Hz clock (as bench/view.py builds it). With
 --compare-samples N the same two commands also run on the first N samples, side by side, so the cost per
@@ -25,8 +26,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from view import concatenated_log  # noqa: E402
 
 
-def measured(command: list[str]) -> tuple[float, float]:
-    """Wall-clock seconds and peak resident memory (GB) of one fresh process of this checkout."""
+def measured(command: list[str]) -> tuple[float, float, float]:
+    """Wall-clock seconds, CPU seconds and peak resident memory (GB) of one fresh process of this checkout."""
     with tempfile.TemporaryFile() as errors:
         start = time.perf_counter()
         proc = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=errors)
@@ -37,7 +38,7 @@ def measured(command: list[str]) -> tuple[float, float]:
             errors.seek(0)
             message = errors.read().decode(errors="replace").strip()[-2000:]
             sys.exit(f"{' '.join(command[2:])} failed ({proc.returncode}): {message}")
-    return wall, usage.ru_maxrss / 1e6  # ru_maxrss is in KiB on Linux
+    return wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1e6  # ru_maxrss: KiB on Linux
 
 
 def main() -> None:
@@ -52,13 +53,14 @@ def main() -> None:
             log = folder / f"log{n}.csv"
             rows = concatenated_log(log, n)
             py = [sys.executable, "-m", "brec_inspect"]
-            seg_s, seg_gb = measured([*py, "segment", str(log), "-o", str(folder / f"seg{n}.json")])
-            view_s, view_gb = measured([*py, str(log), "--save", str(folder / f"view{n}.rrd")])
             print(f"{rows:,} samples:")
-            print(f"  segment -o out.json: {seg_s:7.2f} s  peak {seg_gb:5.2f} GB  "
-                  f"({seg_s / rows * 1e6:5.1f} us/sample)")  # fmt: skip
-            print(f"  LOG --save out.rrd:  {view_s:7.2f} s  peak {view_gb:5.2f} GB  "
-                  f"({view_s / rows * 1e6:5.1f} us/sample)")  # fmt: skip
+            for name, args_ in (
+                ("segment -o out.json", ["segment", str(log), "-o", str(folder / f"seg{n}.json")]),
+                ("LOG --save out.rrd ", [str(log), "--save", str(folder / f"view{n}.rrd")]),
+            ):
+                wall, cpu, peak = measured([*py, *args_])
+                print(f"  {name}: {wall:7.2f} s wall, {cpu:7.2f} s CPU, peak {peak:5.2f} GB  "
+                      f"({wall / rows * 1e6:5.1f} us/sample wall)")  # fmt: skip
         print("targets: segment of 1,000,000 samples <= 45 s with peak memory <= 2 GB")
 
 
