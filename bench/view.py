@@ -3,7 +3,7 @@
 1. A 1,000,000-sample analysis (8 sensors, 2 wheels, 4 activities × 5 skills, a segment every ~15 s,
    two alternative interpretations, user labels): the time `save_recording` takes to build and write the
    whole recording, against the floor: the same 30 scalar series written to an .rrd with one bare
-   `send_columns` each and nothing else. Target: <= 1.5x the floor.
+   `send_columns` each and nothing else. Target: <= 1.3x the floor.
 2. `brec-inspect LOG --save` on a 100,000-sample log (the sample demonstrations concatenated end to end
    on one clock), a fresh process as a user runs it: import, analysis and recording included.
    Target: < 25 s.
@@ -141,7 +141,7 @@ def main() -> None:
         )
         print(f"  floor: raw scalars with send_columns only   {floor:7.2f} s  ({floor_mb:6.1f} MB)")
         print(f"  save_recording: whole recording + blueprint {full:7.2f} s  ({full_mb:6.1f} MB)")
-        print(f"  ratio whole / floor: {full / floor:.2f}x  (target <= 1.5x)")
+        print(f"  ratio whole / floor: {full / floor:.2f}x  (target <= 1.3x)")
 
         log = folder / "long.csv"
         rows = concatenated_log(log, args.cli_samples)
