@@ -7,7 +7,7 @@ The log is the sample logs end to end on one 10 Hz clock (as bench/view.py build
 --compare-samples N the same two commands also run on the first N samples, side by side, so the cost per
 sample can be compared across sizes. Targets: `segment` <= 45 s with peak memory <= 2 GB.
 
-    .venv/bin/python bench/million.py [--samples 1000000] [--compare-samples 100000]
+    .venv/bin/python -m bench.million [--samples 1000000] [--compare-samples 100000]
 """
 
 from __future__ import annotations
@@ -20,10 +20,9 @@ import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench.view import concatenated_log
 
-from view import concatenated_log  # noqa: E402
+REPO = Path(__file__).resolve().parents[1]
 
 
 def measured(command: list[str]) -> tuple[float, float, float]:

@@ -103,11 +103,9 @@ def timed(fn, *args, **kwargs):
 
 def search_side_by_side(stream: EventStream, library: SkillLibrary) -> bool:
     """The default search of the stream's analysis, compiled and reference, best of 3 each."""
-    sys.path.insert(0, str(ROOT / "tests"))
-    import reference_search
-
     from brec_inspect import interpretations
     from brec_inspect.analysis import analyse
+    from tests import reference_search  # the search as it was before it was compiled
 
     captured: list[tuple[np.ndarray, dict]] = []
     compiled = interpretations.best_path
