@@ -1,7 +1,7 @@
 """The measured default hyper-parameters, in a module that imports nothing heavy (the CLI shows them in
 `--help` without loading torch or SciPy).
 
-Measured with `.venv/bin/python bench/tune_recognizers.py`: trained on sample_logs/skills/*.csv, scored on
+Measured with `.venv/bin/python -m bench.tune_recognizers`: trained on sample_logs/skills/*.csv, scored on
 bench/accuracy.py's tuning tasks (the L- and Slalom-demonstrations simulated with another demonstrator,
 and 8 composite tasks; 15,375 samples, never the reporting tasks), frame-wise arg-max accuracy with ±1 s
 around true boundaries ignored:
