@@ -33,7 +33,8 @@ EXAMPLES = """
 
   brec-inspect view run.mcap --sensors /scan --actions /cmd_vel --wheel-base 0.053 --web
 
-  Without a display (no DISPLAY / WAYLAND_DISPLAY) the recording is written beside the log as LOG.rrd.
+  Where the viewer cannot open a window (no display, a display that is gone) the recording is written
+  beside the log as LOG.rrd, with how to open it.
 """
 
 
@@ -59,6 +60,14 @@ def view(
     labels: Annotated[
         Path | None, typer.Option("--labels", help="Labels file (default: LOG.labels.json beside the log).")
     ] = None,
+    port: Annotated[
+        int,
+        typer.Option(
+            "--port",
+            help="Port of the native viewer on 127.0.0.1; a viewer already there gets the recording beside "
+            "the ones it shows.",
+        ),
+    ] = 9876,
     *,
     import_options: ImportOptions,
 ) -> None:
@@ -66,14 +75,12 @@ def view(
     from brec_inspect.analysis import analyse, load_library
     from brec_inspect.views import launch  # imports rerun: only this command pays for it
 
-    # Where the recording goes is checked before the (slow) analysis, so a bad target fails at once.
+    # Where the recording goes is checked before the (slow) analysis, so a bad target fails at once; with
+    # a display the file beside the log is where the recording goes if the viewer cannot open a window.
     if save is not None:
         launch.check_rrd_target(save)
-    elif not web and not launch.has_display():
-        try:
-            launch.check_rrd_target(launch.rrd_beside(log), what="no display, so the recording goes to")
-        except BrecError as err:
-            raise BrecError(f"{err}; choose another place with --save FILE.rrd") from err
+    elif not web:
+        _check_fallback_target(launch, log)
     from brec_inspect.importers import load_log
 
     stream = load_log(log, options)
@@ -83,7 +90,7 @@ def view(
     for warning in analysis.warnings:
         typer.echo(f"brec-inspect: warning: {warning}", err=True)
 
-    show(analysis, user_labels, log, save=save, web=web)
+    show(analysis, user_labels, log, save=save, web=web, port=port)
 
 
 def show(
@@ -92,6 +99,7 @@ def show(
     log: Path,
     save: Path | None = None,
     web: bool = False,
+    port: int = 9876,
 ) -> Path | None:
     """Send the recording where the user asked: web viewer, file, native viewer, or (no display) a file
     beside the log. Returns the .rrd written, if any."""
@@ -105,15 +113,35 @@ def show(
         typer.echo(f"Wrote {save}")
         typer.echo(launch.open_instructions(save))
         return save
-    if launch.has_display():
-        launch.open_native_viewer(analysis, user_labels)
-        typer.echo("Sent the recording to the Rerun viewer.")
-        return None
     target = launch.rrd_beside(log)
+    if launch.has_display():
+        try:
+            launch.open_native_viewer(analysis, user_labels, port=port)
+        except launch.ViewerUnavailable as err:
+            why = f"The Rerun viewer could not open a window ({err})"
+            try:
+                launch.check_rrd_target(target, what="the recording would go to")
+            except BrecError as bad:
+                raise BrecError(f"{why}, and {bad}; choose another place with --save FILE.rrd") from bad
+        else:
+            typer.echo("Sent the recording to the Rerun viewer.")
+            return None
+    else:
+        why = "No display (DISPLAY and WAYLAND_DISPLAY are unset)"
     launch.save_recording(analysis, target, user_labels)
-    typer.echo(f"No display (DISPLAY and WAYLAND_DISPLAY are unset): wrote {target} instead of a viewer.")
+    typer.echo(f"{why}: wrote {target} instead.")
     typer.echo(launch.open_instructions(target))
     return target
+
+
+def _check_fallback_target(launch: ModuleType, log: Path) -> None:
+    """Refuse, before any work, a log whose folder cannot take LOG.rrd when that is where it would go."""
+    try:
+        launch.check_rrd_target(launch.rrd_beside(log), what="the recording would go to")
+    except BrecError as err:
+        if launch.has_display():
+            return  # only needed if the viewer fails; then the error comes with the reason
+        raise BrecError(f"{err} (no display); choose another place with --save FILE.rrd") from err
 
 
 def _serve(

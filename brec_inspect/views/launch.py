@@ -1,15 +1,18 @@
 """Where a recording goes: a file, the native viewer, or the web viewer served on this machine only.
 
-The native viewer is only started where there is a display: `rr.spawn()` without one blocks for seconds
-and then drops the data, so without a display the recording is written to a file instead and the user is
-told how to open it. The web viewer is Rerun's own `rerun --web-viewer` bound to 127.0.0.1
-(`rr.serve_web_viewer` would listen on every interface).
+The native viewer is the `rerun` binary shipped in the rerun-sdk wheel, started here (not with
+`rr.spawn()`, which looks `rerun` up on PATH and listens on every interface) bound to 127.0.0.1. A window
+that cannot open (no display, a display that is gone, no GPU) makes the viewer exit within a second of
+listening, so the viewer is only used once it has listened and stayed up for a moment; otherwise the
+caller writes the recording to a file and tells the user how to open it. The web viewer is Rerun's own
+`rerun --web-viewer` bound to 127.0.0.1 (`rr.serve_web_viewer` would listen on every interface).
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import re
 import shutil
 import signal
 import socket
@@ -98,17 +101,87 @@ def _umask() -> int:
     return mask
 
 
+class ViewerUnavailable(Exception):
+    """The native viewer could not start or take the recording (the caller writes a file instead)."""
+
+
+VIEWER_START_S = 5.0
+"""How long the native viewer may take to listen on its port."""
+VIEWER_SETTLE_S = 1.5
+"""How long it must then stay up: without a usable display it exits within a second of listening."""
+
+
 def open_native_viewer(
-    analysis: Analysis, labels: Sequence[Segment] | None = None, port: int = VIEWER_PORT
+    analysis: Analysis,
+    labels: Sequence[Segment] | None = None,
+    port: int = VIEWER_PORT,
+    env: Mapping[str, str] | None = None,
 ) -> None:
-    """Start the native viewer (or reuse the one already listening on `port`) and stream the recording to
-    it; the viewer outlives this process."""
+    """Stream the recording to the native viewer listening on `port` on 127.0.0.1, starting one first
+    when none listens there; the viewer outlives this process.
+
+    Raises:
+        ViewerUnavailable: the viewer did not start, closed, or did not take the whole recording in time.
+    """
+    viewer = None if _listening(port) else start_native_viewer(port, env)
     rec = _new_recording(analysis)
-    blueprint = build_blueprint(analysis, has_labels=bool(labels))
-    rec.spawn(port=port, default_blueprint=blueprint, detach_process=True)
-    log_analysis(rec, analysis, labels)
-    rec.flush(timeout_sec=30.0)
-    rec.disconnect()
+    try:
+        rec.connect_grpc(
+            f"rerun+http://{LOCALHOST}:{port}/proxy",
+            default_blueprint=build_blueprint(analysis, has_labels=bool(labels)),
+        )
+        log_analysis(rec, analysis, labels)
+        rec.flush(timeout_sec=30.0)
+    except RuntimeError as err:  # Rerun's gRPC client reports a lost or refused connection this way
+        raise ViewerUnavailable(f"the viewer did not take the recording: {str(err).splitlines()[0]}") from err
+    finally:
+        rec.disconnect()
+    if viewer is not None and viewer.poll() is not None:
+        raise ViewerUnavailable(f"the viewer closed (exit code {viewer.returncode})")
+
+
+def start_native_viewer(port: int, env: Mapping[str, str] | None = None) -> subprocess.Popen:
+    """Start the bundled viewer on 127.0.0.1:`port`, in its own session so that it outlives this process,
+    and return it once it listens and has stayed up for VIEWER_SETTLE_S.
+
+    Raises:
+        ViewerUnavailable: it exited or did not listen in time (with the last line it printed).
+    """
+    command = [rerun_executable(), "--bind", LOCALHOST, "--port", str(port), "--memory-limit", "75%"]
+    fd, log_name = tempfile.mkstemp(prefix="brec-inspect-viewer-", suffix=".log")
+    # RERUN_APP_ONLY: the viewer is an app here (no first-run analytics notice), as rr.spawn() sets it.
+    environment = {**(os.environ if env is None else env), "RERUN_APP_ONLY": "true"}
+    try:
+        with os.fdopen(fd, "wb") as sink:
+            process = subprocess.Popen(
+                command, stdout=sink, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                env=environment, start_new_session=True,
+            )  # fmt: skip
+        deadline = time.monotonic() + VIEWER_START_S
+        while not _listening(port) and process.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        settled = time.monotonic() + VIEWER_SETTLE_S
+        while process.poll() is None and time.monotonic() < settled and _listening(port):
+            time.sleep(0.05)
+        if process.poll() is not None or not _listening(port):
+            try:  # a viewer that stopped listening is on its way out: let it print why
+                process.wait(timeout=1.0)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+            raise ViewerUnavailable(_last_line(Path(log_name)))
+        return process
+    finally:
+        with contextlib.suppress(OSError):  # the viewer keeps its open file; nothing is left on disk
+            os.unlink(log_name)
+
+
+def _last_line(output: Path) -> str:
+    """The viewer's last error line, without Rerun's log prefix and source location."""
+    lines = [ln.strip() for ln in output.read_text(errors="replace").splitlines() if ln.strip()]
+    errors = [ln[len("Error: ") :] for ln in lines if ln.startswith("Error: ")] or lines[-1:] or ["no output"]
+    line = re.sub(r"\x1b\[[0-9;]*m", "", errors[-1])
+    return re.sub(r" at /\S+:\d+:", ":", line)
 
 
 def rerun_executable() -> str:
