@@ -65,9 +65,14 @@ def _replace_backup(path: Path) -> None:
     """Make `path.bak` the current `path`, atomically too: a crash mid-backup must not leave a half `.bak`.
 
     A hard link costs nothing and is whole at once; where links are not supported, a flushed copy is
-    renamed into place instead.
+    renamed into place instead. A `.bak` that already is `path` (a writer killed after the backup and
+    before its final rename leaves them as two links of one file) is kept as it is: renaming a link over
+    another link of the same file does nothing on POSIX and would leave the temporary link behind.
     """
     backup = path.with_name(path.name + ".bak")
+    with contextlib.suppress(FileNotFoundError):
+        if os.path.samefile(path, backup):
+            return
     fd, tmp = tempfile.mkstemp(prefix=f".{backup.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
@@ -79,10 +84,9 @@ def _replace_backup(path: Path) -> None:
             with open(tmp, "rb+") as f:
                 os.fsync(f.fileno())
         os.replace(tmp, backup)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
+    finally:
+        with contextlib.suppress(FileNotFoundError):  # gone after the rename, unless it was a no-op
             os.unlink(tmp)
-        raise
 
 
 def _fsync_dir(folder: Path) -> None:

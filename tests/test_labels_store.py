@@ -206,10 +206,10 @@ def test_editors_saving_at_the_same_moment_exactly_one_wins(log):
 
 
 def _big_version(tag: str, n: int = 200) -> LabelSet:
-    """Label sets large enough (4 MB of JSON, mostly notes) that writing takes a good part of each save,
+    """Label sets large enough (half a MB of JSON, mostly notes) that writing takes a good part of each save,
     so that many of the random kills land inside a write."""
     spans = tuple(
-        Span(k * 0.1, (k + 1) * 0.1, "FLW", 0.5, name=f"{tag} {k}", note=f"{tag}{k} " * 4000)
+        Span(k * 0.1, (k + 1) * 0.1, "FLW", 0.5, name=f"{tag} {k}", note=f"{tag}{k} " * 500)
         for k in range(n)
     )
     return LabelSet(spans)
@@ -223,7 +223,16 @@ def _writer(log: str, versions: dict[str, LabelSet]) -> None:
         current = save_labels(current, versions[name])
 
 
+KILL_ROUNDS = 200
+
+
+def _temporaries(path: Path) -> list[Path]:
+    return list(path.parent.glob(f".{path.name}*.tmp"))
+
+
 def test_a_writer_killed_at_random_moments_leaves_old_or_new_whole(log):
+    """200 writers killed at random moments; after each, the file and its backup are whole versions, and
+    the next save (another editor's) leaves no temporary file behind."""
     versions = {"A": _big_version("A"), "B": _big_version("B")}
     texts = {labels_to_text(open_labels(log).log, v) for v in versions.values()}
     save_labels(open_labels(log), versions["A"])
@@ -231,27 +240,46 @@ def test_a_writer_killed_at_random_moments_leaves_old_or_new_whole(log):
     bak = Path(str(path) + ".bak")
     context = multiprocessing.get_context("fork")  # the child starts in milliseconds, modules already loaded
     rng = random.Random(7)
-    rounds, killed_mid_write, seen = 0, 0, set()
-    # At least 40 kills, and on until both versions were seen on disk and some kill cut a save short: on a
-    # loaded machine a save takes longer, so the writer gets longer (up to 10 × 0.15 s) before each kill.
-    while rounds < 40 or (rounds < 400 and (seen != {"A", "B"} or not killed_mid_write)):
+    # The kills fall anywhere in the writer's first few saves, however loaded the machine is: the window
+    # is measured here, as the time to open the file and save it twice.
+    started = time.monotonic()
+    save_labels(save_labels(open_labels(log), versions["B"]), versions["A"])
+    window_s = time.monotonic() - started
+    killed_mid_write, seen, backup_was_current = 0, set(), 0
+    for _ in range(KILL_ROUNDS):
         writer = context.Process(target=_writer, args=(str(log), versions), daemon=True)
         writer.start()
-        time.sleep(rng.uniform(0.01, 0.15) * min(1 + rounds // 40, 10))
-        rounds += 1
+        time.sleep(rng.uniform(0.0, 2.0 * window_s))
         os.kill(writer.pid, signal.SIGKILL)
         writer.join(5)
         assert writer.exitcode == -signal.SIGKILL
-        killed_mid_write += any(path.parent.glob(f".{path.name}.*.tmp"))  # a save was cut short
+        killed_mid_write += bool(_temporaries(path))  # a save was cut short
         on_disk = path.read_text()
         assert on_disk in texts, "the labels file is neither the old nor the new version"
-        json.loads(on_disk)
         seen.add(json.loads(on_disk)["segments"][0]["name"][0])
         if bak.exists():
             assert bak.read_text() in texts, "the backup is not a whole version"
-        assert open_labels(log).labels in versions.values()
-    print(f"{killed_mid_write} of {rounds} kills landed inside a save")
+            backup_was_current += os.path.samefile(path, bak)  # killed between the backup and the rename
+        current = open_labels(log)
+        assert current.labels in versions.values()
+        save_labels(current, current.labels)  # the next editor's save
+        assert not _temporaries(path), f"a save after a killed writer left {_temporaries(path)}"
+    print(f"{killed_mid_write} of {KILL_ROUNDS} kills landed inside a save, {backup_was_current} after the "
+          "backup and before the rename")  # fmt: skip
     assert seen == {"A", "B"}, "the writer never got a save done: the test proves nothing"
     assert killed_mid_write > 0, "no kill landed inside a save: the test proves nothing"
-    save_labels(open_labels(log), versions["A"])
-    assert not list(path.parent.glob(f".{path.name}.*.tmp")), "stale temporary files are not cleaned up"
+
+
+def test_a_backup_that_already_is_the_file_leaves_no_temporary(log):
+    """A writer killed after the backup and before its rename leaves `.bak` as a second link of the file;
+    renaming another link over it does nothing on POSIX, so the save must not leave its link behind."""
+    save_labels(open_labels(log), suggestions())
+    path = labels_path_for(log)
+    bak = Path(str(path) + ".bak")
+    bak.unlink(missing_ok=True)
+    os.link(path, bak)
+    before = path.read_text()
+    saved = save_labels(open_labels(log), edits.rename(open_labels(log).labels, 1, "door"))
+    assert not _temporaries(path), _temporaries(path)
+    assert bak.read_text() == before and not os.path.samefile(path, bak)
+    assert open_labels(log).labels == saved.labels
