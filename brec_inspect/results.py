@@ -16,6 +16,15 @@ from brec_inspect.stream import EventStream
 UNKNOWN_SKILL = "unknown"
 """The skill of a segment where no skill of the library is active."""
 
+TIME_DECIMALS = 6
+"""Times and rates in the JSON are rounded to microseconds: finer than any log's clock, and rid of the
+float noise of sums and quotients (`38.800000000000004` s, `9.999999999999991` Hz)."""
+
+
+def json_time(value: float) -> float:
+    """A time (s) or rate (Hz) as the JSON holds it."""
+    return round(float(value), TIME_DECIMALS) + 0.0  # + 0.0: never "-0.0"
+
 
 @dataclass(frozen=True)
 class Segment:
@@ -36,8 +45,8 @@ class Segment:
 
     def to_dict(self) -> dict:
         d = {
-            "start_s": float(self.start_s),
-            "end_s": float(self.end_s),
+            "start_s": json_time(self.start_s),
+            "end_s": json_time(self.end_s),
             "skill": self.skill,
             "score": float(self.score),
         }
@@ -143,12 +152,13 @@ class Analysis:
         return replace(self, interpretations=(relabeled, *self.interpretations[1:]))
 
     def to_json(self) -> dict:
-        """The `segment -o OUT.json` contract (see the README)."""
+        """The `segment -o OUT.json` contract (see the README); times and the rate rounded to TIME_DECIMALS,
+        activity levels and scores as computed."""
         return {
             "log": self.log,
             "skills": list(self.skills),
-            "rate_hz": float(self.rate_hz),
-            "time_s": [float(t) for t in self.time_s],
+            "rate_hz": json_time(self.rate_hz),
+            "time_s": np.round(np.asarray(self.time_s, dtype=np.float64), TIME_DECIMALS).tolist(),
             "activity": {
                 method: {skill: [float(v) for v in levels[:, j]] for j, skill in enumerate(self.skills)}
                 for method, levels in self.activity.items()
