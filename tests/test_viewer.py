@@ -239,14 +239,20 @@ def test_path_in_2d_coloured_by_skill(saved) -> None:
     assert trail["LineStrips2D:colors"] == [rgba(skill_color(s.skill, SKILLS)) for s in analysis.segments]
 
 
-def test_absolute_clock_gives_a_timestamp_timeline(tmp_path: Path) -> None:
+def test_an_absolute_clock_still_counts_seconds_from_the_start(tmp_path: Path) -> None:
+    """A bag's wall clock would put dates on every tick: the timeline is the time since the first event,
+    and the absolute start is in the summary."""
     start = 1_700_000_000_123_456_789
     analysis = make_analysis(n=50, pose=False, start_time_ns=start)
     entities = read_recording(launch.save_recording(analysis, tmp_path / "abs.rrd"))
     assert not any(p.startswith("/path") for p in entities)
     assert recording.LABELS not in entities
-    ns = entities[recording.SENSORS].column("time").astype("datetime64[ns]").astype(np.int64)
-    np.testing.assert_array_equal(ns, start + np.round(analysis.time_s * 1e9).astype(np.int64))
+    ns = entities[recording.SENSORS].column("time").astype("timedelta64[ns]").astype(np.int64)
+    np.testing.assert_array_equal(ns, np.round(analysis.time_s * 1e9).astype(np.int64))
+    summary = entities[recording.SUMMARY].static["TextDocument:text"][0]
+    assert "Started 2023-11-14 22:13:20.123 UTC" in summary
+    assert "4.9 s, 50 samples at 10 Hz; 8 sensors, 2 actions." in summary
+    assert "Skills (default.brec): FLW, FRW, AVOID, CORRIDOR, SLALOM." in summary
 
 
 def test_ros_channel_names_and_units(tmp_path: Path) -> None:
@@ -260,6 +266,11 @@ def test_ros_channel_names_and_units(tmp_path: Path) -> None:
     sensors = read_recording(launch.save_recording(analysis, tmp_path / "ros.rrd"))[recording.SENSORS]
     np.testing.assert_array_equal(sensors.scalars(), stream.x)
     assert sensors.static["SeriesLines:names"] == ["/scan:sector0 [m]", "/odom:twist.twist.linear.x [m/s]"]
+    # Raw counts put in a range message (the sample bags' infrared sensors) are whole numbers: no unit.
+    assert recording.series_name("ir0", "/ir0:range", np.array([5.0, 662.0, np.inf])) == "ir0"
+    assert recording.series_name("ir0", "/ir0:range", np.array([0.05, 0.662])) == "ir0 [m]"
+    wheel = "/cmd_vel:linear.x - angular.z * 6.625/2"  # in the wheel base's unit per second: unknown
+    assert recording.series_name("left", wheel) == "left"
     assert recording.entity(recording.PATH, "/odom:x") == "/path/\\/odom\\:x"  # escaped, not a level
 
 
@@ -270,17 +281,19 @@ def test_blueprint_in_the_file_shows_the_whole_log_in_every_plot(saved) -> None:
     kinds = sorted(e.static["ViewBlueprint:class_identifier"][0] for e in views.values())
     n_plots = 2 + len(analysis.activity)  # sensors, wheel speeds, one per recognizer
     assert kinds.count("TimeSeries") == n_plots
-    assert kinds.count("StateTimeline") == 1 and kinds.count("TextLog") == 1 and kinds.count("2D") == 1
+    assert kinds.count("StateTimeline") == 2  # the suggestion with the labels, and the alternatives
+    assert kinds.count("TextLog") == 1 and kinds.count("2D") == 1 and kinds.count("TextDocument") == 1
     names = [e.static["ViewBlueprint:display_name"][0] for e in views.values()]
-    assert "Sensors" in names and "Wheel speeds (actions)" in names
+    assert "Sensors" in names and "Wheel speeds (actions)" in names and "Summary" in names
     axes = [e for p, e in blueprint.items() if "TimeAxis:view_range" in e.static]
-    assert len(axes) == n_plots + 1  # every plot and the lanes
-    for axis in axes:
-        assert axis.static["TimeAxis:view_range"] == [{"start": "Infinite", "end": "Infinite"}]
+    assert len(axes) == n_plots + 2  # every plot and both lane panels
+    for axis in axes:  # from the log's start to past its end (the legends' strip)
+        assert axis.static["TimeAxis:view_range"] == [{"start": "Absolute", "end": "Absolute"}]
     collapsed = int(rr.blueprint.components.PanelState.Collapsed.value)
+    hidden = int(rr.blueprint.components.PanelState.Hidden.value)
     assert blueprint["/blueprint_panel"].static["PanelBlueprint:state"] == [collapsed]
     assert blueprint["/selection_panel"].static["PanelBlueprint:state"] == [collapsed]
-    assert blueprint["/time_panel"].static["TimePanelBlueprint:state"] == [collapsed]
+    assert blueprint["/time_panel"].static["TimePanelBlueprint:state"] == [hidden]
     assert blueprint["/time_panel"].static["TimePanelBlueprint:timeline"] == [recording.TIME]
 
 
@@ -500,7 +513,7 @@ def test_nothing_in_sight_spans_follow_the_quiet_samples(tmp_path: Path) -> None
     names = [
         e.static["ViewBlueprint:display_name"][0] for e in views if "ViewBlueprint:display_name" in e.static
     ]
-    assert any(name.endswith("then where nothing is in sight") for name in names)
+    assert any(name.endswith("where nothing is in sight") for name in names)
 
 
 def test_cli_shows_the_labels_file_as_its_own_lane(cli_recording) -> None:

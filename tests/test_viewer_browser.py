@@ -28,7 +28,7 @@ from chromium import (
 REPO = Path(__file__).resolve().parents[1]
 
 
-def stable_screenshot(tools: DevTools, url: str, timeout_s: float = 150.0, settle_s: float = 2.0) -> bytes:
+def stable_screenshot(tools: DevTools, url: str, timeout_s: float = 240.0, settle_s: float = 2.0) -> bytes:
     """Load `url` and return the first screenshot equal to the one taken `settle_s` earlier."""
     tools.call("Page.navigate", url=url)
     deadline = time.monotonic() + timeout_s
@@ -37,10 +37,21 @@ def stable_screenshot(tools: DevTools, url: str, timeout_s: float = 150.0, settl
     while time.monotonic() < deadline:
         time.sleep(settle_s)
         current = tools.screenshot()
-        if current == previous and _pixels(current).std() > 1.0:
+        if current == previous and _pixels(current).std() > 1.0 and not _welcome_screen(_pixels(current)):
             return current
         previous = current
     raise AssertionError(f"the viewer frame did not settle within {timeout_s:.0f} s")
+
+
+WELCOME_SELECTION_RGB = (24, 106, 221)
+"""The highlight of "Welcome to rerun" in the sources panel, shown until the recording has arrived."""
+
+
+def _welcome_screen(pixels: np.ndarray) -> bool:
+    """Rerun's welcome page (still waiting for the recording: on a loaded machine it can be stable for
+    seconds): its sources panel, at the top left, has the welcome entry selected."""
+    blue = np.all(np.abs(pixels[66:84, 10:190] - WELCOME_SELECTION_RGB) < 12, axis=-1)
+    return bool(blue.mean() > 0.5)
 
 
 def _pixels(png: bytes) -> np.ndarray:

@@ -1,8 +1,9 @@
 """Turns an analysis of one log into a Rerun recording (data only; the layout is in `blueprint.py`).
 
 Everything is logged in bulk with `send_columns` (one call per entity), on two timelines: `time` (the
-log's clock: a timestamp when the log has an absolute clock, else a duration from its first event) and
-`sample` (the index on the analysis clock). This module knows nothing about file formats or recognizers:
+time since the log's first event, whatever its clock: a wall-clock date on every tick would crowd out the
+seconds; the absolute start is in the summary) and `sample` (the index on the analysis clock).
+This module knows nothing about file formats or recognizers:
 it draws what `brec_inspect.results.Analysis` holds.
 
 Entities (a series per channel or skill inside one entity: one row per sample holds all of them, which
@@ -15,6 +16,7 @@ writes 3x faster and 2.4x smaller than an entity per series):
     /labels/user                               the user's labels (their own lane)
     /sight/nothing_in_sight                    the spans with nothing in sight (quiet frames), a lane
     /path/trail, /path/robot                   the robot's path in 2D, when the log has one
+    /summary                                   what the log is, when it started, what it was scored with
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ import itertools
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
 
 import numpy as np
 import rerun as rr
@@ -46,6 +50,9 @@ SEGMENTS = "/segments"
 LABELS = "/labels/user"
 QUIET = "/sight/nothing_in_sight"
 PATH = "/path"
+SUMMARY = "/summary"
+POINT_SERIES = "segmentation point"
+"""The markers' name in the activity panels' legends."""
 
 METHOD_TITLES = {
     "beta": "β-Comparison",
@@ -63,7 +70,8 @@ _CHANNEL_PALETTE: tuple[tuple[int, int, int], ...] = (
 """Channels are not skills, so they take a neutral categorical palette (Tableau 10), never a skill colour."""
 
 _UNITS = ((".linear.", "m/s"), (".angular.", "rad/s"), ("range", "m"))
-"""Units of the ROS message fields a channel can come from (REP 103: SI units); other channels are raw."""
+"""Units of the ROS message fields a channel can come from (REP 103: SI units); other channels are raw.
+Wheel speeds made from a Twist with --wheel-base are in the wheel base's unit per second: not known."""
 
 
 def entity(*parts: str) -> str:
@@ -98,10 +106,6 @@ class Clock:
     def of(cls, stream: EventStream) -> Clock:
         return cls(np.asarray(stream.time_s, dtype=np.float64), int(stream.start_time_ns))
 
-    @property
-    def absolute(self) -> bool:
-        return self.start_time_ns != 0
-
     def index_of(self, t_s: np.ndarray) -> np.ndarray:
         """The sample at or just before each time (the sample a segment starting at t_s starts on)."""
         i = np.searchsorted(self.time_s, np.asarray(t_s, dtype=np.float64) + 1e-9, side="right") - 1
@@ -115,11 +119,10 @@ class Clock:
         if offset_ns is not None:
             ns = ns + offset_ns
         samples = self.index_of(t_s) if samples is None else samples
-        if self.absolute:
-            time = rr.TimeColumn(TIME, timestamp=(ns + self.start_time_ns).astype("datetime64[ns]"))
-        else:
-            time = rr.TimeColumn(TIME, duration=ns.astype("timedelta64[ns]"))
-        return [time, rr.TimeColumn(SAMPLE, sequence=np.asarray(samples, dtype=np.int64))]
+        return [
+            rr.TimeColumn(TIME, duration=ns.astype("timedelta64[ns]")),
+            rr.TimeColumn(SAMPLE, sequence=np.asarray(samples, dtype=np.int64)),
+        ]
 
 
 def log_analysis(
@@ -143,15 +146,52 @@ def log_analysis(
         log_segment_lane(rec, clock, QUIET, quiet_spans, analysis.skills)
     if stream.pose is not None:
         _log_path(rec, every_sample, stream.pose, analysis.segments, clock, analysis.skills)
+    rec.log(SUMMARY, rr.TextDocument(summary_text(analysis), media_type=rr.MediaType.MARKDOWN), static=True)
 
 
-def series_name(channel: str, source: str = "") -> str:
-    """The channel's name with its unit where the source says what it is ('v_left [m/s]')."""
+def summary_text(analysis: Analysis) -> str:
+    """The summary panel: the log, its absolute start (the timelines count from it), its size, and what
+    the activity was scored with."""
+    stream = analysis.stream
+    lines = [f"**{Path(analysis.log).name or analysis.log}** ({stream.source.format})", ""]
+    if stream.start_time_ns:
+        start = datetime.fromtimestamp(stream.start_time_ns / 1e9, tz=UTC)
+        lines.append(f"Started {start:%Y-%m-%d %H:%M:%S.%f}"[:-3] + " UTC; times are seconds from there.")
+    lines.append(
+        f"{stream.duration_s:.1f} s, {stream.n_samples} samples at {stream.rate_hz:.3g} Hz; "
+        f"{len(stream.sensor_names)} sensors, {len(stream.action_names)} actions."
+    )
+    if analysis.skills:
+        library = Path(analysis.library.path).name or "the default library"
+        method = METHOD_TITLES.get(analysis.segmenting_method, analysis.segmenting_method)
+        lines += [
+            "",
+            f"Skills ({library}): {', '.join(analysis.skills)}.",
+            f"Segments from the {method} activity.",
+        ]
+    lines += [f"\n**Note:** {warning}" for warning in analysis.warnings]
+    return "\n".join(lines) + "\n"
+
+
+def series_name(channel: str, source: str = "", values: np.ndarray | None = None) -> str:
+    """The channel's name with its unit where the message field says what it is ('v_left [m/s]').
+
+    A range field holding only whole numbers is raw sensor counts put in a range message (metres are
+    never all whole), so it gets no unit.
+    """
     where = source.lower()
     for needle, unit in _UNITS:
         if needle in where:
+            if unit == "m" and values is not None and _whole_numbers(values):
+                return channel
             return f"{channel} [{unit}]"
     return channel
+
+
+def _whole_numbers(values: np.ndarray) -> bool:
+    finite = np.asarray(values, dtype=np.float64)
+    finite = finite[np.isfinite(finite)]
+    return bool(finite.size) and bool(np.all(finite == np.round(finite)))
 
 
 def _log_channels(
@@ -165,7 +205,7 @@ def _log_channels(
     if not names:
         return
     colors = [_CHANNEL_PALETTE[j % len(_CHANNEL_PALETTE)] for j in range(len(names))]
-    labels = [series_name(name, sources.get(name, "")) for name in names]
+    labels = [series_name(name, sources.get(name, ""), values[:, j]) for j, name in enumerate(names)]
     rec.log(path, rr.SeriesLines(names=labels, colors=colors), static=True)
     rec.send_columns(
         path, indexes=indexes, columns=rr.Scalars.columns(scalars=np.asarray(values, np.float64))
@@ -208,7 +248,7 @@ def _log_segmentation_points(rec: rr.RecordingStream, clock: Clock, analysis: An
     rec.log(
         POINTS,
         rr.SeriesLines(
-            names="segmentation point", colors=[_MARKER_COLOR], widths=[1.0],
+            names=POINT_SERIES, colors=[_MARKER_COLOR], widths=[1.0],
             aggregation_policy=rr.components.AggregationPolicy.Off,
         ),
         static=True,
