@@ -8,6 +8,7 @@ from rich.console import Console
 from rich.table import Table
 
 from brec_inspect.cli import options as opt
+from brec_inspect.errors import BrecError
 from brec_inspect.importers import describe_log, load_log
 from brec_inspect.importers.base import ImportOptions, LogDescription
 from brec_inspect.stream import EventStream, find_gaps
@@ -36,9 +37,17 @@ def info(
 ) -> None:
     options = import_options
     console = Console(highlight=False)
-    # The description first: for a log whose stream cannot be built, the topics found still help.
-    print_description(console, describe_log(log, options))
-    print_stream(console, load_log(log, options), options.max_gap_s)
+    description = describe_log(log, options)
+    try:
+        stream = load_log(log, options)
+    except BrecError:
+        # A bag's or MCAP file's topics come from its own index and still help to choose --sensors; a
+        # CSV's column types are a guess from its first rows, which the error has just proved wrong.
+        if description.format != "csv":
+            print_description(console, description)
+        raise
+    print_description(console, description)
+    print_stream(console, stream, options.max_gap_s)
 
 
 def print_description(console: Console, description: LogDescription) -> None:

@@ -67,12 +67,12 @@ class _OrderedEditsCommand(TyperCommand):
 
 
 def register(app: typer.Typer) -> None:
-    app.command(
-        "label",
-        cls=_OrderedEditsCommand,
-        help="Name, fix and reuse the segments of a log: accept suggestions, rename, split, merge, move "
-        "boundaries, undo; export/import CSV." + EXAMPLES,
-    )(label)
+    summary = (
+        "Name, fix and reuse the segments of a log: accept suggestions, rename, split, merge, move "
+        "boundaries, undo; export/import CSV."
+    )
+    # A blank line before the examples: in rich markup, one newline joins them to the summary.
+    app.command("label", cls=_OrderedEditsCommand, help=summary + "\n" + EXAMPLES, short_help=summary)(label)
 
 
 _EDITS = "Edits (applied in the order given, then saved)"
@@ -137,7 +137,9 @@ def label(
         typer.Option(
             "--undo",
             count=True,
-            help="Take back the last edit (repeat to go further).",
+            metavar="",
+            show_default=False,
+            help="Take back the last edit; a flag, repeated to go further: --undo --undo takes back two.",
             rich_help_panel=_EDITS,
         ),
     ] = 0,

@@ -14,6 +14,7 @@ import typer
 
 from brec_inspect.errors import BrecError
 from brec_inspect.importers.base import ImportOptions
+from brec_inspect.segmentation.combine import COMBINED, RECOGNIZERS
 
 _LOG = "Reading the log"
 
@@ -26,11 +27,14 @@ Skills = Annotated[
 ]
 
 
-def _known_method(value: str) -> str:
-    from brec_inspect.analysis import METHODS  # no torch: the recognizers' names only
+METHOD_CHOICES = (COMBINED, *RECOGNIZERS)
+"""What --method takes, the default first (the order `--help` shows them in)."""
 
-    if value not in METHODS:
-        raise BrecError(f"--method must be one of {', '.join(METHODS)}, got {value!r}")
+
+def _known_method(value: str) -> str:
+    # A callback rather than click.Choice: a wrong value is then one line, not click's usage box.
+    if value not in METHOD_CHOICES:
+        raise BrecError(f"--method must be one of {', '.join(METHOD_CHOICES)}, got {value!r}")
     return value
 
 
@@ -39,6 +43,7 @@ Method = Annotated[
     typer.Option(
         "--method",
         callback=_known_method,
+        metavar="[" + "|".join(METHOD_CHOICES) + "]",
         help="Activity the segments come from: combined (all three recognizers, the default), beta, aann, s.",
     ),
 ]
@@ -104,7 +109,8 @@ WheelBase = Annotated[
     float | None,
     typer.Option(
         "--wheel-base",
-        help="Wheel base in metres: Twist commands become left/right wheel speeds.",
+        help="Distance between the wheels, in the length unit of the Twist's linear speed (metres for "
+        "m/s): Twist commands become left/right wheel speeds. Default: the bag's /wheel_base topic, if any.",
         rich_help_panel=_LOG,
     ),
 ]

@@ -59,7 +59,9 @@ def report(
     from brec_inspect.reports.batch import ReportOptions, expand_logs, run_batch
 
     if skills is not None:
-        opt.existing_path(skills)
+        from brec_inspect.analysis import load_library
+
+        load_library(opt.existing_path(skills))  # not a library: a bad option, not every log failing
     if out.exists() and not out.is_dir():
         raise BrecError(f"--out {out}: exists and is not a folder")
     options = ReportOptions(

@@ -30,8 +30,9 @@ JSON_HELP = (
 
 
 def register(app: typer.Typer) -> None:
-    app.command("segment", help="Suggest segments (which skill was active when) and alternative readings."
-                + EXAMPLES)(segment)  # fmt: skip
+    summary = "Suggest segments (which skill was active when) and alternative readings."
+    # A blank line before the examples: in rich markup, one newline joins them to the summary.
+    app.command("segment", help=summary + "\n" + EXAMPLES, short_help=summary)(segment)
 
 
 OutputOpt = Annotated[Path | None, typer.Option("-o", "--output", help=JSON_HELP)]
