@@ -19,7 +19,7 @@ rr = pytest.importorskip("rerun")
 from brec_inspect.views import blueprint as bp  # noqa: E402
 from brec_inspect.views import rerun_recording as recording  # noqa: E402
 
-PANELS_PX_AT_800 = 764
+PANELS_PX_AT_800 = 764  # measured: 800 px less the 36 px top bar
 
 
 def _analysis(n_interpretations: int = 5, pose: bool = True):
@@ -85,15 +85,15 @@ def test_every_panel_has_the_pixels_it_needs_at_1280x800(pose: bool) -> None:
     # A plot's legend shows every series: one row of ~23 px each, within ~80 % of the plot's height.
     def legend_fits(px: float, n_series: int) -> bool:
         plot_px = px - bp.TITLE_PX - 20  # the title bar, the time axis's labels
-        return bp.LEGEND_ROW_PX * n_series + 12 <= bp.LEGEND_SHARE * plot_px + 1
+        return bp.LEGEND_ROW_PX * n_series <= bp.LEGEND_SHARE * plot_px
 
     assert legend_fits(heights["Sensors"], 8), heights
     assert legend_fits(heights["Wheel speeds (actions)"], 2), heights
     assert legend_fits(heights["Activity levels"], len(analysis.skills) + 1), heights
     lanes = heights["Segments: suggested, where nothing is in sight"]
-    assert lanes >= bp.TITLE_PX + 20 + 2 * bp.LANE_PX - 1
+    assert lanes >= bp.TITLE_PX + bp.LANES_AXIS_PX + 2 * bp.LANE_PX - 1
     side = dict((v.name, px) for v, px in _heights(narrow, PANELS_PX_AT_800))
-    assert side["Alternative readings, best first"] >= bp.TITLE_PX + 20 + 4 * bp.LANE_PX - 1
+    assert side["Alternative readings, best first"] >= bp.TITLE_PX + bp.LANES_AXIS_PX + 4 * bp.LANE_PX - 1
     assert side["Segmentation points"] >= 2 * bp.TITLE_PX + 2 * bp.TEXT_ROW_PX - 1  # both points
     assert side["Summary"] >= bp.TITLE_PX + 5 * bp.TEXT_ROW_PX
 
@@ -117,5 +117,6 @@ def test_with_labels_every_lane_still_has_its_room_at_1280x800() -> None:
     analysis = _analysis()
     wide, _ = bp.build_blueprint(analysis, has_labels=True).root_container.contents
     heights = dict((getattr(v, "name", None), px) for v, px in _heights(wide, PANELS_PX_AT_800))
-    assert heights["Segments: suggested, your labels, where nothing is in sight"] >= 3 * bp.LANE_PX + 30
+    lanes = heights["Segments: suggested, your labels, where nothing is in sight"]
+    assert lanes >= bp.TITLE_PX + bp.LANES_AXIS_PX + 3 * bp.LANE_PX - 1
     assert min(heights.values()) >= 100, heights

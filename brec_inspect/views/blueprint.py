@@ -22,14 +22,19 @@ from brec_inspect.views import rerun_recording as rec
 TITLE_PX = 24
 """A panel's title bar (or tab bar)."""
 LEGEND_ROW_PX = 23
-LEGEND_SHARE = 0.8
-"""A legend takes at most about this share of its plot's height; rows beyond it are cut."""
+LEGEND_SHARE = 0.82
+"""A legend takes at most about this share of its plot's height; rows beyond it are cut (measured in
+the web viewer: 7 of 8 rows in a 207 px plot, all 8 in a 236 px one)."""
 LANE_PX = 40
 """A lane with its name above it."""
+LANES_AXIS_PX = 36
+"""The lane panel's time axis and margins, below its title bar."""
 TEXT_ROW_PX = 20
 PLOT_WIDTH_PX = 840
 """The wide column's plot width at 1280 px, which the legend strip is sized for."""
 WIDE_SHARE = 0.7
+PANELS_PX = 764
+"""The height Rerun leaves for panels in an 800 px window (below its top bar; the time panel hidden)."""
 
 
 @dataclass(frozen=True)
@@ -38,6 +43,8 @@ class Panel:
 
     view: rrb.View | rrb.Container
     height_px: int
+    fixed: bool = False
+    """Lanes and tables keep their height when a column is over PANELS_PX; plots give way."""
 
 
 def method_order(analysis: Analysis) -> list[str]:
@@ -97,7 +104,15 @@ def build_blueprint(analysis: Analysis, has_labels: bool = False) -> rrb.Bluepri
 
 
 def _stack(panels: list[Panel]) -> rrb.Container:
-    return rrb.Vertical(*(p.view for p in panels), row_shares=[float(p.height_px) for p in panels])
+    """A column whose shares are the panels' heights; where they add up to more than PANELS_PX, the
+    plots shrink so that every lane keeps its room."""
+    total = sum(p.height_px for p in panels)
+    fixed = sum(p.height_px for p in panels if p.fixed)
+    squeeze = 1.0
+    if total > PANELS_PX and total > fixed:
+        squeeze = max(PANELS_PX - fixed, 0.5 * (total - fixed)) / (total - fixed)
+    shares = [float(p.height_px) if p.fixed else p.height_px * squeeze for p in panels]
+    return rrb.Vertical(*(p.view for p in panels), row_shares=shares)
 
 
 def _timeline_panels(analysis: Analysis, has_labels: bool) -> list[Panel]:
@@ -142,7 +157,7 @@ def _side_panels(analysis: Analysis) -> list[Panel]:
         panels.append(_lanes(analysis, alternatives, "Alternative readings, best first"))
     if len(analysis.segments) > 1:
         n_rows = min(len(analysis.segments) - 1, 8)
-        panels.append(Panel(_points_view(), 2 * TITLE_PX + TEXT_ROW_PX * n_rows))
+        panels.append(Panel(_points_view(), 2 * TITLE_PX + TEXT_ROW_PX * n_rows, fixed=True))
     summary = rrb.TextDocumentView(origin=rec.SUMMARY, name="Summary")
     panels.append(Panel(summary, TITLE_PX + 7 * TEXT_ROW_PX))
     return panels
@@ -158,13 +173,13 @@ def _plot(analysis: Analysis, origin: str, name: str, n_series: int, floor_px: i
         plot_legend=rrb.PlotLegend(rrb.components.Corner2D.RightTop, visible=True),
         **kwargs,
     )
-    legend_px = (LEGEND_ROW_PX * n_series + 12) / LEGEND_SHARE
+    legend_px = LEGEND_ROW_PX * n_series / LEGEND_SHARE + 8
     return Panel(view, TITLE_PX + 20 + max(floor_px, round(legend_px)))
 
 
 def _lanes(analysis: Analysis, entities: list[str], name: str) -> Panel:
     view = rrb.StateTimelineView(origin="/", contents=entities, name=name, time_view=whole_log_axis(analysis))
-    return Panel(view, TITLE_PX + 20 + LANE_PX * len(entities))
+    return Panel(view, TITLE_PX + LANES_AXIS_PX + LANE_PX * len(entities), fixed=True)
 
 
 def _points_view() -> rrb.TextLogView:
