@@ -94,7 +94,7 @@ def test_every_panel_has_the_pixels_it_needs_at_1280x800(pose: bool) -> None:
     assert lanes >= bp.TITLE_PX + bp.LANES_AXIS_PX + 2 * bp.LANE_PX - 1
     side = dict((v.name, px) for v, px in _heights(narrow, PANELS_PX_AT_800))
     assert side["Alternative readings, best first"] >= bp.TITLE_PX + bp.LANES_AXIS_PX + 4 * bp.LANE_PX - 1
-    assert side["Segmentation points"] >= 2 * bp.TITLE_PX + 2 * bp.TEXT_ROW_PX - 1  # both points
+    assert side["Segmentation points"] >= bp.TITLE_PX + bp.POINTS_HEADER_PX + 2 * bp.TEXT_ROW_PX - 1  # both
     assert side["Summary"] >= bp.TITLE_PX + 5 * bp.TEXT_ROW_PX
 
 

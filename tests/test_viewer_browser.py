@@ -112,9 +112,21 @@ def _start_cli_web(log: Path, extra_args: tuple[str, ...]):
     raise AssertionError(f"no URL printed; stderr: {proc.stderr.read() if proc.stderr else ''}")
 
 
+def lane_color(rgb: tuple[int, int, int]) -> np.ndarray:
+    """How Rerun's state-timeline lanes draw a colour: 80 % of it over white (measured)."""
+    return 0.8 * np.array(rgb, dtype=np.float64) + 0.2 * 255
+
+
+SIZES = ((1280, 800), (1920, 1080))
+"""The smallest screen the layout is made for, and a common desktop one."""
+
+
 @pytest.mark.browser
 @pytest.mark.slow
-def test_web_viewer_renders_the_l_demonstration(artifacts: Path) -> None:
+@pytest.mark.parametrize(("width", "height"), SIZES, ids=[f"{w}x{h}" for w, h in SIZES])
+def test_web_viewer_renders_the_l_demonstration(artifacts: Path, width: int, height: int) -> None:
+    """The screenshots (artifacts/viewer_l_demonstration_WxH.png) are for looking at: every panel of
+    the layout reads at both sizes; this checks what can be checked by pixels."""
     require_chromium()
     log = REPO / "sample_logs" / "l_demonstration.csv"
     if not log.is_file():
@@ -123,19 +135,31 @@ def test_web_viewer_renders_the_l_demonstration(artifacts: Path) -> None:
 
     if not default_library_path().is_file():
         pytest.skip("the default skill library is not built yet")
-    # 1280 × 800: software rendering in chromium costs ~1 s a frame at larger sizes on this machine.
-    pixels, exit_code = capture_viewer(log, artifacts / "viewer_l_demonstration.png", width=1280, height=800)
+    out = artifacts / f"viewer_l_demonstration_{width}x{height}.png"
+    pixels, exit_code = capture_viewer(log, out, width=width, height=height)
     assert exit_code == 0, "brec-inspect --web did not stop cleanly on Ctrl-C"
-    height, width, _ = pixels.shape
-    # The plot area (left three quarters, below the top bar) is not the flat splash / loading screen:
-    plot_area = pixels[int(0.08 * height) : int(0.9 * height), : int(0.7 * width)]
+    h, w, _ = pixels.shape
+    assert (w, h) == (width, height)
+    # The timeline column (left 70 %, below the top bar) is not the flat splash / loading screen:
+    plot_area = pixels[int(0.06 * h) :, : int(0.68 * w)]
     assert plot_area.std() > 10.0
     distinct = np.unique(plot_area.reshape(-1, 3).astype(np.uint8), axis=0)
     assert len(distinct) > 200, f"only {len(distinct)} distinct colours: still the splash screen?"
-    # The skill colours of the lanes and curves are on screen (FLW blue, FRW vermillion).
     from brec_inspect.colors import skill_color
 
+    # The skill colours of the lanes and curves are on screen (FLW blue, FRW vermillion), and the
+    # alternative readings' lanes in the right column too.
+    side = pixels[int(0.06 * h) : int(0.6 * h), int(0.71 * w) :]
     for skill in ("FLW", "FRW"):
         rgb = np.array(skill_color(skill), dtype=np.float64)
         near = np.all(np.abs(plot_area - rgb) < 12, axis=-1)
         assert near.sum() > 200, f"{skill} colour {tuple(rgb)} barely on screen ({near.sum()} px)"
+    flw = np.all(np.abs(side - lane_color(skill_color("FLW"))) < 12, axis=-1)
+    assert flw.sum() > 500, "the alternative readings' lanes are not on screen"
+    # The last lane (nothing in sight) is not cut off: its yellow spans show in the bottom rows.
+    bottom = pixels[int(0.85 * h) :, : int(0.68 * w)]
+    from brec_inspect.views.rerun_recording import QUIET_STATE
+
+    quiet_rgb = lane_color(skill_color(QUIET_STATE, ("FLW", "FRW", "AVOID", "CORRIDOR", "SLALOM")))
+    quiet = np.all(np.abs(bottom - quiet_rgb) < 12, axis=-1)
+    assert quiet.sum() > 50, "the 'nothing in sight' lane is not on screen"

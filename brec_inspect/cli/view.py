@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from brec_inspect.cli import options as opt
+from brec_inspect.cli.progress import Progress, terminal_progress
 from brec_inspect.errors import BrecError
 from brec_inspect.importers.base import ImportOptions
 from brec_inspect.results import Segment
@@ -83,14 +84,17 @@ def view(
         _check_fallback_target(launch, log)
     from brec_inspect.importers import load_log
 
-    stream = load_log(log, options)
-    library = load_library(skills)
-    analysis = analyse(stream, library, method=method, library_path=str(skills or ""))
+    progress = terminal_progress()
+    with progress.step("Reading the log"):
+        stream = load_log(log, options)
+    with progress.step("Scoring the skills and segmenting"):
+        library = load_library(skills)
+        analysis = analyse(stream, library, method=method, library_path=str(skills or ""))
     user_labels = _read_labels(log, labels)
     for warning in analysis.warnings:
         typer.echo(f"brec-inspect: warning: {warning}", err=True)
 
-    show(analysis, user_labels, log, save=save, web=web, port=port)
+    show(analysis, user_labels, log, save=save, web=web, port=port, progress=progress)
 
 
 def show(
@@ -100,23 +104,27 @@ def show(
     save: Path | None = None,
     web: bool = False,
     port: int = 9876,
+    progress: Progress | None = None,
 ) -> Path | None:
     """Send the recording where the user asked: web viewer, file, native viewer, or (no display) a file
     beside the log. Returns the .rrd written, if any."""
     from brec_inspect.views import launch
 
+    progress = progress or Progress(enabled=False)
     if web:
-        _serve(launch, analysis, user_labels, save)
+        _serve(launch, analysis, user_labels, save, progress)
         return save
     if save is not None:
-        launch.save_recording(analysis, save, user_labels)
+        with progress.step("Writing the recording"):
+            launch.save_recording(analysis, save, user_labels)
         typer.echo(f"Wrote {save}")
         typer.echo(launch.open_instructions(save))
         return save
     target = launch.rrd_beside(log)
     if launch.has_display():
         try:
-            launch.open_native_viewer(analysis, user_labels, port=port)
+            with progress.step("Sending the recording to the viewer"):
+                launch.open_native_viewer(analysis, user_labels, port=port)
         except launch.ViewerUnavailable as err:
             why = f"The Rerun viewer could not open a window ({err})"
             try:
@@ -128,7 +136,8 @@ def show(
             return None
     else:
         why = "No display (DISPLAY and WAYLAND_DISPLAY are unset)"
-    launch.save_recording(analysis, target, user_labels)
+    with progress.step("Writing the recording"):
+        launch.save_recording(analysis, target, user_labels)
     typer.echo(f"{why}: wrote {target} instead.")
     typer.echo(launch.open_instructions(target))
     return target
@@ -145,16 +154,22 @@ def _check_fallback_target(launch: ModuleType, log: Path) -> None:
 
 
 def _serve(
-    launch: ModuleType, analysis: Analysis, user_labels: Sequence[Segment] | None, save: Path | None
+    launch: ModuleType,
+    analysis: Analysis,
+    user_labels: Sequence[Segment] | None,
+    save: Path | None,
+    progress: Progress,
 ) -> None:
     """Serve the recording in the web viewer: from --save if given, else from a file deleted afterwards."""
     if save is not None:
-        launch.save_recording(analysis, save, user_labels)
+        with progress.step("Writing the recording"):
+            launch.save_recording(analysis, save, user_labels)
         typer.echo(f"Wrote {save}")
         launch.serve_web(save, announce=typer.echo)
         return
     with tempfile.TemporaryDirectory(prefix="brec-inspect-") as folder:
-        rrd = launch.save_recording(analysis, Path(folder) / "recording.rrd", user_labels)
+        with progress.step("Writing the recording"):
+            rrd = launch.save_recording(analysis, Path(folder) / "recording.rrd", user_labels)
         launch.serve_web(rrd, announce=typer.echo)
 
 

@@ -30,6 +30,8 @@ LANE_PX = 40
 LANES_AXIS_PX = 36
 """The lane panel's time axis and margins, below its title bar."""
 TEXT_ROW_PX = 20
+POINTS_HEADER_PX = 56
+"""The points table's column header and margins."""
 PLOT_WIDTH_PX = 840
 """The wide column's plot width at 1280 px, which the legend strip is sized for."""
 WIDE_SHARE = 0.7
@@ -157,7 +159,7 @@ def _side_panels(analysis: Analysis) -> list[Panel]:
         panels.append(_lanes(analysis, alternatives, "Alternative readings, best first"))
     if len(analysis.segments) > 1:
         n_rows = min(len(analysis.segments) - 1, 8)
-        panels.append(Panel(_points_view(), 2 * TITLE_PX + TEXT_ROW_PX * n_rows, fixed=True))
+        panels.append(Panel(_points_view(), TITLE_PX + POINTS_HEADER_PX + TEXT_ROW_PX * n_rows, fixed=True))
     summary = rrb.TextDocumentView(origin=rec.SUMMARY, name="Summary")
     panels.append(Panel(summary, TITLE_PX + 7 * TEXT_ROW_PX))
     return panels

@@ -169,8 +169,8 @@ def summary_text(analysis: Analysis) -> str:
             f"Skills ({library}): {', '.join(analysis.skills)}.",
             f"Segments from the {method} activity.",
         ]
-    lines += [f"\n**Note:** {warning}" for warning in analysis.warnings]
-    return "\n".join(lines) + "\n"
+    lines += [f"**Note:** {warning}" for warning in analysis.warnings]
+    return "\n\n".join(line for line in lines if line) + "\n"  # a paragraph each
 
 
 def series_name(channel: str, source: str = "", values: np.ndarray | None = None) -> str:
