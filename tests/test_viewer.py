@@ -540,14 +540,30 @@ def test_cli_no_display_writes_beside_the_log(tmp_path: Path, cli_recording) -> 
 
 
 def test_cli_bad_inputs_fail_before_any_viewer(tmp_path: Path) -> None:
-    """A user's process each: an unreadable log, and a log from another robot (mismatched library)."""
     _need_pipeline()
     assert_clean_error(run_cli(tmp_path / "nope.csv", env=NO_DISPLAY), "nope.csv")
+    assert not list(tmp_path.glob("*.rrd"))
+
+
+def test_a_log_of_another_robot_opens_without_activity(tmp_path: Path) -> None:
+    """No skill of the library fits: the viewer shows the log's own channels, one note says why and how to
+    teach it skills; `segment` still refuses."""
+    _need_pipeline()
     other_robot = tmp_path / "other.csv"
     rows = "\n".join(f"{i / 10},{i % 7},{i % 5},{i % 3},1,2" for i in range(50))
     other_robot.write_text("time,sonar0,sonar1,sonar2,left,right\n" + rows + "\n")
-    assert_clean_error(run_cli(other_robot, env=NO_DISPLAY), "sonar0")
-    assert not list(tmp_path.glob("*.rrd"))
+    result = run_cli(other_robot, env=NO_DISPLAY)
+    assert result.returncode == 0, result.stderr
+    warnings = [ln for ln in result.stderr.splitlines() if ln.strip()]
+    assert len(warnings) == 1 and warnings[0].startswith("brec-inspect: warning: no activity panels")
+    assert "sonar0" in warnings[0] and "brec-inspect train -o" in warnings[0]
+    entities = read_recording(tmp_path / "other.rrd")
+    assert entities[recording.SENSORS].static["SeriesLines:names"] == ["sonar0", "sonar1", "sonar2"]
+    assert recording.ACTIONS in entities
+    assert not any(p.startswith(("/activity", "/segments", "/segmentation")) for p in entities)
+    summary = entities[recording.SUMMARY].static["TextDocument:text"][0]
+    assert "**Note:** no activity panels" in summary and "brec-inspect train" in summary
+    assert_clean_error(run_cli("segment", other_robot), "sonar0")
 
 
 @pytest.mark.parametrize(

@@ -18,12 +18,12 @@ import typer
 
 from brec_inspect.cli import options as opt
 from brec_inspect.cli.progress import Progress, terminal_progress
-from brec_inspect.errors import BrecError
+from brec_inspect.errors import BrecError, LibraryError
 from brec_inspect.importers.base import ImportOptions
-from brec_inspect.results import Segment
+from brec_inspect.results import Analysis, LibrarySummary, Segment
 
 if TYPE_CHECKING:
-    from brec_inspect.results import Analysis
+    from brec_inspect.stream import EventStream
 
 EXAMPLES = """
 [bold]Examples[/bold]
@@ -89,12 +89,30 @@ def view(
         stream = load_log(log, options)
     with progress.step("Scoring the skills and segmenting"):
         library = load_library(skills)
-        analysis = analyse(stream, library, method=method, library_path=str(skills or ""))
+        try:
+            library.check_compatible(stream)
+        except LibraryError as err:
+            analysis = unscored_analysis(log, stream, str(skills or ""), err)
+        else:
+            analysis = analyse(stream, library, method=method, library_path=str(skills or ""))
     user_labels = _read_labels(log, labels)
     for warning in analysis.warnings:
         typer.echo(f"brec-inspect: warning: {warning}", err=True)
 
     show(analysis, user_labels, log, save=save, web=web, port=port, progress=progress)
+
+
+def unscored_analysis(log: Path, stream: EventStream, library_path: str, why: LibraryError) -> Analysis:
+    """The log alone (sensors, actions, path), for a log that the skill library does not fit: it still
+    opens, with one note saying why there is no activity and how to teach it skills."""
+    note = (
+        f"no activity panels, because {why}; to teach brec-inspect this robot's skills: "
+        "brec-inspect train -o mine.brec SKILL=LOG ... and open the log with --skills mine.brec"
+    )
+    return Analysis(
+        log=str(log), stream=stream, skills=(), activity={}, segmenting_method="", interpretations=(),
+        library=LibrarySummary(library_path, ()), warnings=(note,),
+    )  # fmt: skip
 
 
 def show(
