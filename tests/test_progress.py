@@ -76,3 +76,12 @@ def test_view_save_shows_its_steps_on_a_terminal_only(tmp_path: Path) -> None:
     piped = run_cli(L_DEMO, "--save", tmp_path / "p.rrd")
     assert piped.returncode == 0, piped.stderr
     assert "Scoring" not in piped.stderr + piped.stdout and "…" not in piped.stderr
+
+
+@pytest.mark.slow
+def test_report_shows_its_batch_on_a_terminal(tmp_path: Path) -> None:
+    if not L_DEMO.is_file():
+        pytest.skip("sample_logs/l_demonstration.csv not generated yet")
+    code, shown = _run_in_terminal(["report", str(L_DEMO), "--out", str(tmp_path / "r"), "--jobs", "1"])
+    assert code == 0, shown
+    assert "Reporting 1 log" in shown and (tmp_path / "r" / "index.html").is_file()

@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from brec_inspect.cli import options as opt
+from brec_inspect.cli.progress import terminal_progress
 from brec_inspect.errors import BrecError
 from brec_inspect.importers.base import ImportOptions
 
@@ -71,7 +72,9 @@ def report(
         import_options=import_options,
         rrd=rrd,
     )
-    batch = run_batch(expand_logs(logs, exclude=out), options, jobs=jobs, scheduler=scheduler)
+    found = expand_logs(logs, exclude=out)
+    with terminal_progress().step(f"Reporting {len(found)} log{'s' if len(found) != 1 else ''}"):
+        batch = run_batch(found, options, jobs=jobs, scheduler=scheduler)
     n_ok = len(batch.results) - len(batch.failed)
     typer.echo(f"reported {n_ok} of {len(batch.results)} logs: {batch.index_path}")
     for failed in batch.failed:
