@@ -209,8 +209,7 @@ def _big_version(tag: str, n: int = 200) -> LabelSet:
     """Label sets large enough (half a MB of JSON, mostly notes) that writing takes a good part of each save,
     so that many of the random kills land inside a write."""
     spans = tuple(
-        Span(k * 0.1, (k + 1) * 0.1, "FLW", 0.5, name=f"{tag} {k}", note=f"{tag}{k} " * 500)
-        for k in range(n)
+        Span(k * 0.1, (k + 1) * 0.1, "FLW", 0.5, name=f"{tag} {k}", note=f"{tag}{k} " * 500) for k in range(n)
     )
     return LabelSet(spans)
 
