@@ -269,6 +269,9 @@ def test_ros_channel_names_and_units(tmp_path: Path) -> None:
     # Raw counts put in a range message (the sample bags' infrared sensors) are whole numbers: no unit.
     assert recording.series_name("ir0", "/ir0:range", np.array([5.0, 662.0, np.inf])) == "ir0"
     assert recording.series_name("ir0", "/ir0:range", np.array([0.05, 0.662])) == "ir0 [m]"
+    imu = "/imu_data:angular_velocity.x", "/imu_data:linear_acceleration.z"  # sensor_msgs/Imu: SI units
+    assert recording.series_name("gyro_x", imu[0]) == "gyro_x [rad/s]"
+    assert recording.series_name("imu_data.linear_acceleration.z", imu[1]).endswith(" [m/s²]")
     wheel = "/cmd_vel:linear.x - angular.z * 6.625/2"  # in the wheel base's unit per second: unknown
     assert recording.series_name("left", wheel) == "left"
     assert recording.entity(recording.PATH, "/odom:x") == "/path/\\/odom\\:x"  # escaped, not a level

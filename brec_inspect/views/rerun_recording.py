@@ -69,7 +69,10 @@ _CHANNEL_PALETTE: tuple[tuple[int, int, int], ...] = (
 )  # fmt: skip
 """Channels are not skills, so they take a neutral categorical palette (Tableau 10), never a skill colour."""
 
-_UNITS = ((".linear.", "m/s"), (".angular.", "rad/s"), ("range", "m"))
+_UNITS = (
+    (".linear.", "m/s"), (".angular.", "rad/s"), ("angular_velocity", "rad/s"),
+    ("linear_acceleration", "m/s²"), ("range", "m"),
+)  # fmt: skip
 """Units of the ROS message fields a channel can come from (REP 103: SI units); other channels are raw.
 Wheel speeds made from a Twist with --wheel-base are in the wheel base's unit per second: not known."""
 
