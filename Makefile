@@ -19,13 +19,17 @@ install: $(VENV)/.installed
 demo: install
 	$(BREC) sample_logs/l_demonstration.csv
 
-# Debian's chromium, for the tests that open the viewer and the reports in a real headless browser.
+# Debian's packages for the tests that open the real programs: chromium (the web viewer and the report pages
+# in a headless browser), Xvfb, xwininfo and Mesa's CPU Vulkan driver (a native viewer window on a virtual
+# screen). Without them those tests skip, with a warning here.
+SYSTEM_PACKAGES := chromium xvfb x11-utils mesa-vulkan-drivers
 browser:
-	@command -v chromium >/dev/null 2>&1 || { \
+	@missing=""; for p in $(SYSTEM_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
 	  if [ "$$(id -u)" = 0 ]; then \
-	    { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } \
-	      || echo "WARNING: could not install chromium: the browser tests will be skipped"; \
-	  else echo "WARNING: chromium missing and not root: the browser tests will be skipped"; fi; }
+	    { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null; } \
+	      || echo "WARNING: could not install$$missing: the tests that need them will be skipped"; \
+	  else echo "WARNING:$$missing missing and not root: the tests that need them will be skipped"; fi; fi
 
 lint: install
 	$(VENV)/bin/ruff check .

@@ -8,6 +8,7 @@ from rich.console import Console
 from rich.table import Table
 
 from brec_inspect.cli import options as opt
+from brec_inspect.errors import BrecError
 from brec_inspect.importers import describe_log, load_log
 from brec_inspect.importers.base import ImportOptions, LogDescription
 from brec_inspect.stream import EventStream, find_gaps
@@ -36,17 +37,25 @@ def info(
 ) -> None:
     options = import_options
     console = Console(highlight=False)
-    # The description first: for a log whose stream cannot be built, the topics found still help.
     description = describe_log(log, options)
-    print_description(console, description)
     if nothing_mapped(description, options):
         # info describes, it does not judge: the commands that need channels refuse such a log.
+        print_description(console, description)
         console.print(
             "No event stream: nothing in this log maps to sensors or actions by itself; name channels with "
             "--sensors / --actions TOPIC or TOPIC:FIELD"
         )
         return
-    print_stream(console, load_log(log, options), options.max_gap_s)
+    try:
+        stream = load_log(log, options)
+    except BrecError:
+        # A bag's or MCAP file's topics come from its own index and still help to choose --sensors; a
+        # CSV's column types are a guess from its first rows, which the error has just proved wrong.
+        if description.format != "csv":
+            print_description(console, description)
+        raise
+    print_description(console, description)
+    print_stream(console, stream, options.max_gap_s)
 
 
 def nothing_mapped(description: LogDescription, options: ImportOptions) -> bool:
