@@ -28,13 +28,15 @@ sys.path.insert(0, str(REPO))
 
 import rerun as rr  # noqa: E402
 
+from brec_inspect.models import registry  # noqa: E402
 from brec_inspect.results import Analysis, Interpretation, LibrarySummary, Segment  # noqa: E402
+from brec_inspect.segmentation.combine import COMBINED  # noqa: E402
 from brec_inspect.stream import EventStream, StreamSource  # noqa: E402
 from brec_inspect.views import rerun_recording  # noqa: E402
 from brec_inspect.views.launch import save_recording  # noqa: E402
 
 SKILLS = ("FLW", "FRW", "AVOID", "CORRIDOR", "SLALOM")
-METHODS = ("beta", "aann", "s", "combined")
+METHODS = (*registry.NAMES, COMBINED)
 
 
 def synthetic_analysis(n: int, seed: int = 0) -> tuple[Analysis, tuple[Segment, ...]]:

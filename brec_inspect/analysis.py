@@ -14,6 +14,7 @@ from brec_inspect.interpretations import InterpretationParams, interpret
 from brec_inspect.results import Analysis, Interpretation
 from brec_inspect.segmentation import SegmentationParams
 from brec_inspect.segmentation.combine import COMBINED, RECOGNIZER_NAMES, RECOGNIZERS, combine
+from brec_inspect.segmentation.quiet import quiet_frames as scaled_quiet_frames
 from brec_inspect.stream import DEFAULT_MAX_GAP_S, EventStream, resample
 
 if TYPE_CHECKING:  # the library pulls in torch: only when a library is really loaded
@@ -66,7 +67,10 @@ def quiet_frames(
     """The frames of `stream` (on the library clock) with nothing in sight, at the segmentation's quiet
     tolerances; None where the library records no rest level (older files) or the tolerance is 0."""
     params = params or SegmentationParams()
-    return library.quiet_frames(stream, params.quiet_tolerance, params.side_quiet_tolerance)
+    return scaled_quiet_frames(
+        library.scale(stream)[0], library.sensor_rest, library.side_mask, params.quiet_tolerance,
+        params.side_quiet_tolerance,
+    )  # fmt: skip
 
 
 def analyse(

@@ -54,13 +54,14 @@ def train_library(
     Paths are read with `load_log(path, options)`; `params` defaults to the paper's settings;
     `progress(stage, done, total)` is told how training goes.
     """
-    from brec_inspect.models.library import SkillLibrary, TrainingParams
+    from brec_inspect.models.library import TrainingParams
+    from brec_inspect.training import train_skill_library
 
     streams = {
         skill: [d if isinstance(d, EventStream) else load_log(d, options) for d in items]
         for skill, items in demos.items()
     }
-    return SkillLibrary.train(streams, params or TrainingParams(), progress=progress)
+    return train_skill_library(streams, params or TrainingParams(), progress=progress)
 
 
 def analyse_log(

@@ -16,7 +16,10 @@ from brec_inspect.cli.main import run
 from brec_inspect.errors import LibraryError
 from brec_inspect.importers import load_log
 from brec_inspect.models.library import SkillLibrary, TrainingParams, default_library_path
+from brec_inspect.segmentation.quiet import DEFAULT_SIDE_QUIET_TOLERANCE as SIDE_TOLERANCE
+from brec_inspect.segmentation.quiet import quiet_frames as scaled_quiet_frames
 from brec_inspect.stream import EventStream, resample
+from brec_inspect.training import train_skill_library
 
 SAMPLE_SKILLS = Path(__file__).resolve().parents[1] / "sample_logs" / "skills"
 FAST = TrainingParams(epochs=3, error_tolerance=0.2)
@@ -51,7 +54,15 @@ def logs(tmp_path_factory) -> dict[str, Path]:
 @pytest.fixture(scope="module")
 def library(logs) -> SkillLibrary:
     demos = {"LEFT": [load_log(logs["left1"]), load_log(logs["left2"])], "RIGHT": [load_log(logs["right"])]}
-    return SkillLibrary.train(demos, FAST)
+    return train_skill_library(demos, FAST)
+
+
+def _quiet_frames(
+    library: SkillLibrary, stream: EventStream, tolerance: float, side_tolerance: float = SIDE_TOLERANCE
+) -> np.ndarray | None:
+    """The quiet frames of a stream on the library clock, at these tolerances."""
+    scaled = library.scale(stream)[0]
+    return scaled_quiet_frames(scaled, library.sensor_rest, library.side_mask, tolerance, side_tolerance)
 
 
 def _probe(logs) -> EventStream:
@@ -109,9 +120,9 @@ def test_the_shipped_library_saves_back_byte_for_byte(tmp_path):
 
 def test_training_is_deterministic_for_a_seed(library, logs):
     demos = {"LEFT": [load_log(logs["left1"]), load_log(logs["left2"])], "RIGHT": [load_log(logs["right"])]}
-    again = SkillLibrary.train(demos, FAST)
+    again = train_skill_library(demos, FAST)
     assert again.to_bytes() == library.to_bytes()
-    other = SkillLibrary.train(demos, TrainingParams(epochs=3, error_tolerance=0.2, seed=1))
+    other = train_skill_library(demos, TrainingParams(epochs=3, error_tolerance=0.2, seed=1))
     assert not np.array_equal(other.state_arrays()["aann/LEFT/w1"], library.state_arrays()["aann/LEFT/w1"])
 
 
@@ -283,7 +294,7 @@ def test_the_default_library_loads_and_matches_the_sample_demonstrations():
 
 # Extending a library ---------------------------------------------------------------------------------------
 def test_a_library_extended_with_new_skills_scores_the_old_ones_unchanged(library, logs):
-    extra = SkillLibrary.train({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
+    extra = train_skill_library({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
     np.testing.assert_array_equal(extra.scaler.low, library.scaler.low)
     both = library.merged(extra)
     assert both.skills == ("LEFT", "RIGHT", "RIGHT2")
@@ -306,10 +317,10 @@ def _save(library: SkillLibrary, path: Path) -> Path:
 def test_merging_refuses_what_does_not_fit(library, logs):
     with pytest.raises(LibraryError, match="'LEFT' is in both"):
         library.merged(library)
-    other = SkillLibrary.train({"X": [load_log(logs["probe"])]}, library.params)
+    other = train_skill_library({"X": [load_log(logs["probe"])]}, library.params)
     with pytest.raises(LibraryError, match="scaled differently"):
         library.merged(other)
-    slower = SkillLibrary.train(
+    slower = train_skill_library(
         {"X": [load_log(logs["probe"])]}, TrainingParams(epochs=3, error_tolerance=0.3),
         scaler=library.scaler,
     )  # fmt: skip
@@ -319,7 +330,7 @@ def test_merging_refuses_what_does_not_fit(library, logs):
 
 def test_skill_names_that_cannot_be_array_keys_are_refused(logs):
     with pytest.raises(LibraryError, match="slashes"):
-        SkillLibrary.train({"wall/left": [load_log(logs["left1"])]}, FAST)
+        train_skill_library({"wall/left": [load_log(logs["left1"])]}, FAST)
 
 
 def test_a_member_twice_is_refused(library, tmp_path):
@@ -345,7 +356,7 @@ def test_training_activity_is_each_models_mean_on_each_skills_demos(library, log
 
 
 def test_merged_training_activity_leaves_the_unmeasured_cross_terms_nan(library, logs):
-    extra = SkillLibrary.train({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
+    extra = train_skill_library({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
     matrix = library.merged(extra).training_activity["aann"]
     np.testing.assert_array_equal(matrix[:2, :2], library.training_activity["aann"])
     assert matrix[2, 2] == extra.training_activity["aann"][0, 0]
@@ -359,18 +370,30 @@ def test_the_rest_level_is_what_the_sensors_read_most_and_marks_quiet_frames(lib
     scaled = np.vstack([library.scale(resample(d, 10.0))[0].x for d in demos])
     np.testing.assert_allclose(library.sensor_rest, np.median(scaled, axis=0))
     probe = _probe(logs)
-    assert not library.quiet_frames(probe, 0.05).any()  # the right wall is in sight the whole time
+    assert not _quiet_frames(library, probe, 0.05).any()  # the right wall is in sight the whole time
     span = library.scaler.high[:8] - library.scaler.low[:8]
     rest_raw = library.scaler.low[:8] + library.sensor_rest * span
     x = np.tile(rest_raw, (probe.n_samples, 1))
     x[::2, 3] += 0.1 * span[3]  # every other frame one sensor sees something
     at_rest = dataclasses.replace(probe, x=x)
-    quiet = library.quiet_frames(at_rest, 0.05)
+    quiet = _quiet_frames(library, at_rest, 0.05)
     assert quiet.shape == (probe.n_samples,)
     assert quiet[1::2].all() and not quiet[::2].any()
-    assert library.quiet_frames(at_rest, 0.0) is None  # tolerance 0: quiet frames off
+    assert _quiet_frames(library, at_rest, 0.0) is None  # tolerance 0: quiet frames off
     loaded = SkillLibrary.load(_save(library, tmp_path / "rest.brec"))
     np.testing.assert_array_equal(loaded.sensor_rest, library.sensor_rest)
+
+
+def test_the_recognizers_train_alone_and_the_training_step_adds_the_quiet_statistics(library, logs):
+    """`SkillLibrary.train` fits the recognizers only (models do not import segmentation); the training
+    step stores what the segmentation computes from the same scaled demonstrations."""
+    demos = {"LEFT": [load_log(logs["left1"]), load_log(logs["left2"])], "RIGHT": [load_log(logs["right"])]}
+    bare = SkillLibrary.train(demos, FAST, side_sensors=library.side_sensors)
+    assert bare.sensor_rest is None and bare.quiet_hold_s is None
+    assert bare.state_arrays().keys() == library.state_arrays().keys()
+    for name, array in bare.state_arrays().items():
+        np.testing.assert_array_equal(array, library.state_arrays()[name])
+    assert library.sensor_rest is not None and library.quiet_hold_s is not None
 
 
 def test_a_library_without_a_rest_level_loads_and_has_no_quiet_frames(library, logs, tmp_path):
@@ -379,7 +402,7 @@ def test_a_library_without_a_rest_level_loads_and_has_no_quiet_frames(library, l
     manifest["arrays"].remove("rest/sensors")
     members["manifest.json"] = json.dumps(manifest).encode()
     old = SkillLibrary.load(_write_zip(tmp_path / "old.brec", members))
-    assert old.sensor_rest is None and old.quiet_frames(_probe(logs), 0.02) is None
+    assert old.sensor_rest is None and _quiet_frames(old, _probe(logs), 0.02) is None
 
 
 def test_a_bad_rest_level_is_refused(library, tmp_path):
@@ -389,7 +412,7 @@ def test_a_bad_rest_level_is_refused(library, tmp_path):
 
 
 def test_merged_libraries_keep_a_rest_level(library, logs):
-    extra = SkillLibrary.train({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
+    extra = train_skill_library({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
     both = library.merged(extra)
     assert both.sensor_rest is not None
     low = np.minimum(library.sensor_rest, extra.sensor_rest)
@@ -415,7 +438,7 @@ def test_each_skill_holds_quiet_runs_as_long_as_its_demonstrations_do(library, l
         assert hold == pytest.approx(hold_seconds(masks, 10.0))
     loaded = SkillLibrary.load(_save(library, tmp_path / "hold.brec"))
     assert loaded.quiet_hold_s == library.quiet_hold_s
-    extra = SkillLibrary.train({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
+    extra = train_skill_library({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
     assert library.merged(extra).quiet_hold_s == library.quiet_hold_s + extra.quiet_hold_s
 
 
@@ -435,9 +458,9 @@ def test_side_sensors_may_see_a_faint_wall_on_quiet_frames(library, logs, tmp_pa
     frame quiet at the default side tolerance (0.06); the same reading on a front sensor does not."""
     assert library.side_sensors == ("ir0", "ir5")  # the default for the Khepera's eight IR channels
     side_wall = _at_rest_but(library, logs, {5: 0.05})
-    assert library.quiet_frames(side_wall, 0.03).all()
-    assert not library.quiet_frames(side_wall, 0.03, side_tolerance=0.03)[::2].any()
-    front = library.quiet_frames(_at_rest_but(library, logs, {3: 0.05}), 0.03)
+    assert _quiet_frames(library, side_wall, 0.03).all()
+    assert not _quiet_frames(library, side_wall, 0.03, side_tolerance=0.03)[::2].any()
+    front = _quiet_frames(library, _at_rest_but(library, logs, {3: 0.05}), 0.03)
     assert front[1::2].all() and not front[::2].any()
     from brec_inspect.analysis import quiet_frames
     from brec_inspect.segmentation import SegmentationParams
@@ -447,15 +470,15 @@ def test_side_sensors_may_see_a_faint_wall_on_quiet_frames(library, logs, tmp_pa
     loaded = SkillLibrary.load(_save(library, tmp_path / "side.brec"))
     assert loaded.side_sensors == ("ir0", "ir5")
     demos = {"LEFT": [load_log(logs["left1"])], "RIGHT": [load_log(logs["right"])]}
-    none = SkillLibrary.train(demos, FAST, side_sensors=())
+    none = train_skill_library(demos, FAST, side_sensors=())
     assert none.side_sensors == () and "rest/side" not in none.state_arrays() | dict.fromkeys(
         json.loads(_members(none)["manifest.json"])["arrays"]
     )
-    assert not none.quiet_frames(side_wall, 0.03)[::2].any()
+    assert not _quiet_frames(none, side_wall, 0.03)[::2].any()
     assert SkillLibrary.load(_save(none, tmp_path / "none.brec")).side_sensors == ()
     with pytest.raises(LibraryError, match=r"side sensors \['ir9'\] are not sensor channels .*'ir0'"):
-        SkillLibrary.train(demos, FAST, side_sensors=("ir9",))
-    extra = SkillLibrary.train(
+        train_skill_library(demos, FAST, side_sensors=("ir9",))
+    extra = train_skill_library(
         {"RIGHT2": [load_log(logs["right"])]},
         FAST,
         scaler=library.scaler,
@@ -466,7 +489,7 @@ def test_side_sensors_may_see_a_faint_wall_on_quiet_frames(library, logs, tmp_pa
 
 
 def test_other_robots_have_no_side_sensors_unless_named():
-    from brec_inspect.segmentation.quiet import default_side_sensors
+    from brec_inspect.importers.csv_khepera import default_side_sensors
 
     assert default_side_sensors([f"ir{i}" for i in (7, 6, 5, 4, 3, 2, 1, 0)]) == ("ir0", "ir5")
     assert default_side_sensors([f"ir{i}" for i in range(6)]) == ()

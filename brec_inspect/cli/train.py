@@ -155,6 +155,7 @@ def train(
         for skill, path in parse_demonstrations(demonstrations):
             demos.setdefault(skill, []).append(load_log(opt.existing_path(path), options))
     from brec_inspect.cli.progress import training_bars
+    from brec_inspect.training import train_skill_library
 
     with training_bars(not quiet) as progress:
         if base is not None:
@@ -162,7 +163,7 @@ def train(
 
             library = extend_library(SkillLibrary.load(opt.existing_path(base)), demos, progress=progress)
         else:
-            library = SkillLibrary.train(demos, params, progress=progress, side_sensors=sides)
+            library = train_skill_library(demos, params, progress=progress, side_sensors=sides)
     library.save(output)
     counts = ", ".join(f"{skill} ({len(streams)})" for skill, streams in demos.items())
     console.print(f"wrote {output}: {len(demos)} skills: {counts}")

@@ -82,11 +82,11 @@ def train_from_labels(
     progress: TrainingProgress | None = None,
 ) -> SkillLibrary:
     """A library with one skill per label name; with `base`, those skills added to the base library."""
-    from brec_inspect.models.library import SkillLibrary
+    from brec_inspect.training import train_skill_library
 
     demos = demos_from_labels(log_paths, options)
     if base is None:
-        return SkillLibrary.train(demos, params, progress=progress)
+        return train_skill_library(demos, params, progress=progress)
     return extend_library(base, demos, progress=progress)
 
 
@@ -101,7 +101,7 @@ def extend_library(
     Raises:
         LibraryError: a label name that is already a skill of the base library, or channels that differ.
     """
-    from brec_inspect.models.library import SkillLibrary
+    from brec_inspect.training import train_skill_library
 
     taken = [name for name in demos if name in base.skills]
     if taken:
@@ -112,7 +112,7 @@ def extend_library(
     for streams in demos.values():
         for stream in streams:
             base.check_compatible(stream)
-    new = SkillLibrary.train(
+    new = train_skill_library(
         demos, base.params, progress=progress, scaler=base.scaler, side_sensors=base.side_sensors
     )
     return base.merged(new)

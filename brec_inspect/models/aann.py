@@ -29,6 +29,7 @@ differences are within a point, and the median gives the plainest reading of f =
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -36,6 +37,9 @@ from brec_inspect.errors import BrecError
 from brec_inspect.models.nets import NetWeights, predict
 from brec_inspect.models.network_recognizer import NetworkRecognizer
 from brec_inspect.stream import EventStream
+
+if TYPE_CHECKING:
+    from brec_inspect.models.training_params import TrainingParams
 
 ERROR_SCALE_QUANTILE = 0.5
 """Which quantile of a skill's training reconstruction errors is its error unit ε_β (measured: see above)."""
@@ -56,6 +60,7 @@ class AANNComparison(NetworkRecognizer):
     """AANN-Comparison for every skill of a library: fit(demonstrations) → self, activity(stream) → (T, K)."""
 
     name = "aann"
+    stage_name = "AANNs"
 
     def net_data(self, stream: EventStream) -> tuple[np.ndarray, np.ndarray]:
         return stream.events, stream.events  # auto-associative: e_t → e_t
@@ -90,6 +95,27 @@ class AANNComparison(NetworkRecognizer):
         for skill, net in zip(self.skills_, self.networks_, strict=True):
             arrays.update(net.arrays(f"aann/{skill}"))
         return arrays
+
+    def manifest_entry(self) -> dict:
+        return {**self.hyper_parameters(), "error_scale_quantile": ERROR_SCALE_QUANTILE}
+
+    @classmethod
+    def array_shapes(
+        cls, skills: Sequence[str], n_sensors: int, n_actions: int, params: TrainingParams
+    ) -> dict[str, tuple[int | None, ...]]:
+        h, d = params.hidden, n_sensors + n_actions
+        shapes: dict[str, tuple[int | None, ...]] = {"aann/error_scale": (len(skills),)}
+        for s in skills:
+            shapes |= {f"aann/{s}/w1": (d, h), f"aann/{s}/b1": (h,), f"aann/{s}/w2": (h, d),
+                       f"aann/{s}/b2": (d,)}  # fmt: skip
+        return shapes
+
+    @classmethod
+    def from_library_state(
+        cls, skills: Sequence[str], action_names: Sequence[str], arrays: Mapping[str, np.ndarray],
+        params: TrainingParams,
+    ) -> AANNComparison:  # fmt: skip
+        return cls.from_state(skills, arrays, **cls._restore_hyper(params))
 
     @classmethod
     def from_state(

@@ -19,12 +19,16 @@ from __future__ import annotations
 
 import re
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from brec_inspect.models.nets import NetWeights, predict
 from brec_inspect.models.network_recognizer import NetworkRecognizer
 from brec_inspect.stream import EventStream
+
+if TYPE_CHECKING:
+    from brec_inspect.models.training_params import TrainingParams
 
 _LEFT = re.compile(r"left|(^|[^a-z])l($|[^a-z])|^l(?=wheel|motor|_)", re.IGNORECASE)
 _RIGHT = re.compile(r"right|(^|[^a-z])r($|[^a-z])|^r(?=wheel|motor|_)", re.IGNORECASE)
@@ -59,6 +63,7 @@ class BetaComparison(NetworkRecognizer):
     """β-Comparison for every skill of a library: fit(demonstrations) → self, activity(stream) → (T, K)."""
 
     name = "beta"
+    stage_name = "β controllers"
 
     def net_data(self, stream: EventStream) -> tuple[np.ndarray, np.ndarray]:
         return stream.x, stream.y  # the controller β: x → y
@@ -91,6 +96,28 @@ class BetaComparison(NetworkRecognizer):
         for skill, net in zip(self.skills_, self.controllers_, strict=True):
             arrays.update(net.arrays(f"beta/{skill}"))
         return arrays
+
+    def manifest_entry(self) -> dict:
+        wheels = None if self.wheels_ is None else [self.action_names_[i] for i in self.wheels_]
+        return {**self.hyper_parameters(), "turning_rate_wheels": wheels}
+
+    @classmethod
+    def array_shapes(
+        cls, skills: Sequence[str], n_sensors: int, n_actions: int, params: TrainingParams
+    ) -> dict[str, tuple[int | None, ...]]:
+        h, n_x, n_y = params.hidden, n_sensors, n_actions
+        shapes: dict[str, tuple[int | None, ...]] = {}
+        for s in skills:
+            shapes |= {f"beta/{s}/w1": (n_x, h), f"beta/{s}/b1": (h,), f"beta/{s}/w2": (h, n_y),
+                       f"beta/{s}/b2": (n_y,)}  # fmt: skip
+        return shapes
+
+    @classmethod
+    def from_library_state(
+        cls, skills: Sequence[str], action_names: Sequence[str], arrays: Mapping[str, np.ndarray],
+        params: TrainingParams,
+    ) -> BetaComparison:  # fmt: skip
+        return cls.from_state(skills, action_names, arrays, **cls._restore_hyper(params))
 
     @classmethod
     def from_state(

@@ -25,21 +25,18 @@ import numpy as np
 
 from brec_inspect import __version__
 from brec_inspect.errors import BrecError, LibraryError
-from brec_inspect.models.aann import ERROR_SCALE_QUANTILE, AANNComparison
-from brec_inspect.models.beta import BetaComparison
-from brec_inspect.models.s_comparison import SComparison
+from brec_inspect.models import registry
 from brec_inspect.models.training_params import TrainingParams
 from brec_inspect.stream import ChannelScaler
 
 if TYPE_CHECKING:
+    from brec_inspect.models.base import Recognizer
     from brec_inspect.models.library import SkillLibrary
 
 FORMAT = "brec-skill-library"
 FORMAT_VERSION = 1
 MANIFEST = "manifest.json"
 ARRAYS = "arrays.npz"
-METHODS: tuple[str, ...] = ("beta", "aann", "s")
-"""The recognizers every library holds, in the order `score` returns them by default."""
 
 _FIXED_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 """Zip members get this date, so the same library always gives the same bytes."""
@@ -69,7 +66,7 @@ class LibraryContents:
     scaler: ChannelScaler
     params: TrainingParams
     training_files: tuple[tuple[str, str, str], ...]
-    recognizers: dict[str, BetaComparison | AANNComparison | SComparison]
+    recognizers: dict[str, Recognizer]
     version: str
     training_samples: tuple[int, ...]
     training_activity: dict[str, np.ndarray] | None
@@ -84,12 +81,6 @@ class LibraryContents:
 # Writing ------------------------------------------------------------------------------------------------
 def manifest_of(library: SkillLibrary) -> dict:
     """The manifest `library_bytes` writes (without its "arrays" list)."""
-    beta = library.recognizers["beta"]
-    aann = library.recognizers["aann"]
-    s = library.recognizers["s"]
-    assert isinstance(beta, BetaComparison) and isinstance(aann, AANNComparison)
-    assert isinstance(s, SComparison)
-    wheels = None if beta.wheels_ is None else [library.action_names[i] for i in beta.wheels_]
     return {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
@@ -103,15 +94,7 @@ def manifest_of(library: SkillLibrary) -> dict:
         },
         "rate_hz": float(library.params.rate_hz),
         "params": library.params.to_dict(),
-        "recognizers": {
-            "beta": {**beta.hyper_parameters(), "turning_rate_wheels": wheels},
-            "aann": {**aann.hyper_parameters(), "error_scale_quantile": ERROR_SCALE_QUANTILE},
-            "s": {
-                "creation_threshold": s.creation_threshold,
-                "error_tolerance": s.error_tolerance,
-                "patterns": {k: lib.n_patterns for k, lib in zip(s.skills_, s.libraries_, strict=True)},
-            },
-        },
+        "recognizers": {name: library.recognizers[name].manifest_entry() for name in registry.NAMES},
         "training_files": [
             {"skill": k, "file": f, "sha256": h, **({"samples": n} if n is not None else {})}
             for (k, f, h), n in zip(
@@ -291,15 +274,7 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
     unlisted = sorted(set(arrays) - set(listed))
     if unlisted:
         raise LibraryError(f"{where}: array {unlisted[0]!r} is not listed in the manifest")
-    n_x, n_y = len(sensors), len(actions)
-    expected: dict[str, tuple[int | None, ...]] = {"aann/error_scale": (len(skills),)}
-    h = params.hidden
-    for s in skills:
-        expected |= {
-            f"beta/{s}/w1": (n_x, h), f"beta/{s}/b1": (h,), f"beta/{s}/w2": (h, n_y), f"beta/{s}/b2": (n_y,),
-            f"aann/{s}/w1": (n_x + n_y, h), f"aann/{s}/b1": (h,), f"aann/{s}/w2": (h, n_x + n_y),
-            f"aann/{s}/b2": (n_x + n_y,), f"s/{s}/parent": (None,), f"s/{s}/element": (None, n_x + n_y),
-        }  # fmt: skip
+    expected = registry.array_shapes(skills, len(sensors), len(actions), params)
     for name, shape in expected.items():
         if name not in arrays:
             raise LibraryError(f"{where}: missing array {name!r}")
@@ -314,10 +289,7 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
         np.asarray(manifest["scaler"]["high"], dtype=np.float64),
     )
     try:
-        recognizers = recognizers_from_arrays(skills, actions, arrays, params)
-        for skill, lib in zip(skills, recognizers["s"].libraries_, strict=True):  # type: ignore[union-attr]
-            if len(lib.parent) and lib.parent.min() < -1:
-                raise BrecError(f"pattern tree of {skill!r} is inconsistent")
+        recognizers = registry.restored(skills, actions, arrays, params)
     except BrecError as err:
         raise LibraryError(f"{where}: {err}") from err
     training_activity = _read_calibration(arrays, len(skills), where)
@@ -375,12 +347,12 @@ def _read_side_sensors(
 def _read_calibration(
     arrays: Mapping[str, np.ndarray], n_skills: int, where: str
 ) -> dict[str, np.ndarray] | None:
-    names = {m: f"{CALIBRATION}/{m}" for m in METHODS}
+    names = {m: f"{CALIBRATION}/{m}" for m in registry.NAMES}
     present = [m for m, name in names.items() if name in arrays]
     if not present:
         return None
-    if len(present) != len(METHODS):
-        missing = sorted(set(METHODS) - set(present))
+    if len(present) != len(names):
+        missing = sorted(set(names) - set(present))
         raise LibraryError(f"{where}: missing array {names[missing[0]]!r}")
     out = {}
     for method, name in names.items():
@@ -393,17 +365,6 @@ def _read_calibration(
             raise LibraryError(f"{where}: array {name!r} holds values outside [0, 1]")
         out[method] = a.astype(np.float64)
     return out
-
-
-def recognizers_from_arrays(
-    skills: Sequence[str], actions: Sequence[str], arrays: Mapping[str, np.ndarray], params: TrainingParams
-) -> dict[str, BetaComparison | AANNComparison | SComparison]:
-    net_hyper = {"hidden": params.hidden, "epochs": params.epochs, "seed": params.seed, "device": "cpu"}
-    return {
-        "beta": BetaComparison.from_state(skills, actions, arrays, **net_hyper),
-        "aann": AANNComparison.from_state(skills, arrays, **net_hyper),
-        "s": SComparison.from_state(skills, arrays, params.creation_threshold, params.error_tolerance),
-    }
 
 
 def _check_sizes(z: zipfile.ZipFile, where: str, inside: str) -> None:

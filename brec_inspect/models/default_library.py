@@ -43,9 +43,10 @@ def build(
 ) -> SkillLibrary:
     """Train the default library on the sample skill demonstrations under `root`."""
     from brec_inspect.importers import load_log
+    from brec_inspect.training import train_skill_library
 
     demos = {skill: [load_log(path)] for skill, path in sample_skill_paths(root).items()}
-    library = SkillLibrary.train(demos, params or TrainingParams(), progress=progress)
+    library = train_skill_library(demos, params or TrainingParams(), progress=progress)
     library.training_files = tuple(
         (skill, Path(file).resolve().relative_to(root.resolve()).as_posix(), digest)
         for skill, file, digest in library.training_files

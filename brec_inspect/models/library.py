@@ -1,8 +1,13 @@
-"""A skill library: the three recognizers trained on named skills, scored on logs, merged.
+"""A skill library: every registered recognizer trained on named skills, scored on logs, merged.
 
 The library module trains, scores and merges; the `.brec` file is `brec_format`, the hyper-parameters are
-`training_params`, channel order is `channels`. `TrainingParams` and `default_library_path` are
-re-exported here, where callers have always imported them from.
+`training_params`, channel order is `channels`, the recognizers are listed in `registry`. `TrainingParams`
+and `default_library_path` are re-exported here, where callers import them from.
+
+The library also stores what the segmentation computed from its training demonstrations about quiet frames
+(`sensor_rest`, `quiet_hold_s`, see brec_inspect.segmentation.quiet) but does not compute it: models never
+import segmentation, so `brec_inspect.training.train_skill_library` (above both) trains the recognizers
+here, then has the segmentation describe the scaled demonstrations (`prepared`) and stores the result.
 """
 
 from __future__ import annotations
@@ -16,26 +21,18 @@ import numpy as np
 from brec_inspect import __version__
 from brec_inspect.errors import BrecError, LibraryError
 from brec_inspect.fileio import atomic_write_bytes, sha256_of
-from brec_inspect.models import brec_format
-from brec_inspect.models.aann import AANNComparison
-from brec_inspect.models.base import TrainingProgress, stage
-from brec_inspect.models.beta import BetaComparison
-from brec_inspect.models.brec_format import METHODS, SKILL_NAME, recognizers_from_arrays
+from brec_inspect.models import brec_format, registry
+from brec_inspect.models.base import Recognizer, TrainingProgress
+from brec_inspect.models.brec_format import SKILL_NAME
 from brec_inspect.models.channels import align_channels, roles_in_order
-from brec_inspect.models.network_recognizer import fit_jointly
-from brec_inspect.models.s_comparison import SComparison
 from brec_inspect.models.training_params import TrainingParams
 from brec_inspect.results import LibrarySummary
-from brec_inspect.segmentation.quiet import (
-    DEFAULT_QUIET_TOLERANCE,
-    DEFAULT_SIDE_QUIET_TOLERANCE,
-    default_side_sensors,
-    hold_seconds,
-    sensor_tolerances,
-)
 from brec_inspect.stream import ChannelScaler, EventStream, resample
 
 __all__ = ["METHODS", "SkillLibrary", "TrainingParams", "default_library_path"]
+
+METHODS: tuple[str, ...] = registry.NAMES
+"""The recognizers every library holds, in the order `score` returns them by default."""
 
 _RATE_TOLERANCE = 0.02
 """`score` refuses a stream whose rate is further than this fraction from the library's."""
@@ -60,7 +57,7 @@ class SkillLibrary:
         scaler: ChannelScaler,
         params: TrainingParams,
         training_files: Sequence[tuple[str, str, str]],
-        recognizers: Mapping[str, BetaComparison | AANNComparison | SComparison],
+        recognizers: Mapping[str, Recognizer],
         version: str = __version__,
         training_samples: Sequence[int] = (),
         training_activity: Mapping[str, np.ndarray] | None = None,
@@ -87,16 +84,14 @@ class SkillLibrary:
         higher than another); the combination calibrates each column against this. NaN where unknown
         (merged libraries: a base skill's model was never run on the new skills' demonstrations)."""
         self.sensor_rest: np.ndarray | None = None if sensor_rest is None else np.asarray(sensor_rest, float)
-        """(n_sensors,) what each scaled sensor reads with nothing in sight: its median over all training
-        demonstrations (most sensors see nothing most of the time, whatever the skill; an IR sensor's
-        noise floor, a range sensor's maximum). Frames where every sensor is near it are *quiet*, see
-        `quiet_frames`. None for libraries written before it was stored."""
+        """(n_sensors,) what each scaled sensor reads with nothing in sight (segmentation.quiet.rest_level
+        of the training demonstrations). None for libraries trained without it or written before it
+        was stored."""
         self.quiet_hold_s: tuple[float, ...] | None = (
             None if quiet_hold_s is None else tuple(float(h) for h in quiet_hold_s)
         )
-        """Per skill, how long (s) its segments may hold a quiet run that follows them: the 90th
-        percentile of the quiet runs' lengths in its demonstrations, at the default quiet tolerances
-        (brec_inspect.segmentation.quiet). None for libraries written before it was stored."""
+        """Per skill, how long (s) its segments may hold a quiet run that follows them
+        (segmentation.quiet.hold_seconds of its demonstrations). None like `sensor_rest`."""
         self.side_sensors: tuple[str, ...] = _side_sensors_among(self.sensor_names, side_sensors)
         """The sensors that look sideways: on quiet frames they may read up to the segmentation's
         `side_quiet_tolerance` from rest (brec_inspect.segmentation.quiet). Empty for other robots and
@@ -114,7 +109,7 @@ class SkillLibrary:
         params: TrainingParams | None = None,
         progress: TrainingProgress | None = None,
         scaler: ChannelScaler | None = None,
-        side_sensors: Sequence[str] | None = None,
+        side_sensors: Sequence[str] = (),
     ) -> SkillLibrary:
         """Learn every skill from its demonstrations (raw units, each on its own clock).
 
@@ -123,8 +118,8 @@ class SkillLibrary:
         batched run) and S pattern libraries are learned from the scaled streams. With `scaler` given
         (to extend an existing library, see `merged`) that scaler is used instead, clipping values outside
         its range, and the demonstrations' channels are put in its order. `side_sensors`: the sensors that
-        look sideways (default: `default_side_sensors`, the Khepera's ir0 and ir5 or none). `progress`
-        is told each training stage's progress (the CLI draws bars from it).
+        look sideways (kept for the quiet frames). `progress` is told each training stage's progress
+        (the CLI draws bars from it). The quiet statistics are left None: see the module docstring.
 
         Raises:
             LibraryError: no skills, a skill without demonstrations, demonstrations whose channels differ,
@@ -142,20 +137,13 @@ class SkillLibrary:
             scaler = ChannelScaler.fit([s for streams in on_clock.values() for s in streams])
         scaled = {skill: [scaler.transform(s)[0] for s in streams] for skill, streams in on_clock.items()}
         first = next(iter(demos.values()))[0]
-        sides = _side_sensors_among(  # checked before hours of training, not after
-            first.sensor_names,
-            default_side_sensors(first.sensor_names) if side_sensors is None else side_sensors,
-        )
-        hyper = {
-            "hidden": params.hidden,
-            "epochs": params.epochs,
-            "seed": params.seed,
-            "device": params.device,
-        }
-        beta, aann = BetaComparison(**hyper), AANNComparison(**hyper)
-        s = SComparison(params.creation_threshold, params.error_tolerance)
-        fit_jointly([beta, aann], scaled, stage(progress, "β controllers and AANNs (epochs)"))
-        s.fit(scaled, stage(progress, "S-Comparison pattern libraries (skills)"))
+        sides = _side_sensors_among(first.sensor_names, side_sensors)  # before hours of training, not after
+        recognizers = registry.untrained(params)
+        groups: dict[str, list[Recognizer]] = {}
+        for recognizer in recognizers.values():
+            groups.setdefault(type(recognizer).training_group, []).append(recognizer)
+        for group in groups.values():
+            type(group[0]).fit_group(group, scaled, progress)
         files = [
             (skill, stream.source.path, _sha256_or_empty(stream.source.path))
             for skill, streams in demos.items()
@@ -164,42 +152,20 @@ class SkillLibrary:
         samples = [s.n_samples for streams in on_clock.values() for s in streams]
         library = cls(
             tuple(demos), first.sensor_names, first.action_names, scaler, params, files,
-            {"beta": beta, "aann": aann, "s": s}, __version__, samples, side_sensors=sides,
+            recognizers, __version__, samples, side_sensors=sides,
         )  # fmt: skip
         library.training_activity = library._activity_on(on_clock)
-        sensors = np.vstack([stream.x for streams in scaled.values() for stream in streams])
-        library.sensor_rest = np.median(sensors, axis=0)
-        library.quiet_hold_s = tuple(
-            hold_seconds([library._quiet(stream.x) for stream in scaled[skill]], params.rate_hz)
-            for skill in library.skills
-        )
         return library
+
+    def prepared(self, stream: EventStream) -> EventStream:
+        """A log or demonstration (raw units, its own clock) as the recognizers see it: on the library
+        clock, in the library's channel order, scaled to [0, 1] (clipped)."""
+        return self.scale(resample(stream, self.params.rate_hz))[0]
 
     @property
     def side_mask(self) -> np.ndarray:
         """(n_sensors,) bool: which sensors are side sensors."""
         return np.isin(np.asarray(self.sensor_names, dtype=object), self.side_sensors)
-
-    def _quiet(
-        self,
-        scaled_x: np.ndarray,
-        tolerance: float = DEFAULT_QUIET_TOLERANCE,
-        side_tolerance: float = DEFAULT_SIDE_QUIET_TOLERANCE,
-    ) -> np.ndarray:
-        assert self.sensor_rest is not None
-        limits = sensor_tolerances(self.side_mask, tolerance, side_tolerance)
-        return np.all(np.abs(scaled_x - self.sensor_rest) <= limits, axis=1)
-
-    def quiet_frames(
-        self, stream: EventStream, tolerance: float, side_tolerance: float = DEFAULT_SIDE_QUIET_TOLERANCE
-    ) -> np.ndarray | None:
-        """Per sample of `stream` (raw units), whether the robot sees nothing: every scaled sensor within
-        `tolerance` of its rest level (`sensor_rest`), the side sensors within `side_tolerance`. None
-        when the library has no rest level or the tolerance is 0 (the segmentation then treats no frame
-        as quiet)."""
-        if self.sensor_rest is None or tolerance <= 0:
-            return None
-        return self._quiet(self.scale(stream)[0].x, tolerance, side_tolerance)
 
     def _activity_on(self, on_clock: Mapping[str, Sequence[EventStream]]) -> dict[str, np.ndarray]:
         """Mean activity of every skill's model over each skill's demonstrations (sample-weighted)."""
@@ -246,11 +212,11 @@ class SkillLibrary:
         if both:
             raise LibraryError(f"cannot merge skill libraries: skill {both[0]!r} is in both")
         skills = self.skills + other.skills
-        arrays = {**self.state_arrays(), **other.state_arrays()}
-        arrays["aann/error_scale"] = np.concatenate(
-            [self.state_arrays()["aann/error_scale"], other.state_arrays()["aann/error_scale"]]
-        )
-        recognizers = recognizers_from_arrays(skills, self.action_names, arrays, self.params)
+        mine, theirs = self.state_arrays(), other.state_arrays()
+        arrays = {**mine, **theirs}
+        for name in set(mine) & set(theirs):  # one row per skill (see Recognizer.state_arrays)
+            arrays[name] = np.concatenate([mine[name], theirs[name]])
+        recognizers = registry.restored(skills, self.action_names, arrays, self.params)
         n_self = len(self.training_samples) == len(self.training_files)
         n_other = len(other.training_samples) == len(other.training_files)
         return SkillLibrary(
@@ -304,19 +270,11 @@ class SkillLibrary:
                 f"{self.params.rate_hz:.4g} Hz; resample it first (brec_inspect.stream.resample)"
             )
         scaled, _ = self.scale(stream)
-        out: dict[str, np.ndarray] = {}
-        for method in methods:
-            recognizer = self.recognizers[method]
-            if isinstance(recognizer, SComparison):
-                out[method] = recognizer.activity(scaled)
-            else:
-                out[method] = recognizer.activity(scaled, device=device)
-        return out
+        return {method: self.recognizers[method].activity(scaled, device=device) for method in methods}
 
     def summary(self, path: str | Path = "") -> LibrarySummary:
         return LibrarySummary(str(path), self.skills, self.training_files, self.version)
 
-    # The file ------------------------------------------------------------------------------------------
     # The file ------------------------------------------------------------------------------------------
     def manifest(self) -> dict:
         """What the `.brec` file's manifest.json says about this library (see `brec_format`)."""

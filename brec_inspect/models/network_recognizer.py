@@ -9,14 +9,18 @@ from __future__ import annotations
 
 import zlib
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
 from brec_inspect.errors import BrecError
 from brec_inspect.models import defaults
-from brec_inspect.models.base import ProgressFn
+from brec_inspect.models.base import ProgressFn, TrainingProgress, stage
 from brec_inspect.models.nets import BATCH_SIZE, LEARNING_RATE, NetTask, NetWeights, train_networks
 from brec_inspect.stream import EventStream
+
+if TYPE_CHECKING:
+    from brec_inspect.models.training_params import TrainingParams
 
 
 def net_seed(seed: int, method: str, skill: str) -> int:
@@ -29,7 +33,10 @@ def net_seed(seed: int, method: str, skill: str) -> int:
 class NetworkRecognizer:
     """Base for recognizers built on one network per skill (β controllers, AANNs)."""
 
-    name = ""
+    name: ClassVar[str] = ""
+    training_group: ClassVar[str] = "networks"
+    stage_name: ClassVar[str] = ""
+    """What the training progress calls this recognizer's nets ("β controllers")."""
 
     def __init__(
         self, hidden: int = defaults.HIDDEN, epochs: int = defaults.EPOCHS, seed: int = 0,
@@ -41,6 +48,26 @@ class NetworkRecognizer:
         self.device = device
         self.batch_size = batch_size
         self.learning_rate = learning_rate
+
+    @classmethod
+    def from_params(cls, params: TrainingParams) -> NetworkRecognizer:
+        return cls(hidden=params.hidden, epochs=params.epochs, seed=params.seed, device=params.device)
+
+    @classmethod
+    def fit_group(
+        cls,
+        recognizers: Sequence[NetworkRecognizer],
+        demonstrations: Mapping[str, Sequence[EventStream]],
+        progress: TrainingProgress | None = None,
+    ) -> None:
+        """All their nets in one batched run (`fit_jointly`), as one progress stage counted in epochs."""
+        description = " and ".join(type(r).stage_name for r in recognizers) + " (epochs)"
+        fit_jointly(recognizers, demonstrations, stage(progress, description))
+
+    @staticmethod
+    def _restore_hyper(params: TrainingParams) -> dict[str, int | float | str]:
+        """The constructor arguments of a recognizer read back from a library file (it runs on CPU)."""
+        return {"hidden": params.hidden, "epochs": params.epochs, "seed": params.seed, "device": "cpu"}
 
     # What a subclass defines -------------------------------------------------------------------------
     def net_data(self, stream: EventStream) -> tuple[np.ndarray, np.ndarray]:

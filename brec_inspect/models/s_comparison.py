@@ -29,14 +29,18 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial.distance import cdist
 
 from brec_inspect.errors import BrecError
 from brec_inspect.models import defaults
-from brec_inspect.models.base import ProgressFn, demonstration_events, events_of
+from brec_inspect.models.base import ProgressFn, TrainingProgress, demonstration_events, events_of, stage
 from brec_inspect.stream import EventStream
+
+if TYPE_CHECKING:
+    from brec_inspect.models.training_params import TrainingParams
 
 DEFAULT_CREATION_THRESHOLD = defaults.CREATION_THRESHOLD
 DEFAULT_ERROR_TOLERANCE = defaults.ERROR_TOLERANCE
@@ -209,6 +213,7 @@ class SComparison:
     """S-Comparison for every skill of a library: fit(demonstrations) → self, activity(stream) → (T, K)."""
 
     name = "s"
+    training_group = "s"
 
     def __init__(
         self,
@@ -217,6 +222,21 @@ class SComparison:
     ) -> None:
         self.creation_threshold = creation_threshold
         self.error_tolerance = error_tolerance
+
+    @classmethod
+    def from_params(cls, params: TrainingParams) -> SComparison:
+        return cls(params.creation_threshold, params.error_tolerance)
+
+    @classmethod
+    def fit_group(
+        cls,
+        recognizers: Sequence[SComparison],
+        demonstrations: Mapping[str, Sequence[EventStream]],
+        progress: TrainingProgress | None = None,
+    ) -> None:
+        """Each on its own, one progress stage counted in skills."""
+        for r in recognizers:
+            r.fit(demonstrations, stage(progress, "S-Comparison pattern libraries (skills)"))
 
     def fit(
         self, demonstrations: Mapping[str, Sequence[EventStream]], progress: ProgressFn | None = None
@@ -233,8 +253,9 @@ class SComparison:
                 progress(i + 1, len(self.skills_))
         return self
 
-    def activity(self, stream: EventStream) -> np.ndarray:
-        """α_t per skill (T, K) for a scaled stream on the library clock."""
+    def activity(self, stream: EventStream, device: str | None = None) -> np.ndarray:
+        """α_t per skill (T, K) for a scaled stream on the library clock (pattern matching runs on the
+        CPU, whatever `device` says)."""
         events = events_of(stream)
         return (
             np.column_stack(
@@ -255,6 +276,33 @@ class SComparison:
             arrays[f"s/{skill}/parent"] = lib.parent
             arrays[f"s/{skill}/element"] = lib.element
         return arrays
+
+    def manifest_entry(self) -> dict:
+        return {
+            "creation_threshold": self.creation_threshold,
+            "error_tolerance": self.error_tolerance,
+            "patterns": {k: lib.n_patterns for k, lib in zip(self.skills_, self.libraries_, strict=True)},
+        }
+
+    @classmethod
+    def array_shapes(
+        cls, skills: Sequence[str], n_sensors: int, n_actions: int, params: TrainingParams
+    ) -> dict[str, tuple[int | None, ...]]:
+        shapes: dict[str, tuple[int | None, ...]] = {}
+        for s in skills:
+            shapes |= {f"s/{s}/parent": (None,), f"s/{s}/element": (None, n_sensors + n_actions)}
+        return shapes
+
+    @classmethod
+    def from_library_state(
+        cls, skills: Sequence[str], action_names: Sequence[str], arrays: Mapping[str, np.ndarray],
+        params: TrainingParams,
+    ) -> SComparison:  # fmt: skip
+        model = cls.from_state(skills, arrays, params.creation_threshold, params.error_tolerance)
+        for skill, lib in zip(skills, model.libraries_, strict=True):
+            if len(lib.parent) and lib.parent.min() < -1:
+                raise BrecError(f"pattern tree of {skill!r} is inconsistent")
+        return model
 
     @classmethod
     def from_state(

@@ -17,18 +17,15 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from brec_inspect.colors import skill_color
+from brec_inspect.models import registry
 from brec_inspect.reports.truth import TruthReading
 from brec_inspect.results import Analysis, Segment
+from brec_inspect.segmentation.combine import COMBINED
 
-METHOD_TITLES: dict[str, str] = {
-    "beta": "β-Comparison",
-    "aann": "AANN-Comparison",
-    "s": "S-Comparison",
-    "combined": "combined",
-}
+METHOD_TITLES: dict[str, str] = {**registry.TITLES, COMBINED: COMBINED}
 """The paper's names for the recognizers, as panel titles."""
 
-METHOD_ORDER: tuple[str, ...] = ("beta", "aann", "s", "combined")
+METHOD_ORDER: tuple[str, ...] = (*registry.NAMES, COMBINED)
 
 _PNG_METADATA = {"Software": None}
 """Without it matplotlib writes its version into the PNG: pages must be byte-identical across machines."""

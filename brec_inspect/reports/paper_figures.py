@@ -21,10 +21,11 @@ import numpy as np
 
 from brec_inspect.errors import BrecError
 from brec_inspect.fileio import atomic_write_bytes
+from brec_inspect.models import registry
 from brec_inspect.reports.truth import TruthReading, read_truth
 from brec_inspect.results import Analysis, Segment
 
-RECOGNIZERS = ("beta", "aann", "s")
+RECOGNIZERS = registry.NAMES
 FIGURES: tuple[tuple[int, str, str, str], ...] = (
     (4, "l_demonstration", "beta", "L-demonstration"),
     (5, "l_demonstration", "aann", "L-demonstration"),

@@ -15,15 +15,16 @@ from collections.abc import Mapping
 import numpy as np
 
 from brec_inspect.errors import BrecError
+from brec_inspect.models import registry
 
-RECOGNIZERS: tuple[str, ...] = ("beta", "aann", "s")
-"""β-, AANN- and S-Comparison (paper §III A–C), the keys of every activity mapping."""
+RECOGNIZERS: tuple[str, ...] = registry.NAMES
+"""The recognizers' names (brec_inspect.models.registry), the keys of every activity mapping."""
 
-RECOGNIZER_NAMES: Mapping[str, str] = {"beta": "β-Comparison", "aann": "AANN-Comparison", "s": "S-Comparison"}
+RECOGNIZER_NAMES: Mapping[str, str] = registry.TITLES
 
 COMBINED = "combined"
 
-COMBINATION_WEIGHTS: Mapping[str, float] = {"beta": 1.0, "aann": 1.0, "s": 1.0}
+COMBINATION_WEIGHTS: Mapping[str, float] = dict.fromkeys(RECOGNIZERS, 1.0)
 """How much each recognizer counts in the combination: equally. Measured with `bench/accuracy.py --tune
 --tasks 30` (tuning seeds, calibrated activity, jointly with the segmentation defaults, side sensors
 included) and two further draws (`--draw 4242` and `--draw 9001`, 20 composites each). On the tuning

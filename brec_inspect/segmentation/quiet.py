@@ -1,27 +1,28 @@
 """Quiet frames (nothing in sight) and how long a skill goes on into them.
 
-A frame is quiet when every sensor reads its rest level (`SkillLibrary.sensor_rest`). With nothing in
-sight the recognizers cannot tell the skills apart by what the robot sees, only by how it moves, and the
-simulated truth, like a demonstrator, keeps a skill for a while after its geometry is out of sight: the
-slalom ends 12–17 cm past the last cone, after the turn back to the line. Each skill's own demonstrations
-show how long it goes on with nothing in sight (a slalom between cones, AVOID between obstacles), so the
-library records, per skill, the `HOLD_QUANTILE` percentile of the lengths of its demonstrations' quiet runs,
-and a segment of that skill may *hold* the first that many seconds of a quiet run that follows it.
+A frame is quiet when every scaled sensor reads near its rest level (`rest_level`: the median over the
+training demonstrations). With nothing in sight the recognizers can tell the skills apart only by how the
+robot moves, while a demonstrator keeps a skill for a while after its geometry is out of sight (a slalom
+goes on past the last cone). Each skill's demonstrations show how long: `hold_seconds` is the
+`HOLD_QUANTILE` percentile of their quiet runs' lengths, and a segment of that skill may *hold* that many
+seconds of a quiet run that follows it (`hold_quiet`).
 
-Sensors that look sideways (the Khepera's ir0 and ir5, `SkillLibrary.side_sensors`) get a wider
-tolerance. They see a wall beside the robot from further off than any skill follows it, and on a narrow
-track one is faintly in sight most of the time. Counting that faint reading as "something in sight"
-made the slalom's lead-out (straight on past the last cone, a side wall a few centimetres off) not
-quiet, so no hold applied and SLALOM ended 3–8 s early.
+Sensors that look sideways get a wider tolerance: they see a wall beside the robot from further off than
+any skill follows it, so on a narrow track one is faintly in sight most of the time. Which sensors those
+are is the robot's business (the library's `side_sensors`), not this module's: it takes a mask.
+
+This module computes from scaled demonstrations and streams; the skill library stores what it computed
+(`QuietStatistics`) without importing it (models never import segmentation).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
-from brec_inspect.importers.csv_khepera import CANONICAL_SENSORS
+from brec_inspect.stream import EventStream
 
 DEFAULT_QUIET_TOLERANCE = 0.03
 """How near its rest level (scaled units) every sensor must read for a frame to be quiet (measured with
@@ -32,24 +33,6 @@ DEFAULT_SIDE_QUIET_TOLERANCE = 0.06
 `SegmentationParams.side_quiet_tolerance`). A simulated Khepera side sensor reads this much above its
 rest level from a wall about 4.6 cm away. A wall follower keeps the wall about 2 cm from it, where the
 sensor reads about 0.5."""
-
-KHEPERA_SIDE_SENSORS: tuple[str, ...] = ("ir0", "ir5")
-"""Of the Khepera's eight IR channels as the importers name them (`CANONICAL_SENSORS`: 0 left … 5 right,
-6–7 rear), the two that point straight left and straight right (±90°)."""
-
-
-def default_side_sensors(sensor_names: Sequence[str]) -> tuple[str, ...]:
-    """The side sensors a library gets unless told otherwise: the Khepera's ir0 and ir5 for a log with
-    exactly the Khepera's eight IR channels, none for any other robot (which sensors look sideways is
-    not something the data says; `brec-inspect train --side-sensors` names them)."""
-    return KHEPERA_SIDE_SENSORS if sorted(sensor_names) == sorted(CANONICAL_SENSORS) else ()
-
-
-def sensor_tolerances(side: np.ndarray, tolerance: float, side_tolerance: float) -> np.ndarray:
-    """Per sensor, how far from its rest level it may read on a quiet frame: `side_tolerance` where
-    `side` (a boolean mask over the sensors) is set, `tolerance` elsewhere."""
-    return np.where(np.asarray(side, dtype=bool), float(side_tolerance), float(tolerance))
-
 
 HOLD_QUANTILE = 90.0
 """The percentile of a skill's quiet-run lengths it may hold (90: as long as nine in ten of the stretches
@@ -93,3 +76,61 @@ def hold_quiet(
         stop = min(b, a + int(hold_frames[skill]))
         held[a:stop, skill] = np.maximum(held[a:stop, skill], best[a:stop])
     return held
+
+
+def sensor_tolerances(side: np.ndarray, tolerance: float, side_tolerance: float) -> np.ndarray:
+    """Per sensor, how far from its rest level it may read on a quiet frame: `side_tolerance` where
+    `side` (a boolean mask over the sensors) is set, `tolerance` elsewhere."""
+    return np.where(np.asarray(side, dtype=bool), float(side_tolerance), float(tolerance))
+
+
+def quiet_mask(
+    scaled_x: np.ndarray,
+    rest: np.ndarray,
+    side: np.ndarray,
+    tolerance: float = DEFAULT_QUIET_TOLERANCE,
+    side_tolerance: float = DEFAULT_SIDE_QUIET_TOLERANCE,
+) -> np.ndarray:
+    """(T,) bool: the frames of scaled sensors `scaled_x` (T × n_sensors) where every sensor reads within
+    `tolerance` of its `rest` level, the `side` sensors (a boolean mask) within `side_tolerance`."""
+    limits = sensor_tolerances(side, tolerance, side_tolerance)
+    return np.all(np.abs(np.asarray(scaled_x, dtype=np.float64) - rest) <= limits, axis=1)
+
+
+def quiet_frames(
+    scaled: EventStream, rest: np.ndarray | None, side: np.ndarray, tolerance: float, side_tolerance: float
+) -> np.ndarray | None:
+    """`quiet_mask` of a scaled stream, or None when there is no rest level (a library file without one)
+    or the tolerance is 0 (the segmentation then treats no frame as quiet)."""
+    if rest is None or tolerance <= 0:
+        return None
+    return quiet_mask(scaled.x, rest, side, tolerance, side_tolerance)
+
+
+def rest_level(scaled_demonstrations: Iterable[EventStream]) -> np.ndarray:
+    """(n_sensors,) what each scaled sensor reads with nothing in sight: its median over all the
+    demonstrations' samples (most sensors see nothing most of the time, whatever the skill: an IR
+    sensor's noise floor, a range sensor's maximum)."""
+    return np.median(np.vstack([stream.x for stream in scaled_demonstrations]), axis=0)
+
+
+@dataclass(frozen=True)
+class QuietStatistics:
+    """What a skill library keeps for the quiet frames: the sensors' `rest` level and, per skill in
+    order, how long (s) its segments may hold a quiet run that follows them (`hold_seconds`)."""
+
+    rest: np.ndarray
+    hold_s: tuple[float, ...]
+
+
+def quiet_statistics(
+    scaled: Mapping[str, Sequence[EventStream]], side: np.ndarray, rate_hz: float
+) -> QuietStatistics:
+    """The quiet statistics of a library's scaled training demonstrations ({skill: [stream, ...]}, on the
+    library clock), at the default quiet tolerances; `side`: the side sensors' mask."""
+    rest = rest_level(stream for streams in scaled.values() for stream in streams)
+    hold = tuple(
+        hold_seconds([quiet_mask(stream.x, rest, side) for stream in streams], rate_hz)
+        for streams in scaled.values()
+    )
+    return QuietStatistics(rest, hold)

@@ -48,8 +48,8 @@ class SegmentationParams:
         covers both. 0 turns quiet frames off (they are off too for libraries without a rest level);
         do so for a library whose demonstrations see something most of the time, where the median
         reading is not "nothing in sight".
-    side_quiet_tolerance: the same for the library's side sensors (`SkillLibrary.side_sensors`, the
-        Khepera's ir0 and ir5): a wall beside the robot further off than any skill follows it still
+    side_quiet_tolerance: the same for the library's side sensors (`SkillLibrary.side_sensors`, those
+        that look sideways): a wall beside the robot further off than any skill follows it still
         counts as nothing in sight (brec_inspect.segmentation.quiet).
     quiet_hold: let a segment hold the first seconds of a quiet run that follows it, as long as its
         skill's demonstrations stay quiet (the library's `quiet_hold_s`, see

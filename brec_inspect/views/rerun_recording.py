@@ -28,7 +28,9 @@ import numpy as np
 import rerun as rr
 
 from brec_inspect.colors import skill_color
+from brec_inspect.models import registry
 from brec_inspect.results import Analysis, Interpretation, Segment
+from brec_inspect.segmentation.combine import COMBINED
 from brec_inspect.segmentation.quiet import quiet_runs
 from brec_inspect.stream import EventStream
 
@@ -47,12 +49,7 @@ LABELS = "/labels/user"
 QUIET = "/sight/nothing_in_sight"
 PATH = "/path"
 
-METHOD_TITLES = {
-    "beta": "β-Comparison",
-    "aann": "AANN-Comparison",
-    "s": "S-Comparison",
-    "combined": "combined",
-}
+METHOD_TITLES = {**registry.TITLES, COMBINED: COMBINED}
 """Display names of the recognizers (the paper's names)."""
 
 _MARKER_COLOR = (40, 40, 40)

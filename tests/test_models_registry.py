@@ -1,0 +1,74 @@
+"""The recognizer registry: every entry is a full recognizer, and nothing else lists them."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from brec_inspect.importers import load_log
+from brec_inspect.models import registry
+from brec_inspect.models.base import Recognizer
+from brec_inspect.models.library import SkillLibrary, TrainingParams
+
+SKILLS = Path(__file__).resolve().parents[1] / "sample_logs" / "skills"
+PACKAGE = Path(registry.__file__).resolve().parents[1]
+PROTOCOL = [n for n in Recognizer.__dict__ if not n.startswith("_")] + ["name", "training_group"]
+
+
+@pytest.fixture(scope="module")
+def library() -> SkillLibrary:
+    demos = {skill: [load_log(SKILLS / f"{skill}.csv")] for skill in ("FLW", "SLALOM")}
+    return SkillLibrary.train(demos, TrainingParams(epochs=2))
+
+
+@pytest.mark.parametrize("entry", registry.ENTRIES, ids=registry.NAMES)
+def test_every_entry_is_a_recognizer_of_its_name(entry: registry.RecognizerEntry) -> None:
+    cls = entry.load()
+    assert cls.name == entry.name
+    missing = [member for member in PROTOCOL if not hasattr(cls, member)]
+    assert not missing, missing
+
+
+def test_the_registry_lists_every_array_a_library_keeps(library: SkillLibrary) -> None:
+    arrays = library.state_arrays()
+    shapes = registry.array_shapes(library.skills, len(library.sensor_names), len(library.action_names),
+                                   library.params)  # fmt: skip
+    assert sorted(shapes) == sorted(arrays)
+    for name, shape in shapes.items():
+        assert len(shape) == arrays[name].ndim
+        assert all(w is None or w == g for w, g in zip(shape, arrays[name].shape, strict=True)), name
+
+
+def test_restored_recognizers_score_as_the_trained_ones(library: SkillLibrary) -> None:
+    restored = registry.restored(library.skills, library.action_names, library.state_arrays(), library.params)
+    scaled = library.scale(load_log(SKILLS / "FLW.csv"))[0]
+    for name in registry.NAMES:
+        np.testing.assert_array_equal(
+            restored[name].activity(scaled, device="cpu"), library.recognizers[name].activity(scaled)
+        )
+
+
+def test_an_unknown_recognizer_is_refused_naming_the_known_ones() -> None:
+    with pytest.raises(Exception, match="unknown recognizer 'x'; choose from beta, aann, s"):
+        registry.entry("x")
+
+
+def test_the_names_cost_no_torch_import() -> None:
+    code = (
+        "import sys, brec_inspect.models.registry, brec_inspect.segmentation.combine;"
+        "assert 'torch' not in sys.modules and 'scipy' not in sys.modules"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+@pytest.mark.parametrize("module", ["models/library.py", "models/brec_format.py", "segmentation/combine.py"])
+def test_no_recognizer_is_spelled_out_outside_its_module_and_the_registry(module: str) -> None:
+    """A fourth recognizer is one module and one registry entry: the library, its file and the
+    combination loop over the registry instead of naming the three."""
+    source = (PACKAGE / module).read_text(encoding="utf-8")
+    for entry in registry.ENTRIES:
+        assert f'"{entry.name}"' not in source and entry.class_name not in source, (module, entry.name)
