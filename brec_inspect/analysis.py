@@ -73,6 +73,19 @@ def quiet_frames(
     )  # fmt: skip
 
 
+def clipping_warning(stream: EventStream, library: SkillLibrary) -> str | None:
+    """A warning when values of `stream` (on the library clock) lie outside the range the library was
+    trained on: they are clipped to it, so the recognizers judge them as the nearest trained value."""
+    _, clipped = library.scale(stream)
+    if not clipped:
+        return None
+    total = stream.n_samples * len(library.channel_names)
+    return (
+        f"{clipped} of {total} values ({100 * clipped / total:.2g} %) lie outside the range the skill "
+        "library was trained on and were clipped to it"
+    )
+
+
 def analyse(
     stream: EventStream,
     library: SkillLibrary,
@@ -109,7 +122,7 @@ def analyse(
     warnings = tuple(
         f"no new sample for {g.duration_s:.3g} s from t={g.start_s:.6g} s (values held)"
         for g in on_clock.gaps
-    )
+    ) + tuple(w for w in [clipping_warning(on_clock, library)] if w)
     return Analysis(
         log=stream.source.path,
         stream=on_clock,

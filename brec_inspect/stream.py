@@ -198,7 +198,8 @@ class ChannelScaler:
     """Scales every channel to [0, 1] with the range seen in the training data (paper, section IV).
 
     Fitted once on a skill library's demonstrations and stored with it, so every log scored later is
-    scaled the same way. Values outside the training range are clipped, and the count is reported.
+    scaled the same way. Values outside the training range are clipped, and the count is returned (an
+    analysis warns with it, brec_inspect.analysis.clipping_warning).
     """
 
     channel_names: tuple[str, ...]

@@ -174,3 +174,18 @@ def test_a_library_trained_in_python_segments_with_its_own_skills(tmp_path) -> N
     assert analysis.skills == ("FLW", "FRW") and analysis.segmenting_method == "s"
     assert {s.skill for s in analysis.segments} <= {"FLW", "FRW", "unknown"}
     assert analysis.library.path == str(tmp_path / "two.brec")
+
+
+def test_values_outside_the_training_range_are_clipped_with_a_warning(library, l_analysis) -> None:
+    """The sample log stays in the library's range (no warning); a sensor reading above its trained
+    maximum throughout is clipped to the range, and the analysis says how many values were."""
+    from brec_inspect.analysis import analyse
+    from brec_inspect.importers import load_log
+
+    assert not any("clipped" in w for w in l_analysis.warnings)
+    stream = load_log(L_DEMO)
+    x = stream.x.copy()
+    x[:, stream.sensor_names.index("ir3")] = library.scaler.high[library.sensor_names.index("ir3")] + 1.0
+    warned = [w for w in analyse(dataclasses.replace(stream, x=x), library).warnings if "clipped" in w]
+    assert len(warned) == 1 and "outside the range the skill library was trained on" in warned[0]
+    assert int(warned[0].split(" of ")[0]) == len(l_analysis.time_s)  # ir3's value in every sample

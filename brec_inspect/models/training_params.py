@@ -23,7 +23,7 @@ class TrainingParams:
     seed: all random initialisation and shuffling. device: where the networks train ("cpu", "cuda").
 
     Raises:
-        BrecError: a value out of range, naming the parameter (the CLI names its flag).
+        BrecError: a value out of range, naming the parameter.
     """
 
     hidden: int = defaults.HIDDEN
