@@ -33,8 +33,9 @@ TrainingProgress = Callable[[str, int, int], None]
 
 
 def stage(progress: TrainingProgress | None, description: str) -> ProgressFn | None:
-    """The recognizer-level progress of one training stage, reported to `progress` under `description`."""
-    if progress is None:
+    """The recognizer-level progress of one training stage, reported to `progress` under `description`
+    (None, or False as callers of the former on/off switch pass: nothing is reported)."""
+    if not progress:
         return None
     return lambda done, total: progress(description, done, total)
 
