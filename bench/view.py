@@ -24,7 +24,9 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
+from brec_inspect.models import registry
 from brec_inspect.results import Analysis, Interpretation, LibrarySummary, Segment
+from brec_inspect.segmentation.combine import COMBINED
 from brec_inspect.stream import EventStream, StreamSource
 from brec_inspect.views import rerun_recording
 from brec_inspect.views.launch import save_recording
@@ -32,7 +34,7 @@ from brec_inspect.views.launch import save_recording
 REPO = Path(__file__).resolve().parents[1]
 
 SKILLS = ("FLW", "FRW", "AVOID", "CORRIDOR", "SLALOM")
-METHODS = ("beta", "aann", "s", "combined")
+METHODS = (*registry.NAMES, COMBINED)
 
 
 def synthetic_analysis(n: int, seed: int = 0) -> tuple[Analysis, tuple[Segment, ...]]:
