@@ -70,7 +70,7 @@ Rate = Annotated[
     float | None,
     typer.Option(
         "--rate",
-        help="Event clock in Hz (default 10, the paper's rate); "
+        help="Resample topic logs onto this clock in Hz (default: one event per sensor step); "
         "also the clock of CSVs without a time column.",
         rich_help_panel=_LOG,
     ),
