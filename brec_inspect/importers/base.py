@@ -36,6 +36,18 @@ class ImportOptions:
 
 
 @dataclass(frozen=True)
+class TopicMeta:
+    """One topic of a log as its reader sees it, before any message is decoded."""
+
+    name: str
+    msgtype: str
+    count: int | None
+    encoding: str = ""
+    error: str | None = None
+    """Why its messages cannot be decoded (schema, encoding), or None."""
+
+
+@dataclass(frozen=True)
 class TopicInfo:
     """One topic (or CSV column) found in a log, as `info` prints it."""
 

@@ -23,8 +23,7 @@ from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 
 from brec_inspect.errors import BrecError, LogReadError
-from brec_inspect.importers.base import ImportOptions
-from brec_inspect.importers.messages import TopicMeta
+from brec_inspect.importers.base import ImportOptions, TopicMeta
 from brec_inspect.importers.topic_log import (
     Sink,
     SourceInfo,

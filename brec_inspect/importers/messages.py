@@ -9,18 +9,49 @@ conversions such as Twist → wheel speeds) is vectorized, so a million messages
 
 from __future__ import annotations
 
-import fnmatch
 import math
 import re
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from operator import attrgetter
 from typing import Any
 
-import numpy as np
-
 from brec_inspect.errors import LogReadError
-from brec_inspect.importers.base import ImportOptions
+from brec_inspect.importers.base import ImportOptions, TopicMeta
+from brec_inspect.importers.extraction import (
+    Extraction,
+    array_extraction,
+    fields_extraction,
+    imu_extraction,
+    joint_extraction,
+    laser_extraction,
+    pose_extraction,
+    range_extraction,
+    twist_extraction,
+)
+from brec_inspect.importers.fields import (
+    ARRAYS,
+    AUTO_TYPES,
+    IMU,
+    JOINTS,
+    LASER,
+    ODOMETRY,
+    POSE_COV,
+    POSE_STAMPED,
+    RANGE,
+    SCALARS,
+    TWIST,
+    TWIST_STAMPED,
+    compile_getter,
+    format_field_path,
+    is_number,
+    is_numeric_sequence,
+    message_fields,
+    natural_key,
+    normalize_type,
+    numeric_leaves,
+    topic_base,
+)
+from brec_inspect.importers.selection import parse_selection
 
 SENSOR = "sensor"
 ACTION = "action"
@@ -35,27 +66,6 @@ WHEEL_BASE_TOPICS = ("wheel_base", "wheel_separation")
 """A std_msgs/Float32|Float64 topic with one of these last names gives the wheel base (--wheel-base wins)."""
 MAX_WIDTH = 4096
 """A selected array field wider than this is refused (one channel per element would be useless)."""
-
-_TYPE_RE = re.compile(r"^(?P<pkg>[\w.]+)/(?:msg/)?(?P<name>\w+)$")
-_PATH_RE = re.compile(r"[A-Za-z_]\w*(?:\.[A-Za-z_]\w*|\[\d+\])*")
-_STEP_RE = re.compile(r"([A-Za-z_]\w*)|\[(\d+)\]")
-
-
-def natural_key(text: str) -> tuple:
-    """Sort key that puts ir2 before ir10."""
-    return tuple(int(p) if p.isdigit() else p.lower() for p in re.split(r"(\d+)", text))
-
-
-def normalize_type(msgtype: str) -> str:
-    """'sensor_msgs/msg/Range' and 'sensor_msgs/Range' are the same type: 'sensor_msgs/Range'."""
-    m = _TYPE_RE.match(msgtype.strip())
-    return f"{m['pkg']}/{m['name']}" if m else msgtype.strip()
-
-
-def topic_base(topic: str) -> str:
-    """The last part of a topic name: '/robot/ir3' → 'ir3' (the channel name of a Range topic)."""
-    parts = [p for p in re.split(r"[/.]", topic) if p]
-    return parts[-1] if parts else topic
 
 
 def _words(topic: str) -> list[str]:
@@ -79,301 +89,6 @@ def role_from_name(topic: str) -> str:
     if _has_word(topic, SENSOR_WORDS):
         return SENSOR
     return ""
-
-
-@dataclass(frozen=True)
-class TopicMeta:
-    """One topic of a log as its reader sees it, before any message is decoded."""
-
-    name: str
-    msgtype: str
-    count: int | None
-    encoding: str = ""
-    error: str | None = None
-    """Why its messages cannot be decoded (schema, encoding), or None."""
-
-
-# --------------------------------------------------------------------------------------------- field paths
-
-
-def parse_field_path(text: str) -> tuple[str | int, ...]:
-    """'twist.twist.angular.z' → ('twist', 'twist', 'angular', 'z'); 'ranges[3]' → ('ranges', 3)."""
-    text = text.strip()
-    if not _PATH_RE.fullmatch(text):
-        raise ValueError(f"bad field path {text!r} (expected e.g. 'twist.linear.x' or 'ranges[3]')")
-    return tuple(int(i) if i else n for n, i in _STEP_RE.findall(text))
-
-
-def format_field_path(path: Sequence[str | int]) -> str:
-    out = ""
-    for step in path:
-        out += f"[{step}]" if isinstance(step, int) else (f".{step}" if out else step)
-    return out
-
-
-def compile_getter(path: Sequence[str | int]) -> Callable[[Any], Any]:
-    """A fast callable msg → value for a field path (attribute access; JSON messages are namespaces too)."""
-    if all(isinstance(s, str) for s in path):
-        return attrgetter(".".join(path))  # type: ignore[arg-type]
-    steps = tuple(path)
-
-    def get(msg: Any) -> Any:
-        for step in steps:
-            msg = msg[step] if isinstance(step, int) else getattr(msg, step)
-        return msg
-
-    return get
-
-
-def message_fields(msg: Any) -> list[str]:
-    """The field names of a decoded message, whatever decoded it (rosbags, mcap_ros1/2, protobuf, JSON)."""
-    descriptor = getattr(type(msg), "DESCRIPTOR", None)
-    if descriptor is not None and hasattr(descriptor, "fields"):  # protobuf
-        return [f.name for f in descriptor.fields]
-    fields = getattr(type(msg), "__dataclass_fields__", None)
-    if fields is not None:  # rosbags
-        return [n for n in fields if not n.startswith("__")]
-    slots = getattr(type(msg), "__slots__", None)
-    if slots:  # genpy (mcap_ros1), mcap_ros2 dynamic types
-        return [s for s in slots if not s.startswith("_")]
-    if hasattr(msg, "__dict__"):  # JSON namespaces
-        return [k for k in vars(msg) if not k.startswith("__")]
-    return []
-
-
-def is_number(value: Any) -> bool:
-    return isinstance(value, int | float | np.number | np.bool_) and not isinstance(value, str)
-
-
-def is_numeric_sequence(value: Any) -> bool:
-    if isinstance(value, str | bytes | bytearray):
-        return False
-    if isinstance(value, np.ndarray):
-        return value.ndim == 1 and value.dtype.kind in "biuf"
-    try:
-        n = len(value)
-    except TypeError:
-        return False
-    return n > 0 and all(is_number(v) for v in value)
-
-
-def numeric_leaves(msg: Any, prefix: tuple = (), depth: int = 0) -> list[tuple[str | int, ...]]:
-    """Field paths of every scalar number in a message (not inside `header`), for whole-topic selections."""
-    out: list[tuple[str | int, ...]] = []
-    if depth > 8:
-        return out
-    for name in message_fields(msg):
-        if not prefix and name == "header":
-            continue
-        value = getattr(msg, name, None)
-        if is_number(value):
-            out.append((*prefix, name))
-        elif message_fields(value) and not isinstance(value, str | bytes | list | tuple | np.ndarray):
-            out.extend(numeric_leaves(value, (*prefix, name), depth + 1))
-    return out
-
-
-def header_stamp_getter(msg: Any) -> Callable[[Any], int] | None:
-    """msg → header stamp in ns, for the stamp layout this message uses (ROS2, ROS1 genpy), or None."""
-    header = getattr(msg, "header", None)
-    stamp = getattr(header, "stamp", None)
-    if stamp is None:
-        return None
-    for sec, nsec in (("sec", "nanosec"), ("secs", "nsecs"), ("sec", "nsec"), ("seconds", "nanos")):
-        if hasattr(stamp, sec) and hasattr(stamp, nsec):
-            get = attrgetter(f"header.stamp.{sec}", f"header.stamp.{nsec}")
-
-            def stamp_ns(m: Any, get: Callable = get) -> int:
-                s, ns = get(m)
-                return int(s) * 1_000_000_000 + int(ns)
-
-            return stamp_ns
-    return None
-
-
-# --------------------------------------------------------------------------------------------- extraction
-
-
-@dataclass
-class Extraction:
-    """How one topic's messages become columns: `row(msg)` per message (cheap), `to_matrix(rows)` per batch.
-
-    `to_matrix` returns an (n, len(names)) float64 matrix; it may raise ValueError with a message that
-    names the row (the message index within the batch) as `row N: ...`.
-    """
-
-    names: tuple[str, ...]
-    fields: tuple[str, ...]
-    row: Callable[[Any], Any]
-    to_matrix: Callable[[list], np.ndarray]
-    fast: str | None = None
-    """The type whose cdr_fast batch decoder gives exactly the rows `row` gives (None: no fast path)."""
-    origins: tuple[str, ...] | None = None
-    """Per channel, the field(s) it comes from, when that is not simply `fields` one to one."""
-
-    def origin(self, j: int) -> str:
-        if self.origins is not None:
-            return self.origins[j]
-        return self.fields[j] if len(self.fields) == len(self.names) else ", ".join(self.fields)
-
-
-def _scalar_matrix(rows: list) -> np.ndarray:
-    return np.asarray(rows, dtype=np.float64).reshape(-1, 1)
-
-
-def _tuple_matrix(rows: list) -> np.ndarray:
-    return np.asarray(rows, dtype=np.float64).reshape(len(rows), -1)
-
-
-def _vector_matrix(width: int) -> Callable[[list], np.ndarray]:
-    def to_matrix(rows: list) -> np.ndarray:
-        for i, r in enumerate(rows):
-            if len(r) != width:
-                raise ValueError(f"row {i}: {len(r)} values, the first message had {width}")
-        return np.asarray(rows, dtype=np.float64).reshape(len(rows), width)
-
-    return to_matrix
-
-
-def _range_value(msg: Any) -> float:
-    """Range.range, with REP 117's ±inf (nothing in range / too close) mapped to max_range / min_range."""
-    r = msg.range
-    if -math.inf < r < math.inf:
-        return r
-    if r == math.inf:
-        return msg.max_range
-    if r == -math.inf:
-        return msg.min_range
-    return r  # NaN: refused later, with the message index
-
-
-def range_extraction(topic: str) -> Extraction:
-    return Extraction((topic_base(topic),), ("range",), _range_value, _scalar_matrix, fast=RANGE)
-
-
-def fields_extraction(
-    names: Sequence[str], paths: Sequence[Sequence[str | int]], widths: Sequence[int]
-) -> Extraction:
-    """Several numeric fields (scalars or fixed-length arrays) of one message type."""
-    getters = [compile_getter(p) for p in paths]
-    labels = tuple(format_field_path(p) for p in paths)
-    if len(paths) == 1 and widths[0] == 1:
-        return Extraction(tuple(names), labels, getters[0], _scalar_matrix)
-    if all(w == 1 for w in widths) and all(all(isinstance(s, str) for s in p) for p in paths):
-        return Extraction(tuple(names), labels, attrgetter(*(".".join(p) for p in paths)), _tuple_matrix)  # type: ignore[arg-type]
-
-    def row(msg: Any) -> tuple:
-        return tuple(g(msg) for g in getters)
-
-    def to_matrix(rows: list) -> np.ndarray:
-        blocks = []
-        for j, w in enumerate(widths):
-            column = [r[j] for r in rows]
-            blocks.append(_scalar_matrix(column) if w == 1 else _vector_matrix(w)(column))
-        return np.hstack(blocks)
-
-    return Extraction(tuple(names), labels, row, to_matrix)
-
-
-def twist_extraction(topic: str, stamped: bool, wheel_base: float | None, names: Sequence[str]) -> Extraction:
-    """Twist → (left, right) wheel speeds v ∓ ω·b/2 with a wheel base b, else (linear.x, angular.z)."""
-    prefix = "twist." if stamped else ""
-    get = attrgetter(f"{prefix}linear.x", f"{prefix}angular.z")
-    fields = (f"{prefix}linear.x", f"{prefix}angular.z")
-    fast = None if stamped else TWIST
-    if wheel_base is None:
-        return Extraction(tuple(names), fields, get, _tuple_matrix, fast=fast)
-    b = float(wheel_base)
-
-    def to_wheels(rows: list) -> np.ndarray:
-        va = np.asarray(rows, dtype=np.float64).reshape(len(rows), 2)
-        v, w = va[:, 0], va[:, 1]
-        return np.column_stack([v - w * b / 2, v + w * b / 2])
-
-    origins = (f"{fields[0]} - {fields[1]} * {b:g}/2", f"{fields[0]} + {fields[1]} * {b:g}/2")
-    return Extraction(tuple(names), fields, get, to_wheels, fast=fast, origins=origins)
-
-
-def _yaw_matrix(rows: list) -> np.ndarray:
-    a = np.asarray(rows, dtype=np.float64).reshape(len(rows), 6)
-    qx, qy, qz, qw = a[:, 2], a[:, 3], a[:, 4], a[:, 5]
-    yaw = np.arctan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
-    return np.column_stack([a[:, 0], a[:, 1], yaw])
-
-
-def pose_extraction(prefix: str) -> Extraction:
-    """Odometry (prefix 'pose.pose') / PoseStamped ('pose') → x, y, heading (yaw of the quaternion)."""
-    names = ("position.x", "position.y", "orientation.x", "orientation.y", "orientation.z", "orientation.w")
-    get = attrgetter(*(f"{prefix}.{n}" for n in names))
-    return Extraction(
-        ("x", "y", "heading"), (f"{prefix}.position", f"{prefix}.orientation"), get, _yaw_matrix
-    )
-
-
-IMU_FIELDS = tuple(f"{g}.{a}" for g in ("angular_velocity", "linear_acceleration") for a in "xyz")
-
-
-def imu_extraction(topic: str) -> Extraction:
-    base = topic_base(topic)
-    return fields_extraction(
-        [f"{base}.{f}" for f in IMU_FIELDS], [tuple(f.split(".")) for f in IMU_FIELDS], [1] * len(IMU_FIELDS)
-    )
-
-
-def laser_extraction(topic: str, sectors: int) -> Extraction:
-    """LaserScan → K sectors of equal beam count, each the minimum valid range in it.
-
-    Beams outside [range_min, range_max] or not finite (no return) count as range_max, so an empty sector
-    reads 'nothing near'. Sector 0 starts at angle_min (the right side for a ROS counter-clockwise scan).
-    """
-    base = topic_base(topic)
-    k = int(sectors)
-
-    def row(msg: Any) -> np.ndarray:
-        r = np.asarray(msg.ranges, dtype=np.float64)
-        hi = float(msg.range_max)
-        if r.size < k:
-            raise ValueError(f"{r.size} beams, fewer than {k} sectors")
-        r = np.where(np.isfinite(r) & (r >= msg.range_min) & (r <= hi), r, hi)
-        bounds = (np.arange(k) * r.size) // k
-        return np.minimum.reduceat(r, bounds)
-
-    return Extraction(tuple(f"{base}.sector{j}" for j in range(k)), ("ranges",), row, _vector_matrix(k))
-
-
-def joint_extraction(topic: str, joints: Sequence[str], all_names: Sequence[str]) -> Extraction:
-    """JointState → the velocities of `joints`, found by name in each message (publishers may reorder)."""
-    wanted = tuple(joints)
-    reference = list(all_names)
-    index = [reference.index(j) for j in wanted]
-
-    def row(msg: Any) -> list:
-        names = msg.name
-        velocity = msg.velocity
-        if list(names) == reference:
-            return [velocity[i] for i in index]
-        where = {n: i for i, n in enumerate(names)}
-        missing = [j for j in wanted if j not in where]
-        if missing:
-            raise ValueError(f"joint(s) {missing} missing")
-        return [velocity[where[j]] for j in wanted]
-
-    return Extraction(
-        tuple(wanted), tuple(f"velocity[{j}]" for j in wanted), row, _vector_matrix(len(wanted))
-    )
-
-
-def array_extraction(topic: str, width: int, path: tuple[str | int, ...] = ("data",)) -> Extraction:
-    """std_msgs/*MultiArray → one channel per element: '/ir' with 8 values → ir0..ir7."""
-    base = topic_base(topic)
-    label = format_field_path(path)
-    return Extraction(
-        tuple(f"{base}{i}" for i in range(width)),
-        (label,),
-        compile_getter(path),
-        _vector_matrix(width),
-        origins=tuple(f"{label}[{i}]" for i in range(width)),
-    )
 
 
 # --------------------------------------------------------------------------------------------- the plan
@@ -412,82 +127,6 @@ class Plan:
         if topic in self.parameters:
             return PARAMETER, self.parameters[topic]
         return "", self.unused.get(topic, "")
-
-
-LASER = "sensor_msgs/LaserScan"
-RANGE = "sensor_msgs/Range"
-IMU = "sensor_msgs/Imu"
-JOINTS = "sensor_msgs/JointState"
-TWIST = "geometry_msgs/Twist"
-TWIST_STAMPED = "geometry_msgs/TwistStamped"
-ODOMETRY = "nav_msgs/Odometry"
-POSE_STAMPED = "geometry_msgs/PoseStamped"
-POSE_COV = "geometry_msgs/PoseWithCovarianceStamped"
-ARRAYS = ("std_msgs/Float32MultiArray", "std_msgs/Float64MultiArray")
-SCALARS = ("std_msgs/Float32", "std_msgs/Float64")
-AUTO_TYPES = (RANGE, LASER, IMU, JOINTS, TWIST, TWIST_STAMPED, ODOMETRY, POSE_STAMPED, *ARRAYS, *SCALARS)
-"""Types whose first message the planner looks at (to read names, widths, parameter values)."""
-FIRST_MESSAGE_TYPES = (JOINTS, *ARRAYS, *SCALARS)
-
-
-@dataclass(frozen=True)
-class Selection:
-    """One item of --sensors / --actions: a topic (or glob) and optionally a field path."""
-
-    text: str
-    topics: tuple[str, ...]
-    field: tuple[str | int, ...] | None
-
-
-def parse_selection(
-    where: str, option: str, items: Sequence[str], topics: Sequence[TopicMeta]
-) -> list[Selection]:
-    """Resolve `--sensors` / `--actions` items against the log's topics (exact, then glob; natural order)."""
-    names = [t.name for t in topics]
-    by_stripped: dict[str, str] = {}
-    for n in names:
-        by_stripped.setdefault(n.strip("/"), n)
-    out = []
-    for item in items:
-        topic_part, field_part = item, None
-        if item.strip("/") not in by_stripped and ":" in item:
-            topic_part, _, field_part = item.rpartition(":")
-        pattern = topic_part.strip().strip("/")
-        if pattern in by_stripped:
-            matched = [by_stripped[pattern]]
-        else:
-            matched = sorted(
-                (n for n in names if fnmatch.fnmatchcase(n.strip("/"), pattern)), key=natural_key
-            )
-        if not matched:
-            shown = ", ".join(sorted(names, key=natural_key)[:12]) + (", ..." if len(names) > 12 else "")
-            raise LogReadError(
-                f"{where}: {option} {item!r}: no such topic; the log has {shown or 'no topics'}"
-            )
-        path = None
-        if field_part is not None:
-            try:
-                path = parse_field_path(field_part)
-            except ValueError as err:
-                raise LogReadError(f"{where}: {option} {item!r}: {err}") from None
-        out.append(Selection(item, tuple(matched), path))
-    return out
-
-
-def candidate_topics(where: str, topics: Sequence[TopicMeta], options: ImportOptions) -> set[str]:
-    """The topics whose first message the planner needs: selected ones and auto-detectable ones."""
-    wanted: set[str] = set()
-    for option, items in (("--sensors", options.sensors), ("--actions", options.actions)):
-        if items:
-            for sel in parse_selection(where, option, items, topics):
-                wanted.update(sel.topics)
-    for t in topics:
-        kind = normalize_type(t.msgtype)
-        if kind in FIRST_MESSAGE_TYPES or (
-            kind in AUTO_TYPES and (options.sensors is None or options.actions is None)
-        ):
-            wanted.add(t.name)
-    return wanted
 
 
 def _first(

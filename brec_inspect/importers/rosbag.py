@@ -20,8 +20,8 @@ from rosbags.interfaces import Connection, MessageDefinitionFormat
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
 from brec_inspect.errors import BrecError, LogReadError
-from brec_inspect.importers.base import ImportOptions
-from brec_inspect.importers.messages import TopicMeta, normalize_type
+from brec_inspect.importers.base import ImportOptions, TopicMeta
+from brec_inspect.importers.fields import normalize_type
 from brec_inspect.importers.topic_log import (
     Sink,
     SourceInfo,

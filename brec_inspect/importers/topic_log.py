@@ -1,7 +1,7 @@
 """The shape every topic-based log (ROS1 bag, ROS2 bag, MCAP) shares: topics → plan → aligned event stream.
 
 A reader (rosbag.py, mcap_file.py) only lists topics, decodes first messages and streams decoded messages
-into callbacks. This module plans the mapping (messages.py), collects each topic's rows in small batches,
+into callbacks. This module plans the mapping (messages.py), collects each topic's rows (collector.py),
 checks them (NaN/inf, header time going backwards) and turns them into events: one per step of the
 sensor messages (steps.py), or, with `--rate`, resampled onto a fixed event clock (alignment.py).
 """
@@ -14,28 +14,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
-import numpy as np
-
 from brec_inspect.errors import LogReadError
 from brec_inspect.importers.alignment import Aligner, Slot
-from brec_inspect.importers.base import ImportOptions, LogDescription, TopicInfo
+from brec_inspect.importers.base import ImportOptions, LogDescription, TopicInfo, TopicMeta
 from brec_inspect.importers.cdr_fast import FAST_TYPES
-from brec_inspect.importers.messages import (
-    ACTION,
-    POSE,
-    SENSOR,
-    Plan,
-    TopicMeta,
-    TopicPlan,
-    candidate_topics,
-    header_stamp_getter,
-    make_plan,
-    natural_key,
-)
+from brec_inspect.importers.collector import TopicCollector
+from brec_inspect.importers.fields import header_stamp_getter, natural_key
+from brec_inspect.importers.messages import ACTION, POSE, SENSOR, Plan, make_plan
+from brec_inspect.importers.selection import candidate_topics
 from brec_inspect.importers.steps import StepAligner
 from brec_inspect.stream import EventStream, StreamSource
-
-BATCH = 1024
 
 PROGRESS_MIN_MESSAGES = 200_000
 """Imports of at least this many messages show a progress bar on stderr (a big bag takes seconds)."""
@@ -261,7 +249,7 @@ def read_topics(source: TopicSource, options: ImportOptions) -> EventStream:
     for i, p in enumerate(plan.streamed):
         fast = FAST_TYPES.get(p.extraction.fast or "") if not header_time else None
         decode = source.raw_decoder(p.topic) if fast else None
-        collectors[p.topic] = _Collector(
+        collectors[p.topic] = TopicCollector(
             where,
             p,
             i,
@@ -319,10 +307,6 @@ def _layout(plan: Plan) -> tuple[list[Slot], dict[str, int]]:
     return slots, widths
 
 
-def _no_fast_path(raws: list[bytes]) -> None:
-    return None
-
-
 @contextlib.contextmanager
 def _import_progress(where: str, total: int | None) -> Iterator[Callable[[int], None] | None]:
     """A progress bar over messages for big imports (advanced once per batch, so it costs nothing)."""
@@ -337,175 +321,3 @@ def _import_progress(where: str, total: int | None) -> Iterator[Callable[[int], 
     with Progress(console=console, transient=True) as bar:
         task = bar.add_task(f"importing {Path(where).name}", total=total)
         yield lambda n: bar.advance(task, n)
-
-
-class _Collector:
-    """Rows of one topic, batched: checks them and hands each batch to the aligner."""
-
-    def __init__(
-        self,
-        where: str,
-        plan: TopicPlan,
-        slot: int,
-        aligner: Aligner | StepAligner,
-        first: Any,
-        header_time: bool,
-        t0_ns: int,
-        fast: tuple[Callable, Callable] | None = None,
-    ) -> None:
-        """`fast`: (batch decoder from cdr_fast, generic decoder): the rows are then raw CDR messages."""
-        self.where = where
-        self.fast = fast
-        self.t0_ns = t0_ns
-        self.plan = plan
-        self.slot = slot
-        self.aligner = aligner
-        self.times: list[int] = []
-        self.rows: list[Any] = []
-        self.flushed = 0
-        self.stamp = header_stamp_getter(first) if header_time and first is not None else None
-        self.last_stamp: int | None = None
-        self.progress: Callable[[int], None] | None = None
-        row = plan.extraction.row
-        times, rows = self.times, self.rows
-        times_append, rows_append = times.append, rows.append
-        stamp = self.stamp
-        flush = self.flush
-
-        if fast is not None:
-
-            def add_raw(t: int, raw: bytes) -> None:
-                rows_append(raw)
-                times_append(t)
-                if len(times) >= BATCH:
-                    flush()
-
-            self.add = add_raw
-            return
-
-        def fail(err: Exception) -> LogReadError:
-            del rows[len(times) :]
-            return LogReadError(
-                f"{where}: {plan.topic} message {self.seen}: "
-                f"cannot read {', '.join(plan.extraction.fields)}: "
-                f"{type(err).__name__}: {err}"
-            )
-
-        if stamp is None:
-
-            def add(t: int, msg: Any) -> None:
-                try:
-                    rows_append(row(msg))
-                except Exception as err:  # the message lacks the field, or it has the wrong type
-                    raise fail(err) from err
-                times_append(t)
-                if len(times) >= BATCH:
-                    flush()
-
-        else:
-
-            def add(t: int, msg: Any) -> None:
-                try:
-                    rows_append(row(msg))
-                    times_append(stamp(msg))
-                except Exception as err:
-                    raise fail(err) from err
-                if len(times) >= BATCH:
-                    flush()
-
-        self.add = add
-
-    @property
-    def seen(self) -> int:
-        return self.flushed + len(self.times)
-
-    def flush(self) -> None:
-        if not self.times:
-            return
-        plan = self.plan
-        rows = self._decode_raw() if self.fast is not None else self.rows
-        try:
-            values = plan.extraction.to_matrix(rows)
-        except (ValueError, TypeError, IndexError) as err:
-            text = str(err)
-            if text.startswith("row "):
-                i, _, rest = text[4:].partition(":")
-                text = f"message {self.flushed + int(i)}:{rest}" if i.isdigit() else text
-            raise LogReadError(f"{self.where}: {plan.topic}: {text}") from err
-        times = np.asarray(self.times, dtype=np.int64)
-        bad = ~np.isfinite(values)
-        if bad.any():
-            i, j = (int(v) for v in np.argwhere(bad)[0])
-            raise LogReadError(
-                f"{self.where}: {plan.topic} message {self.flushed + i} ({self._clock(times[i])}): "
-                f"{plan.extraction.names[j]} is {values[i, j]}"
-            )
-        if self.stamp is not None:
-            self._check_stamps(times)
-        self.aligner.add(self.slot, times, values)
-        self.flushed += len(self.times)
-        if self.progress is not None:
-            self.progress(len(self.times))
-        self.times.clear()
-        self.rows.clear()
-
-    def _decode_raw(self) -> Any:
-        """Rows from a batch of raw messages: the fast batch decoder where its layout fits and its first
-        message agrees with the generic decoder, else the generic decoder message by message."""
-        assert self.fast is not None
-        batch, decode = self.fast
-        raws = self.rows
-        extraction = self.plan.extraction
-        fast = batch(raws)
-        if fast is not None:
-            expected = extraction.to_matrix([extraction.row(self._decode_one(decode, raws[0], 0))])
-            if np.array_equal(extraction.to_matrix(fast[:1]), expected, equal_nan=True):
-                return fast
-            # A type that only shares the name: the generic decoder from now on (the rows stay raw bytes).
-            self.fast = (_no_fast_path, decode)
-        rows = []
-        for i, raw in enumerate(raws):
-            msg = self._decode_one(decode, raw, i)
-            try:
-                rows.append(extraction.row(msg))
-            except Exception as err:
-                raise LogReadError(
-                    f"{self.where}: {self.plan.topic} message {self.flushed + i}: cannot read "
-                    f"{', '.join(extraction.fields)}: {type(err).__name__}: {err}"
-                ) from err
-        return rows
-
-    def _decode_one(self, decode: Callable, raw: bytes, i: int) -> Any:
-        try:
-            return decode(raw)
-        except Exception as err:
-            raise LogReadError(
-                f"{self.where}: {self.plan.topic} message {self.flushed + i} ({self._clock(self.times[i])}): "
-                f"does not decode: {type(err).__name__}: {' '.join(str(err).split())[:200]}"
-            ) from err
-
-    def _check_stamps(self, times: np.ndarray) -> None:
-        zero = np.flatnonzero(times <= 0)
-        if zero.size:
-            i = int(zero[0])
-            raise LogReadError(
-                f"{self.where}: {self.plan.topic} message {self.flushed + i}: "
-                f"header stamp is {int(times[i])} "
-                "(unset); use --time log"
-            )
-        previous = np.r_[self.last_stamp if self.last_stamp is not None else times[0], times[:-1]]
-        back = np.flatnonzero(times < previous)
-        if back.size:
-            i = int(back[0])
-            raise LogReadError(
-                f"{self.where}: {self.plan.topic} message {self.flushed + i}: header time goes backwards "
-                f"({self._clock(previous[i])} -> {self._clock(times[i])}); use --time log"
-            )
-        self.last_stamp = int(times[-1])
-
-    def _clock(self, t_ns: int | np.integer) -> str:
-        """A message time for error messages: seconds from the log's start (log time), else absolute."""
-        t = int(t_ns)
-        if self.stamp is None and self.t0_ns and t >= self.t0_ns:
-            return f"t={(t - self.t0_ns) / 1e9:.3f} s"
-        return f"stamp {t / 1e9:.9f} s"
