@@ -15,14 +15,8 @@ import pytest
 from conftest import SAMPLE_LOGS, run_cli
 
 from brec_inspect.errors import BrecError, LogReadError
-from brec_inspect.reports.batch import (
-    ReportOptions,
-    expand_logs,
-    make_tasks,
-    run_batch,
-    safe_stem,
-    segments_csv,
-)
+from brec_inspect.reports.batch import ReportOptions, run_batch, segments_csv
+from brec_inspect.reports.batch_logs import expand_logs, make_tasks, safe_stem
 from brec_inspect.reports.figure import band_rows, render_activity_figure, render_report_figure
 from brec_inspect.reports.page import IndexEntry, LinkedFile, render_index, render_log_page
 from brec_inspect.reports.truth import TruthReading, read_truth, truth_path_for

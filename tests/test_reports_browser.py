@@ -91,7 +91,8 @@ def report(tmp_path_factory) -> Path:
 
     from brec_inspect.labels.spans import LabelSet, Span
     from brec_inspect.labels.store import open_labels, save_labels
-    from brec_inspect.reports.batch import ReportOptions, expand_logs, run_batch
+    from brec_inspect.reports.batch import ReportOptions, run_batch
+    from brec_inspect.reports.batch_logs import expand_logs
 
     library = library_for_tests(tmp_path_factory.mktemp("library"))
     log = SAMPLE_LOGS / "l_demonstration.csv"

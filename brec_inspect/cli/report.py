@@ -57,7 +57,8 @@ def report(
     *,
     import_options: ImportOptions,
 ) -> None:
-    from brec_inspect.reports.batch import ReportOptions, expand_logs, run_batch
+    from brec_inspect.reports.batch import ReportOptions, run_batch
+    from brec_inspect.reports.batch_logs import expand_logs
 
     if skills is not None:
         from brec_inspect.analysis import load_library
