@@ -1,40 +1,23 @@
 """The reference the compiled search is held against: the same semi-Markov Viterbi search written with
 NumPy steps over blocks of frames (cumulative maxima, windows split into suffix and prefix maxima), an
-independent formulation of the recursion in `brec_inspect.segmentation.search.best_path`."""
+independent formulation of the recursion in `brec_inspect.segmentation.search.best_path`. Only the
+recursion is kept here; the input checks and the path's value type are the product's own."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from brec_inspect.errors import BrecError
+from brec_inspect.segmentation.search import (  # unchanged parts
+    Path,
+    _checked,
+    _led_durations,
+    _prefix,
+)
 
 _FORBIDDEN = -np.inf
-
-
-@dataclass(frozen=True)
-class Path:
-    """A state per frame and the objective it reaches."""
-
-    states: np.ndarray  # (T,) int
-    objective: float
-
-    @property
-    def runs(self) -> list[tuple[int, int, int]]:
-        """(state, first frame, frame after the last) for each run of equal states."""
-        return runs_of(self.states)
-
-
-def runs_of(states: np.ndarray) -> list[tuple[int, int, int]]:
-    """The runs of equal values in a 1-D integer array as (value, start, stop)."""
-    if len(states) == 0:
-        return []
-    change = np.flatnonzero(np.diff(states)) + 1
-    starts = np.concatenate([[0], change])
-    stops = np.concatenate([change, [len(states)]])
-    return [(int(states[a]), int(a), int(b)) for a, b in zip(starts, stops, strict=True)]
 
 
 def best_path(
@@ -295,92 +278,3 @@ class _WindowFiller:
         window_led[frames] = value
         window_led_from[frames] = other_from[at, ks[None, :]]
         led_start[frames] = s[at]
-
-
-def path_objective(
-    scores: np.ndarray,
-    states: np.ndarray,
-    switch_cost: float,
-    lead_scores: np.ndarray | None = None,
-    max_lead_frames: int = 0,
-    leading: Sequence[bool] | None = None,
-    min_frames: int | Sequence[int] = 1,
-    lead_looks: bool = False,
-    min_led_frames: int | Sequence[int] | None = None,
-) -> float:
-    """The objective `best_path` maximises, for any state sequence (to rank other segmentations): each
-    run takes its best lead-in that leaves at least `min_frames` of evidence."""
-    checked = _checked(
-        scores, switch_cost, min_frames, None, lead_scores, max_lead_frames, leading, lead_looks
-    )
-    scores, durations, _, lead_len, lead = checked
-    led_durations = _led_durations(durations, min_led_frames if lead_looks else None, scores.shape[0])
-    states = np.asarray(states, dtype=np.int64)
-    total = float(scores[np.arange(len(states)), states].sum())
-    before = scores.shape[1]  # the log's start
-    for state, a, b in runs_of(states):
-        longest = min(int(lead_len[state]), b - a - int(led_durations[state]))
-        if longest > 0:
-            looks = lead[a : a + longest] if lead_looks else lead[a : a + longest, before : before + 1]
-            gain = np.cumsum(looks - scores[a : a + longest, state, None], axis=0)
-            total += max(0.0, float(gain.max()))
-        before = state
-    return total - switch_cost * float(np.count_nonzero(np.diff(states)))
-
-
-def _led_durations(durations: np.ndarray, min_led_frames, n_frames: int) -> np.ndarray:
-    """The shortest evidence of a run with a lead-in: at least its plain minimum, clipped to T."""
-    if min_led_frames is None:
-        return durations
-    led = np.broadcast_to(np.asarray(min_led_frames, dtype=np.int64), durations.shape)
-    return np.maximum(durations, np.minimum(led, max(n_frames, 1)))
-
-
-def _prefix(values: np.ndarray) -> np.ndarray:
-    out = np.zeros((values.shape[0] + 1, values.shape[1]))
-    np.cumsum(values, axis=0, out=out[1:])
-    return out
-
-
-def _checked(
-    scores: np.ndarray,
-    switch_cost: float,
-    min_frames: int | Sequence[int],
-    allowed: Sequence[bool] | None,
-    lead_scores: np.ndarray | None,
-    max_lead_frames: int,
-    leading: Sequence[bool] | None,
-    lead_looks: bool = False,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Validated inputs: scores, durations (clipped to T), usable states, lead-in length per state and
-    the lead scores (T × (K + 1))."""
-    scores = np.asarray(scores, dtype=np.float64)
-    if scores.ndim != 2 or scores.shape[1] == 0:
-        raise BrecError(f"scores must be a T × K matrix with K ≥ 1, got shape {scores.shape}")
-    if switch_cost < 0:
-        raise BrecError(f"the switching cost must be ≥ 0, got {switch_cost}")
-    n_frames, n_states = scores.shape
-    durations = np.broadcast_to(np.asarray(min_frames, dtype=np.int64), (n_states,)).copy()
-    if np.any(durations < 1):
-        raise BrecError(f"minimum durations must be ≥ 1 frame, got {list(durations)}")
-    durations = np.minimum(durations, max(n_frames, 1))
-    usable = np.ones(n_states, dtype=bool) if allowed is None else np.asarray(allowed, dtype=bool)
-    if usable.shape != (n_states,) or not usable.any():
-        raise BrecError("at least one state must be allowed")
-    if max_lead_frames < 0:
-        raise BrecError(f"the lead-in must be ≥ 0 frames, got {max_lead_frames}")
-    may_lead = np.ones(n_states, dtype=bool) if leading is None else np.asarray(leading, dtype=bool)
-    lead_len = np.where(may_lead, int(max_lead_frames), 0).astype(np.int64)
-    if lead_scores is None:
-        if lead_len.any():
-            raise BrecError("a lead-in needs lead scores")
-        lead = np.zeros((n_frames, n_states + 1))
-    else:
-        lead = np.asarray(lead_scores, dtype=np.float64)
-        if lead_looks and lead.ndim == 2 and lead.shape[0] == n_frames and lead.shape[1] >= 1:
-            pass
-        elif lead.shape != (n_frames, n_states + 1):
-            raise BrecError(f"lead scores must have shape ({n_frames}, {n_states + 1}), got {lead.shape}")
-        if not np.all(np.isfinite(lead)):
-            raise BrecError("lead scores must be finite (use a low score for a lead-in never to take)")
-    return scores, durations, usable, lead_len, lead
