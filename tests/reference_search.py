@@ -9,69 +9,31 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from brec_inspect.errors import BrecError
 from brec_inspect.segmentation.search import (  # unchanged parts
     Path,
     _checked,
     _led_durations,
     _prefix,
+    trace_back,
 )
 
 _FORBIDDEN = -np.inf
 
 
 def best_path(
-    scores: np.ndarray,
-    switch_cost: float,
-    min_frames: int | Sequence[int] = 1,
-    allowed: Sequence[bool] | None = None,
-    lead_scores: np.ndarray | None = None,
-    max_lead_frames: int = 0,
-    leading: Sequence[bool] | None = None,
-    lead_looks: bool = False,
+    scores: np.ndarray, switch_cost: float, min_frames: int | Sequence[int] = 1,
+    allowed: Sequence[bool] | None = None, lead_scores: np.ndarray | None = None, max_lead_frames: int = 0,
+    leading: Sequence[bool] | None = None, lead_looks: bool = False,
     min_led_frames: int | Sequence[int] | None = None,
-) -> Path:
-    """The state sequence maximising Σ_t score_t − switch_cost · (number of state changes).
-
-    A run of state k scores scores[t, k] per frame, except that a run of a `leading` state may begin
-    with a lead-in of up to `max_lead_frames` frames, scored lead_scores[t, j] where j is the state of
-    the run before (column K: the log's start); the rest of the run (its evidence) must last at least
-    `min_frames` frames. Without a lead-in this is the classic Viterbi search with a switching cost and
-    minimum durations.
-
-    Why this search: the activity curves are jagged and have gaps at transitions (paper, figs. 4–9), so the
-    frame-wise arg-max flickers. A switching cost says "a new segment must pay for itself", the minimum
-    duration rules out segments too short to be a skill, and the lead-in lets a segment begin before its
-    skill's evidence does (the approach to a wall or a corridor belongs to the skill that follows).
-    Scoring a lead-in by the run before it lets it say "looks like neither skill", so that it never
-    takes frames that the previous skill explains best. The search is exact, not greedy.
-
-    The recursion, with prefix sums P of the scores and L_j of the lead scores after state j:
+) -> Path:  # fmt: skip
+    """`brec_inspect.segmentation.search.best_path` (same arguments, same result), as the blocked recursion:
+    with prefix sums P of the scores and L_j of the lead scores after state j,
         E[s, j] = B[s, j] − C: the best of [0, s) ending with a run of j, and a switch (E[0, K] = 0);
         V[m, j] = L_j[m] + max_{m − A ≤ s ≤ m} (E[s, j] − L_j[s]): left j, then led in up to m;
         W[m, k] = max_{j ≠ k} V[m, j] − P[m, k]: the evidence of k starts at m (A = 0 if k doesn't lead);
         B[b, k] = P[b, k] + max_{m ≤ b − D_k} W[m, k].
     B at b needs W only up to b − min D, so the search advances a block of min D frames at a time with
     cumulative maxima: O(T · K · (1 + A)) arithmetic in O(T / min D) NumPy steps.
-
-    With `lead_looks`, the columns of `lead_scores` are instead *looks* (T × C, any C ≥ 1): a lead-in
-    takes one look for its whole length, whatever the run before was. An approach is one thing (crossing
-    open floor looks like one skill throughout), so a lead-in cannot string together the evidence of two
-    different skills (the crossing *and* a short segment after it) into one approach.
-
-    Args:
-        scores: (T, K) per-frame score of each state (higher = better fit).
-        switch_cost: subtracted once per change of state (≥ 0).
-        min_frames: the shortest evidence part of a run, per state or for all; clipped to T.
-        allowed: states that may be used (default all); at least one must be allowed.
-        lead_scores: (T, K + 1) lead-in score per frame and state before (needed with a lead-in).
-        max_lead_frames: the longest lead-in (0: none).
-        leading: the states whose runs may have a lead-in (default all).
-        lead_looks: score a lead-in by one column of `lead_scores` throughout (see above).
-        min_led_frames: with `lead_looks`, the shortest evidence of a run that has a lead-in, per state
-            or for all (at least `min_frames`; default `min_frames`).
-    Returns:
-        The best Path. Ties go to the lower state index, the earlier switch and the shorter lead-in.
     """
     scores, durations, usable, lead_len, lead = _checked(
         scores, switch_cost, min_frames, allowed, lead_scores, max_lead_frames, leading, lead_looks
@@ -140,24 +102,7 @@ def best_path(
         fill(ends)
 
     final = best_end[n_frames]
-    state = int(np.argmax(final))
-    objective = float(final[state])
-    if not np.isfinite(objective):
-        raise BrecError("no segmentation satisfies the minimum durations")
-    states = np.empty(n_frames, dtype=np.int64)
-    b = n_frames
-    while b > 0:
-        m = int(evidence_from[b, state])
-        if m >= led_code:
-            m -= led_code
-            before, s = int(window_led_from[m, state]), int(led_start[m, state])
-        else:
-            before, s = int(window_from[m, state]), int(lead_start[m, state])
-        states[s:b] = state
-        if before == start_col:
-            break
-        state, b = before, s
-    return Path(states, objective)
+    return trace_back(final, evidence_from, window_from, lead_start, window_led_from, led_start, led_code)
 
 
 class _WindowFiller:

@@ -91,7 +91,7 @@ def best_path(
     scores, durations, usable, lead_len, lead = _checked(
         scores, switch_cost, min_frames, allowed, lead_scores, max_lead_frames, leading, lead_looks
     )
-    n_frames, n_states = scores.shape
+    n_frames = scores.shape[0]
     if n_frames == 0:
         return Path(np.zeros(0, dtype=np.int64), 0.0)
     led_durations = _led_durations(durations, min_led_frames, n_frames)
@@ -100,6 +100,25 @@ def best_path(
         _prefix(scores), _prefix(lead), float(switch_cost), durations, led_durations, usable,
         lead_len > 0, int(lead_len.max()), bool(lead_looks),
     )  # fmt: skip
+    return trace_back(final, evidence_from, window_from, lead_start, window_led_from, led_start, led_code)
+
+
+def trace_back(
+    final: np.ndarray,
+    evidence_from: np.ndarray,
+    window_from: np.ndarray,
+    lead_start: np.ndarray,
+    window_led_from: np.ndarray,
+    led_start: np.ndarray,
+    led_code: int,
+) -> Path:
+    """The best path from the search's back-pointers: from the best final state, each run's evidence start
+    (≥ `led_code`: led in), the state before it and where its lead-in starts, back to the log's start.
+
+    Raises:
+        BrecError: no path satisfies the minimum durations (every final score is −∞).
+    """
+    n_frames, n_states = len(evidence_from) - 1, final.shape[0]
     state = int(np.argmax(final))
     objective = float(final[state])
     if not np.isfinite(objective):
