@@ -110,7 +110,7 @@ def analyse(
         BrecError: an unknown method.
     """
     if method not in METHODS:
-        raise BrecError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
+        raise BrecError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     library.check_compatible(stream)
     on_clock = resample(stream, library.params.rate_hz, max_gap_s)
     activity = dict(library.score(on_clock, methods=RECOGNIZERS, device=device))

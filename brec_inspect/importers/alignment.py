@@ -61,7 +61,7 @@ class Aligner:
         end_ns: int | None = None,
     ) -> None:
         if rate_hz <= 0:
-            raise LogReadError(f"--rate must be positive, got {rate_hz}")
+            raise LogReadError(f"rate_hz must be positive, got {rate_hz}")
         self.where = where
         self.slots = list(slots)
         self.widths = dict(widths)
