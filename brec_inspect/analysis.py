@@ -3,6 +3,7 @@ interpret. The CLI, the viewer, the reports and notebooks all call `analyse`."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -69,6 +70,24 @@ def quiet_frames(
     return library.quiet_frames(stream, params.quiet_tolerance, params.side_quiet_tolerance)
 
 
+DEFAULT_SEGMENTATION = "default parameters"
+GIVEN_SEGMENTATION = "given parameters"
+
+
+def segmentation_for(
+    library: SkillLibrary, params: SegmentationParams | None, weights: Mapping[str, float] | None
+) -> tuple[SegmentationParams | None, Mapping[str, float] | None, str]:
+    """The segmentation parameters and combination weights an analysis uses, and how summaries name
+    them: what the caller gives wins; otherwise the library's calibration, where it has one; otherwise
+    the defaults."""
+    calibration = getattr(library, "calibration", None)
+    if params is not None or weights is not None:
+        return params, weights, GIVEN_SEGMENTATION
+    if calibration is not None:
+        return calibration.params, calibration.weights, calibration.describe()
+    return None, None, DEFAULT_SEGMENTATION
+
+
 def analyse(
     stream: EventStream,
     library: SkillLibrary,
@@ -78,13 +97,17 @@ def analyse(
     params: SegmentationParams | None = None,
     search: InterpretationParams | None = None,
     max_gap_s: float = DEFAULT_MAX_GAP_S,
+    weights: Mapping[str, float] | None = None,
 ) -> Analysis:
     """Score a log (raw units, its own clock, as `load_log` returns it) against a skill library.
 
     Args:
         method: the activity the segments come from: "beta", "aann", "s" or "combined".
         library_path: where the library came from, for the reports ("" = not from a file).
-        params, search: segmentation and interpretation settings (defaults: the measured ones).
+        params, search: segmentation and interpretation settings (None: the library's calibrated
+            segmentation where it has one, `brec-inspect calibrate`, else the measured defaults).
+        weights: the combination's weights (None: the calibrated ones with calibrated params, else the
+            defaults).
     Returns:
         An Analysis on the library's clock (time from the log's first event) with the activity of all
         three recognizers and their combination, and the ranked interpretations ([0] = the segments).
@@ -95,9 +118,10 @@ def analyse(
     if method not in METHODS:
         raise BrecError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
     library.check_compatible(stream)
+    params, weights, used = segmentation_for(library, params, weights)
     on_clock = resample(stream, library.params.rate_hz, max_gap_s)
     activity = dict(library.score(on_clock, methods=RECOGNIZERS, device=device))
-    activity[COMBINED] = combine(activity, training=training_activity(library))
+    activity[COMBINED] = combine(activity, weights, training=training_activity(library))
     quiet = quiet_frames(on_clock, library, params)
     interpretations = interpret_activity(
         activity, method, library.skills, on_clock.time_s, params, search, quiet, library.quiet_hold_s
@@ -113,7 +137,7 @@ def analyse(
         activity=activity,
         segmenting_method=method,
         interpretations=interpretations,
-        library=library.summary(library_path),
+        library=dataclasses.replace(library.summary(library_path), segmentation=used),
         warnings=warnings,
         quiet=quiet,
     )

@@ -89,6 +89,7 @@ class LibrarySummary:
     skills: tuple[str, ...]
     training_files: tuple[tuple[str, str, str], ...] = ()  # (skill, file, sha256)
     version: str = ""
+    segmentation: str = ""  # which segmentation parameters the analysis used (see `analyse`)
 
 
 @dataclass(frozen=True)

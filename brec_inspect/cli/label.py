@@ -252,4 +252,6 @@ def _suggestions(
     analysis = analyse_log(log, options, skills, method=method, read_labels=False).analysis
     for warning in analysis.warnings:
         err_console.print(f"brec-inspect: warning: {warning}", markup=False)
+    if analysis.library.segmentation:
+        err_console.print(f"suggestions: segmentation {analysis.library.segmentation}", markup=False)
     return analysis.segments

@@ -16,7 +16,7 @@ from typer.core import TyperGroup
 from brec_inspect import __version__
 from brec_inspect.errors import BrecError
 
-COMMAND_MODULES: tuple[str, ...] = ("view", "info", "train", "segment", "report", "label")
+COMMAND_MODULES: tuple[str, ...] = ("view", "info", "train", "segment", "report", "label", "calibrate")
 """Modules under brec_inspect.cli, each with a `register(app)` that adds its command(s)."""
 
 ROOT_FLAGS = ("--debug",)

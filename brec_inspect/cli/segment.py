@@ -76,6 +76,7 @@ def print_analysis(console: Console, analysis: Analysis) -> None:
         f"[bold]{analysis.log}[/bold]: {len(analysis.time_s)} samples at {analysis.rate_hz:.3g} Hz, "
         f"segmented on the {analysis.segmenting_method} activity of {len(analysis.skills)} skills "
         f"({', '.join(analysis.skills)})"
+        + (f", segmentation: {analysis.library.segmentation}" if analysis.library.segmentation else "")
     )
     for warning in analysis.warnings:
         console.print(f"[yellow]warning:[/yellow] {warning}")

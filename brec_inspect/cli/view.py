@@ -80,6 +80,8 @@ def view(
     for note in (*result.labels.notes, *result.analysis.warnings):
         typer.echo(f"brec-inspect: warning: {note}", err=True)
     analysis, user_labels = result.analysis, result.labels.segments
+    if analysis.library.segmentation:
+        typer.echo(f"segmentation: {analysis.library.segmentation}", err=True)
 
     show(analysis, user_labels, log, save=save, web=web)
 

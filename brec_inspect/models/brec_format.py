@@ -29,6 +29,7 @@ from brec_inspect.models.aann import ERROR_SCALE_QUANTILE, AANNComparison
 from brec_inspect.models.beta import BetaComparison
 from brec_inspect.models.s_comparison import SComparison
 from brec_inspect.models.training_params import TrainingParams
+from brec_inspect.segmentation.calibration import Calibration
 from brec_inspect.stream import ChannelScaler
 
 if TYPE_CHECKING:
@@ -54,6 +55,9 @@ SENSOR_REST = "rest/sensors"
 """Array: the sensors' rest level, `SkillLibrary.sensor_rest` (optional; older files lack it)."""
 QUIET_HOLD = "rest/hold_s"
 """Array: per skill, how long it may hold a quiet run, `SkillLibrary.quiet_hold_s` (optional)."""
+SEGMENTATION = "segmentation"
+"""Manifest section: the calibrated segmentation (`brec_inspect.segmentation.calibration`; optional,
+a library without it is not calibrated). The recognizers' arrays do not change with it."""
 SIDE_SENSORS = "rest/side"
 """Array: 1 for each side sensor, 0 for the others, `SkillLibrary.side_sensors` (optional; written when
 there are any)."""
@@ -76,6 +80,7 @@ class LibraryContents:
     sensor_rest: np.ndarray | None
     quiet_hold_s: tuple[float, ...] | None
     side_sensors: tuple[str, ...]
+    calibration: Calibration | None = None
 
     def as_arguments(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -137,6 +142,8 @@ def library_bytes(library: SkillLibrary) -> bytes:
     if library.side_sensors:
         arrays[SIDE_SENSORS] = library.side_mask.astype(np.uint8)
     manifest["arrays"] = sorted(arrays)
+    if library.calibration is not None:
+        manifest[SEGMENTATION] = library.calibration.to_dict()
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr(_member(MANIFEST), json.dumps(manifest, indent=1, ensure_ascii=False) + "\n")
@@ -324,6 +331,12 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
     sensor_rest = _read_sensor_rest(arrays, len(sensors), where)
     quiet_hold = _read_quiet_hold(arrays, len(skills), where)
     side = _read_side_sensors(arrays, sensors, where)
+    calibration = None
+    if SEGMENTATION in manifest:
+        try:
+            calibration = Calibration.from_dict(manifest[SEGMENTATION], "bad manifest")
+        except BrecError as err:
+            raise LibraryError(f"{where}: {err}") from err
     files = tuple((e["skill"], e["file"], e["sha256"]) for e in manifest["training_files"])
     samples = tuple(
         int(e["samples"]) for e in manifest["training_files"] if isinstance(e.get("samples"), int)
@@ -331,7 +344,7 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
     return LibraryContents(
         skills, sensors, actions, scaler, params, files, recognizers,
         manifest.get("brec_inspect_version", ""), samples if len(samples) == len(files) else (),
-        training_activity, sensor_rest, quiet_hold, side,
+        training_activity, sensor_rest, quiet_hold, side, calibration,
     )  # fmt: skip
 
 

@@ -26,6 +26,7 @@ from brec_inspect.models.network_recognizer import fit_jointly
 from brec_inspect.models.s_comparison import SComparison
 from brec_inspect.models.training_params import TrainingParams
 from brec_inspect.results import LibrarySummary
+from brec_inspect.segmentation.calibration import Calibration
 from brec_inspect.segmentation.quiet import (
     DEFAULT_QUIET_TOLERANCE,
     DEFAULT_SIDE_QUIET_TOLERANCE,
@@ -67,6 +68,7 @@ class SkillLibrary:
         sensor_rest: np.ndarray | None = None,
         quiet_hold_s: Sequence[float] | None = None,
         side_sensors: Sequence[str] = (),
+        calibration: Calibration | None = None,
     ) -> None:
         self.skills: tuple[str, ...] = tuple(skills)
         self.sensor_names: tuple[str, ...] = tuple(sensor_names)
@@ -101,6 +103,9 @@ class SkillLibrary:
         """The sensors that look sideways: on quiet frames they may read up to the segmentation's
         `side_quiet_tolerance` from rest (brec_inspect.segmentation.quiet). Empty for other robots and
         for libraries written before it was stored."""
+        self.calibration: Calibration | None = calibration
+        """The segmentation fitted to the user's labelled logs (`brec-inspect calibrate`); None: not
+        calibrated, the defaults apply."""
 
     @property
     def channel_names(self) -> tuple[str, ...]:
@@ -265,7 +270,11 @@ class SkillLibrary:
             self.side_sensors,
         )  # fmt: skip
 
-    # Scoring -------------------------------------------------------------------------------------------
+    def calibrated(self, calibration: Calibration | None) -> SkillLibrary:
+        """This library with another calibration (None: not calibrated); the recognizers are shared."""
+        contents = {name: getattr(self, name) for name in _ARGUMENTS}
+        return SkillLibrary(**{**contents, "calibration": calibration})
+
     # Scoring -------------------------------------------------------------------------------------------
     def check_compatible(self, stream: EventStream) -> None:
         """Raise LibraryError unless the log has this library's sensor and action channels (any order).
@@ -345,6 +354,13 @@ class SkillLibrary:
                 version, arrays holding Python objects, missing or mis-shaped arrays.
         """
         return cls(**brec_format.read_library(path).as_arguments())
+
+
+_ARGUMENTS = (
+    "skills", "sensor_names", "action_names", "scaler", "params", "training_files", "recognizers", "version",
+    "training_samples", "training_activity", "sensor_rest", "quiet_hold_s", "side_sensors",
+)  # fmt: skip
+"""SkillLibrary's constructor arguments, each kept as an attribute of the same name."""
 
 
 def _side_sensors_among(sensor_names: Sequence[str], side_sensors: Sequence[str]) -> tuple[str, ...]:

@@ -97,6 +97,7 @@ def render_log_page(
         "library": {
             "path": library.path,
             "version": library.version,
+            "segmentation": library.segmentation,
             "chips": [{"skill": s, "color": skill_color_hex(s, skills)} for s in library.skills or skills],
             "training_files": [
                 {"skill": skill, "file": file, "sha256": digest, "sha256_short": digest[:12]}

@@ -1,0 +1,79 @@
+"""The candidates calibration tries: the segmentation parameters that decide where a skill begins and
+ends, and the combination's weights.
+
+The default grid is written in seconds for skills whose spans last about `REFERENCE_SPAN_S` (the
+sections of the mobile robot's tasks the defaults were tuned on) and scaled by the labelled spans' median
+duration, so an arm whose reaches last three seconds gets a grid in tenths of seconds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from collections.abc import Mapping, Sequence
+
+from brec_inspect.errors import BrecError
+from brec_inspect.segmentation.segmenter import SegmentationParams
+
+REFERENCE_SPAN_S = 30.0
+"""The median section of the tasks the defaults were chosen on (bench/accuracy.py, the dev set)."""
+
+DEFAULT_GRID: Mapping[str, Sequence] = {
+    "switch_cost_s": (0.5, 1.5, 3.0, 6.0),
+    "min_duration_s": (1.5, 3.0, 6.0),
+    "lead_in_s": (0.0, 4.0, 8.0, 12.0),
+    "quiet_hold": (False, True),
+}
+"""Stage 1: every combination, at the starting weights."""
+
+TIMED = ("switch_cost_s", "min_duration_s", "lead_in_s", "lead_in_min_evidence_s", "unknown_min_duration_s")
+"""The parameters in seconds (the switching cost is activity·seconds), scaled with the spans."""
+
+DEFAULT_WEIGHTS: tuple[tuple[float, float, float], ...] = (
+    (1.0, 1.0, 1.0), (1.0, 0.5, 0.5), (0.5, 1.0, 0.5), (0.5, 0.5, 1.0), (1.0, 1.0, 0.0), (0.0, 1.0, 1.0),
+    (1.0, 0.0, 1.0),
+)  # fmt: skip
+"""Stage 2: (β, AANN, S) weights tried on the best settings of stage 1."""
+
+WEIGHTS_KEY = "weights"
+"""A grid's entry for the combination's weights: a sequence of (β, AANN, S)."""
+
+
+def param_candidates(
+    base: SegmentationParams, grid: Mapping[str, Sequence] | None, median_span_s: float
+) -> list[SegmentationParams]:
+    """Stage 1: `base` with every combination of the grid's values. The default grid (None) is scaled by
+    `median_span_s` / REFERENCE_SPAN_S (the lead-in's minimum evidence with it), and the unknown segments'
+    minimum follows the skills'; a given grid is taken as it is.
+
+    Raises:
+        BrecError: a grid entry that is no segmentation parameter.
+    """
+    names = {f.name for f in dataclasses.fields(SegmentationParams)}
+    given = {k: v for k, v in (DEFAULT_GRID if grid is None else grid).items() if k != WEIGHTS_KEY}
+    unknown = sorted(set(given) - names)
+    if unknown:
+        raise BrecError(f"the calibration grid names {unknown}, which are not segmentation parameters")
+    scale = median_span_s / REFERENCE_SPAN_S if grid is None and median_span_s > 0 else 1.0
+    out = []
+    for values in itertools.product(*given.values()):
+        changes = dict(zip(given, values, strict=True))
+        if grid is None:
+            changes = {k: v * scale if k in TIMED else v for k, v in changes.items()}
+            changes["lead_in_min_evidence_s"] = base.lead_in_min_evidence_s * scale
+            changes["unknown_min_duration_s"] = changes.get("min_duration_s", base.min_duration_s)
+        out.append(dataclasses.replace(base, **changes))
+    return list(dict.fromkeys(out))
+
+
+def weight_candidates(grid: Mapping[str, Sequence] | None) -> list[dict[str, float]]:
+    """Stage 2's weightings (none when a given grid has no `weights` entry)."""
+    from brec_inspect.segmentation.combine import RECOGNIZERS
+
+    rows = DEFAULT_WEIGHTS if grid is None else grid.get(WEIGHTS_KEY, ())
+    out = []
+    for row in rows:
+        if len(row) != len(RECOGNIZERS):
+            raise BrecError(f"a grid weighting needs {len(RECOGNIZERS)} weights (β, AANN, S), got {row!r}")
+        out.append({m: float(w) for m, w in zip(RECOGNIZERS, row, strict=True)})
+    return out
