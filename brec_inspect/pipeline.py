@@ -117,7 +117,8 @@ def analyse_log(
     """Read a log and analyse it against a skill library.
 
     Args:
-        options: how to read the log (channels, rate, `max_gap_s`); default ImportOptions().
+        options: how to read the log (channels, rate, `max_gap_s`); default ImportOptions(); channels it
+            does not name are the ones the log's labels file remembers (`label --sensors/--actions`).
         library: a `.brec` path, a loaded SkillLibrary, or None (the library shipped in the package).
         method, device, params, search: as `brec_inspect.analysis.analyse`.
         labels, read_labels, strict_labels: the user's labels (`read_user_labels`); read_labels=False
@@ -127,6 +128,14 @@ def analyse_log(
         BrecError: the log, the labels or the library cannot be read, or they do not fit each other.
     """
     options = options or ImportOptions()
+    if read_labels:  # the channels the log was labelled with, unless the options name them
+        from brec_inspect.labels.store import labelled_import_options
+
+        try:
+            options = labelled_import_options(log, options, labels)
+        except LabelsError:
+            if strict_labels:
+                raise
     with progress("reading the log"):
         stream = load_log(log, options)
     user_labels = read_user_labels(log, labels, strict_labels) if read_labels else UserLabels()

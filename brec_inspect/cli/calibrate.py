@@ -52,6 +52,7 @@ def calibrate(
 ) -> None:
     from brec_inspect.fileio import sha256_of
     from brec_inspect.importers import load_log
+    from brec_inspect.labels.store import labelled_import_options
     from brec_inspect.pipeline import read_user_labels, resolve_library
     from brec_inspect.segmentation.estimator import BehaviorSegmenter, check_labels
 
@@ -74,9 +75,11 @@ def calibrate(
     with training_bars(not quiet) as progress:
         bar = progress or (lambda stage, done, total: None)
         prepared = []
-        for log in logs:
+        for i, log in enumerate(logs):
             bar("scoring the logs", len(prepared), len(logs))
-            stream = load_log(log, import_options)
+            stream = load_log(
+                log, labelled_import_options(log, import_options, labels[i] if labels else None)
+            )
             try:
                 library.check_compatible(stream)
             except BrecError as err:
@@ -89,9 +92,7 @@ def calibrate(
     calibration = segmenter.calibration_
     library.calibrated(calibration).save(output)
     console.print(held_out_table(calibration, segmenter.tolerance_))
-    kept = (
-        "" if segmenter.search_.chosen else " (the defaults: nothing the grid found helped the held-out logs)"
-    )
+    kept = "" if segmenter.search_.chosen else " (kept the defaults: no setting helped the held-out logs)"
     console.print(f"wrote {output}: {calibration.describe()}{kept}; {_changes(calibration)}")
 
 

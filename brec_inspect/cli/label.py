@@ -22,7 +22,13 @@ from brec_inspect.importers.base import ImportOptions
 from brec_inspect.labels import edits
 from brec_inspect.labels.commands import apply_edit
 from brec_inspect.labels.spans import LabelSet
-from brec_inspect.labels.store import LabelsFile, open_labels, save_labels
+from brec_inspect.labels.store import (
+    LabelsFile,
+    labelled_import_options,
+    open_labels,
+    save_labels,
+    with_channels,
+)
 from brec_inspect.labels.table import labels_table, plural, summary_line
 from brec_inspect.labels.table_csv import export_csv, read_csv
 
@@ -174,7 +180,14 @@ def label(
             "replace the unnamed ones with suggestions from --skills",
             markup=False,
         )
-    if not labels_file.exists or suggest:
+    if options.sensors is not None or options.actions is not None:  # remembered for train and calibrate
+        labels_file = with_channels(labels_file, options.sensors, options.actions)
+    options = labelled_import_options(log, options, labels)
+    order = ctx.meta.get(_ORDER_KEY, [])
+    own_spans = not labels_file.exists and not suggest and order[:1] == ["import_csv"]
+    if own_spans:  # the user's own spans replace any suggestion: no skill library needed (a new robot)
+        start = LabelSet()
+    elif not labels_file.exists or suggest:
         suggestions = _suggestions(log, options, skills, method, err_console)
         start = (
             edits.resuggest(start, suggestions)
@@ -188,7 +201,7 @@ def label(
         "note": list(note or []), "import_csv": [import_csv] if import_csv else [],
         "accept": [""] if accept else [], "undo": [""] * undo,
     }  # fmt: skip
-    edited = _apply_in_order(start, ctx.meta.get(_ORDER_KEY, []), values)
+    edited = _apply_in_order(start, order, values)
     scripted = any(values.values()) or suggest
     if scripted or export_csv_path is not None or list_table:
         _finish(labels_file, start, edited, scripted, export_csv_path, list_table, console)
@@ -229,6 +242,12 @@ def _finish(
 ) -> None:
     """Save what the edits changed (a new file only once something was edited), then export and list."""
     changed = edited != labels_file.labels if labels_file.exists else edited is not start
+    stored = labels_file.stored_log
+    if stored is not None and (stored.sensors, stored.actions) != (
+        labels_file.log.sensors,
+        labels_file.log.actions,
+    ):
+        changed = True  # new channels to remember
     if changed:
         labels_file = save_labels(labels_file, edited)
         what = f"{plural(len(edited.labels), 'label')} ({plural(len(edited.spans), 'segment')})"

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated
 
+import numpy as np
 import typer
 from rich.console import Console
 
@@ -133,15 +134,6 @@ def train(
     from brec_inspect.models.library import SkillLibrary, TrainingParams
 
     options = import_options
-    params = TrainingParams(
-        hidden=hidden,
-        epochs=epochs,
-        rate_hz=options.rate_hz or DEFAULT_RATE_HZ,
-        seed=seed,
-        device=device,
-        creation_threshold=creation_threshold,
-        error_tolerance=error_tolerance,
-    )
     sides = parse_side_sensors(side_sensors)
     if base is not None and sides is not None:
         raise BrecError("--side-sensors cannot be given with --base: new skills take the base library's")
@@ -154,6 +146,15 @@ def train(
     else:
         for skill, path in parse_demonstrations(demonstrations):
             demos.setdefault(skill, []).append(load_log(opt.existing_path(path), options))
+    params = TrainingParams(
+        hidden=hidden,
+        epochs=epochs,
+        rate_hz=options.rate_hz or own_rate([s for streams in demos.values() for s in streams]),
+        seed=seed,
+        device=device,
+        creation_threshold=creation_threshold,
+        error_tolerance=error_tolerance,
+    )
     from brec_inspect.cli.progress import training_bars
 
     with training_bars(not quiet) as progress:
@@ -166,3 +167,16 @@ def train(
     library.save(output)
     counts = ", ".join(f"{skill} ({len(streams)})" for skill, streams in demos.items())
     console.print(f"wrote {output}: {len(demos)} skills: {counts}")
+
+
+def own_rate(streams: list) -> float:
+    """The demonstrations' own sampling rate (their median, to two significant digits, so a 10 Hz log
+    whose steps jitter by a few ms trains at 10 Hz): a 100 Hz arm is not resampled to a mobile robot's
+    10 Hz unless --rate says so. The paper's 10 Hz where no demonstration has a clock of its own."""
+    import math
+
+    rates = [s.rate_hz for s in streams if s.rate_hz > 0]
+    if not rates:
+        return DEFAULT_RATE_HZ
+    rate = float(np.median(rates))
+    return round(rate, 1 - math.floor(math.log10(rate)))

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from brec_inspect.errors import LabelsError
 from brec_inspect.fileio import atomic_write_text, sha256_of
+from brec_inspect.importers.base import ImportOptions
 from brec_inspect.labels.spans import Edit, LabelSet, Span, check_spans
 from brec_inspect.results import Segment
 
@@ -36,10 +37,14 @@ class LabelsWarning(UserWarning):
 @dataclass(frozen=True)
 class LogIdentity:
     """Which log a labels file belongs to. `path` is relative to the labels file's folder when it can be,
-    so a folder of logs and labels can be moved or shared as a whole."""
+    so a folder of logs and labels can be moved or shared as a whole. `sensors` / `actions`: the channels
+    the log was labelled with (`label --sensors/--actions`, as given), so that training and calibration
+    read it the same way without a skill library to say which channels a robot has (None: auto-detect)."""
 
     path: str
     sha256: str
+    sensors: tuple[str, ...] | None = None
+    actions: tuple[str, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -102,7 +107,31 @@ def open_labels(log_path: str | Path, labels_path: str | Path | None = None) -> 
     except OSError as err:
         raise LabelsError(f"{path}: cannot read the labels file: {err.strerror}") from err
     stored_log, labels = parse_labels(data, str(path))
+    log = dataclasses.replace(log, sensors=stored_log.sensors, actions=stored_log.actions)
     return LabelsFile(path, log_path, log, labels, stored_log, hashlib.sha256(data).hexdigest())
+
+
+def with_channels(
+    labels_file: LabelsFile, sensors: tuple[str, ...] | None, actions: tuple[str, ...] | None
+) -> LabelsFile:
+    """The labels file remembering the channels the user chose (None keeps what it remembers)."""
+    log = labels_file.log
+    return dataclasses.replace(labels_file, log=dataclasses.replace(
+        log, sensors=log.sensors if sensors is None else tuple(sensors),
+        actions=log.actions if actions is None else tuple(actions),
+    ))  # fmt: skip
+
+
+def remembered_channels(log_path: str | Path, labels_path: str | Path | None = None) -> LogIdentity | None:
+    """What a log's labels file says about the log (its channels included), or None without one.
+
+    Raises:
+        LabelsError: the labels file cannot be read.
+    """
+    path = Path(labels_path) if labels_path is not None else labels_path_for(log_path)
+    if not path.is_file():
+        return None
+    return parse_labels(path.read_bytes(), str(path))[0]
 
 
 def save_labels(labels_file: LabelsFile, labels: LabelSet) -> LabelsFile:
@@ -165,7 +194,11 @@ def labels_to_text(log: LogIdentity, labels: LabelSet) -> str:
     document = {
         "schema": SCHEMA,
         "version": SCHEMA_VERSION,
-        "log": {"path": log.path, "sha256": log.sha256},
+        "log": {
+            "path": log.path,
+            "sha256": log.sha256,
+            **{k: list(v) for k, v in (("sensors", log.sensors), ("actions", log.actions)) if v},
+        },
         "segments": [s.to_dict() for s in labels.spans],
         "undo": [
             {"edit": e.description, "segments_before": [s.to_dict() for s in e.before]}
@@ -211,7 +244,15 @@ def parse_labels(data: bytes | str, where: str) -> tuple[LogIdentity, LabelSet]:
         if not isinstance(entry, dict) or not isinstance(entry.get("edit"), str):
             raise LabelsError(f'{where}: undo entry {k} must hold "edit" and "segments_before"')
         history.append(Edit(entry["edit"], _spans(entry.get("segments_before"), f"{where}: undo entry {k}")))
-    return LogIdentity(log["path"], log["sha256"]), LabelSet(spans, tuple(history))
+    channels = {}
+    for role in ("sensors", "actions"):
+        names = log.get(role)
+        if names is not None and not (
+            isinstance(names, list) and names and all(isinstance(n, str) and n for n in names)
+        ):
+            raise LabelsError(f'{where}: "log"."{role}" must be a list of channel names')
+        channels[role] = tuple(names) if names else None
+    return LogIdentity(log["path"], log["sha256"], **channels), LabelSet(spans, tuple(history))
 
 
 def _spans(items: object, where: str) -> tuple[Span, ...]:
@@ -262,3 +303,25 @@ def _writer_lock(folder: Path) -> Iterator[None]:
         yield
     finally:
         os.close(fd)  # closing releases the lock
+
+
+def labelled_import_options(
+    log_path: str | Path, options: ImportOptions | None, labels_path: str | Path | None = None
+) -> ImportOptions:
+    """`options` with the channels the log's labels file remembers, where the options name none (what
+    the user gives on the command line wins).
+
+    Raises:
+        LabelsError: the labels file cannot be read.
+    """
+    options = options or ImportOptions()
+    if options.sensors is not None and options.actions is not None:
+        return options
+    stored = remembered_channels(log_path, labels_path)
+    if stored is None:
+        return options
+    return dataclasses.replace(
+        options,
+        sensors=options.sensors if options.sensors is not None else stored.sensors,
+        actions=options.actions if options.actions is not None else stored.actions,
+    )

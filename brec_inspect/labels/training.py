@@ -15,7 +15,7 @@ import numpy as np
 from brec_inspect.errors import LabelsError, LibraryError
 from brec_inspect.importers.base import ImportOptions
 from brec_inspect.labels.spans import TOUCH_S
-from brec_inspect.labels.store import labels_path_for, read_labels
+from brec_inspect.labels.store import labelled_import_options, labels_path_for, read_labels
 from brec_inspect.results import Segment
 from brec_inspect.stream import EventStream
 
@@ -55,7 +55,7 @@ def demos_from_labels(
             )
         if not labeled:
             raise LabelsError(f"{where}: no segment is labeled yet (accept or rename some first)")
-        stream = load_log(log, options)
+        stream = load_log(log, labelled_import_options(log, options, labels_path))
         for segment in _joined(labeled):
             demos.setdefault(segment.label, []).append(span_of(stream, segment, str(log)))
     return demos
