@@ -32,6 +32,7 @@ from brec_inspect.api import train_library
 from brec_inspect.importers import load_log
 from brec_inspect.segmentation.combine import combine
 from brec_inspect.segmentation.estimator import BehaviorSegmenter
+from brec_inspect.segmentation.metrics import boundary_offsets
 
 CALIBRATION_LOGS = ("L_demo", "task01", "task02")
 
@@ -79,13 +80,17 @@ def devset(data: Path, skills: Path | None, work: Path, console: Console) -> Non
     for col in ("log", "frame acc default", "frame acc calibrated", "boundary F1 default",
                 "boundary F1 calibrated"):  # fmt: skip
         table.add_column(col, justify="left" if col == "log" else "right")
-    rows = []
+    rows, offsets = [], []
     for name, entry in manifest["tasks"].items():
         if name in CALIBRATION_LOGS or "csv" not in entry:
             continue
         truth = read_truth(data / entry["truth"], name)
         stream = load_log(data / entry["csv"])
-        d, c = score_log(analyse(stream, library), truth), score_log(analyse(stream, calibrated), truth)
+        fitted = analyse(stream, calibrated)
+        d, c = score_log(analyse(stream, library), truth), score_log(fitted, truth)
+        offsets += [
+            o.offset_s for o in boundary_offsets(fitted.segments, truth.readings[0]) if o.offset_s is not None
+        ]
         rows.append((d.accuracy, c.accuracy, d.f1, c.f1))
         table.add_row(name, *(f"{v:.3f}" for v in rows[-1]))
     mean = np.mean(rows, axis=0)
@@ -94,6 +99,11 @@ def devset(data: Path, skills: Path | None, work: Path, console: Console) -> Non
     console.print(f"dev set, {len(rows)} other logs: frame accuracy {mean[0]:.3f} -> {mean[1]:.3f} "
                   f"({mean[1] - mean[0]:+.3f}), boundary F1 {mean[2]:.3f} -> {mean[3]:.3f} "
                   f"({mean[3] - mean[2]:+.3f})")  # fmt: skip
+    if offsets:
+        q1, median, q3 = np.percentile(offsets, [25, 50, 75])
+        console.print(f"calibrated, nearest found boundary − true one over {len(offsets)} true boundaries: "
+                      f"median {median:+.2f} s, quartiles {q1:+.2f} / {q3:+.2f} s, "
+                      f"within ±2 s {np.mean(np.abs(offsets) <= 2):.0%}")  # fmt: skip
 
 
 def simulator(n_tasks: int, console: Console) -> None:
