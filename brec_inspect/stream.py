@@ -21,6 +21,10 @@ DEFAULT_MAX_GAP_S = 1.0
 """A hold of the last value longer than this is reported as a gap."""
 
 
+SAME_RATE_TOLERANCE = 0.1
+"""A log whose median rate is within 10 % of the clock's is taken as logged at that rate (see resample)."""
+
+
 @dataclass(frozen=True)
 class Gap:
     """A stretch of the log with no new sample for longer than the gap limit."""
@@ -145,21 +149,32 @@ def validate(stream: EventStream) -> EventStream:
 def resample(
     stream: EventStream, rate_hz: float = DEFAULT_RATE_HZ, max_gap_s: float = DEFAULT_MAX_GAP_S
 ) -> EventStream:
-    """Put the stream on a fixed clock t_k = k / rate, holding the last value seen at or before t_k.
+    """Put the stream on a fixed clock t_k = k / rate, holding the last value seen by t_k.
 
     Holding (rather than interpolating) is what a controller reading its sensors at that clock would see,
     and it never invents values between two keyboard commands. Stretches with no new sample for longer
     than `max_gap_s` are still held (a recognizer needs a value) but are listed in `gaps`, so the caller
     can report them instead of bridging them silently.
+
+    "Seen by t_k" is "at or before t_k" for a log at another rate. A log already logged at this rate
+    (median step within `SAME_RATE_TOLERANCE` of 1 / rate) is already on the clock, its steps jittering
+    by a few ms (which add up to a drift against fixed ticks): there each step of the log advances the
+    clock by its own length rounded to whole ticks, so an event is one tick, none is dropped or doubled by
+    the jitter, and only a missing step (two periods) is held.
     """
     if rate_hz <= 0:
         raise BrecError(f"rate_hz must be positive, got {rate_hz}")
     if stream.n_samples == 0:
         return stream
     t = stream.time_s - stream.time_s[0]
-    n_out = int(np.floor(t[-1] * rate_hz + 1e-9)) + 1
+    if same_rate(stream, rate_hz):
+        ticks = np.r_[0, np.cumsum(np.rint(np.diff(t) * rate_hz).astype(np.int64))]
+        n_out = int(ticks[-1]) + 1
+        index = np.searchsorted(ticks, np.arange(n_out), side="right") - 1
+    else:
+        n_out = int(np.floor(t[-1] * rate_hz + 1e-9)) + 1
+        index = np.searchsorted(t, np.arange(n_out, dtype=np.float64) / rate_hz + 1e-9, side="right") - 1
     clock = np.arange(n_out, dtype=np.float64) / rate_hz
-    index = np.searchsorted(t, clock + 1e-9, side="right") - 1
     index = np.clip(index, 0, stream.n_samples - 1)
     return dataclasses.replace(
         stream,
@@ -173,6 +188,11 @@ def resample(
             + find_gaps(t, max_gap_s)
         ),
     )
+
+
+def same_rate(stream: EventStream, rate_hz: float) -> bool:
+    """True when the stream's median step is 1 / rate_hz within SAME_RATE_TOLERANCE (see `resample`)."""
+    return stream.n_samples >= 2 and abs(stream.rate_hz / rate_hz - 1.0) <= SAME_RATE_TOLERANCE
 
 
 def _merge_gaps(gaps: Sequence[Gap]) -> tuple[Gap, ...]:
