@@ -9,7 +9,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from brec_inspect.errors import BrecError
-from brec_inspect.segmentation.viterbi import forward
 
 
 @dataclass(frozen=True)
@@ -96,6 +95,8 @@ def best_path(
         return Path(np.zeros(0, dtype=np.int64), 0.0)
     led_durations = _led_durations(durations, min_led_frames, n_frames)
     led_code = n_frames + 1  # evidence_from ≥ this: the run's evidence starts at code − led_code, led in
+    from brec_inspect.segmentation.viterbi import forward  # numba: imported (and loaded) on first search
+
     final, evidence_from, window_from, lead_start, window_led_from, led_start = forward(
         _prefix(scores), _prefix(lead), float(switch_cost), durations, led_durations, usable,
         lead_len > 0, int(lead_len.max()), bool(lead_looks),
