@@ -1,7 +1,7 @@
 """How well brec-inspect recognizes skills on logs laid out like `independent_sim` (another simulator).
 
-    .venv/bin/python bench/devset.py --data ../shared/devsets/independent_sim
-    .venv/bin/python bench/devset.py --data DIR --formats csv --per-log
+    .venv/bin/python -m bench.devset --data ../shared/devsets/independent_sim
+    .venv/bin/python -m bench.devset --data DIR --formats csv --per-log
 
 The layout and the metrics are the set's README's: `manifest.json` names, per skill, the demonstration in
 every format and, per task, its logs and `truth/NAME.json` (`segments`, and for `slalom_demo` an
@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from collections import Counter
 from collections.abc import Mapping, Sequence
@@ -38,14 +37,11 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from brec_inspect.analysis import analyse  # noqa: E402
-from brec_inspect.api import train_library  # noqa: E402
-from brec_inspect.importers import load_log  # noqa: E402
-from brec_inspect.results import Analysis, Segment  # noqa: E402
-from brec_inspect.segmentation.metrics import (  # noqa: E402
+from brec_inspect.analysis import analyse
+from brec_inspect.api import train_library
+from brec_inspect.importers import load_log
+from brec_inspect.results import Analysis, Segment
+from brec_inspect.segmentation.metrics import (
     argmax_labels,
     boundaries_of,
     boundary_f1,
