@@ -4,6 +4,10 @@
     .venv/bin/python -m bench.accuracy --tune     the grid the defaults were chosen from (tuning seeds)
     .venv/bin/python -m bench.accuracy --draw 4242 --tasks 20
                                                   the same report on another draw of never-seen tasks
+    .venv/bin/python -m bench.accuracy --randomized 9001
+                                                  a family of robots: a library trained on
+                                                  demonstrations of one random domain (lab.simulator.domain),
+                                                  every task from a never-seen domain of its own
 
 Tasks: the L- and Slalom-demonstrations, and composite tasks from lab.simulator
 (random sequences of skills, 1500–3000 samples, new geometry, a new demonstrator and new noise; never used
@@ -60,8 +64,10 @@ from brec_inspect.stream import EventStream
 from lab.simulator import (
     simulate_composite_task,
     simulate_l_demonstration,
+    simulate_skill_demo,
     simulate_slalom_demonstration,
 )
+from lab.simulator.domain import Domain
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -101,9 +107,24 @@ def composite_tasks(seed: int, count: int) -> list[tuple[list[str], int, int]]:
     return tasks
 
 
-def paper_tasks(paper_seeds: Sequence[int] | None) -> list[Task]:
+def random_domain(seed: int) -> Domain:
+    """The domain (robot, operator, arena family member) of `seed`'s draw."""
+    return Domain.sample(np.random.default_rng([seed, 0xD0]))
+
+
+def randomized_library(seed: int):
+    """A library trained on the five skills demonstrated in the random domain of `seed`."""
+    from brec_inspect.models.library import SkillLibrary, TrainingParams
+
+    domain = random_domain(seed)
+    demos = {skill: [simulate_skill_demo(skill, seed, domain=domain).to_stream()] for skill in SKILLS}
+    return SkillLibrary.train(demos, TrainingParams())
+
+
+def paper_tasks(paper_seeds: Sequence[int] | None, randomized: bool = False) -> list[Task]:
     """The paper's two test cases: the sample logs and their truth (`paper_seeds` None), or simulated
-    anew with other demonstrators and noise, one pair per seed (for tuning)."""
+    anew with other demonstrators and noise, one pair per seed (for tuning); `randomized`: each in the
+    random domain of its seed."""
     tasks = []
     cases = (("L-demonstration", "L", "l_demonstration", simulate_l_demonstration),
              ("Slalom", "slalom", "slalom_demonstration", simulate_slalom_demonstration))  # fmt: skip
@@ -114,7 +135,7 @@ def paper_tasks(paper_seeds: Sequence[int] | None) -> list[Task]:
             tasks.append(Task(name, kind, load_log(log), readings))
             continue
         for seed in paper_seeds or [None]:
-            run = make() if seed is None else make(seed)
+            run = make() if seed is None else make(seed, domain=random_domain(seed) if randomized else None)
             label = name if seed is None else f"{name} (seed {seed})"
             tasks.append(
                 Task(label, kind, run.to_stream(), tuple((r.name, tuple(r.segments)) for r in run.readings))
@@ -122,11 +143,18 @@ def paper_tasks(paper_seeds: Sequence[int] | None) -> list[Task]:
     return tasks
 
 
-def build_tasks(seed: int, count: int, paper_seeds: Sequence[int] | None) -> list[Task]:
-    """The paper's two test cases and `count` composite tasks drawn from `seed`."""
-    tasks = paper_tasks(paper_seeds)
+def build_tasks(
+    seed: int, count: int, paper_seeds: Sequence[int] | None, randomized: bool = False
+) -> list[Task]:
+    """The paper's two test cases and `count` composite tasks drawn from `seed` (`randomized`: each in
+    the random domain of its simulator seed, with a new demonstrator per task)."""
+    tasks = paper_tasks(paper_seeds, randomized)
     for sequence, sim_seed, samples in composite_tasks(seed, count):
-        run = simulate_composite_task(sequence, sim_seed, target_samples=samples, max_samples=3000)
+        domain = random_domain(sim_seed) if randomized else None
+        run = simulate_composite_task(
+            sequence, sim_seed, target_samples=samples, max_samples=3000, domain=domain,
+            demonstrator=None if randomized else 0,
+        )  # fmt: skip
         readings = tuple((r.name, tuple(r.segments)) for r in run.readings)
         tasks.append(Task("-".join(sequence), "composite", run.to_stream(), readings))
     return tasks
@@ -442,7 +470,19 @@ def main(argv: list[str] | None = None) -> int:
         help="report on composites drawn from this seed and paper cases simulated with the next three seeds "
         "(default: the reporting draw and the sample logs)",
     )
+    parser.add_argument(
+        "--randomized",
+        type=int,
+        default=None,
+        metavar="SEED",
+        help="train a library in the random domain of SEED and report on tasks drawn from SEED, each in a "
+        "never-seen random domain (robot, operator, arena) of its own",
+    )
     args = parser.parse_args(argv)
+    if args.randomized is not None and (args.draw is not None or args.tune):
+        parser.error("--randomized draws its own tasks: leave out --draw and --tune")
+    if args.randomized is not None:
+        args.draw = args.randomized
     console = Console(highlight=False, width=200)
     report_seed = REPORT_SEED if args.draw is None else args.draw
     report_draws = {seed for _, seed, _ in composite_tasks(report_seed, args.tasks)}
@@ -450,14 +490,21 @@ def main(argv: list[str] | None = None) -> int:
     assert not report_draws & tune_draws, "tuning and reporting tasks must differ"
     if args.draw is not None and {args.draw + i for i in (1, 2, 3)} & set(TUNE_PAPER_SEEDS):
         parser.error(f"--draw {args.draw} would reuse the tuning seeds {TUNE_PAPER_SEEDS}")
-    library = load_library(args.skills)
+    started = time.perf_counter()
+    if args.randomized is not None:
+        library = randomized_library(args.randomized)
+        console.print(f"library trained in the random domain of {args.randomized} in "
+                      f"{time.perf_counter() - started:.1f} s")  # fmt: skip
+    else:
+        library = load_library(args.skills)
     started = time.perf_counter()
     if args.tune:
         tasks = build_tasks(TUNE_SEED, args.tasks, paper_seeds=TUNE_PAPER_SEEDS)
     elif args.draw is None:
         tasks = build_tasks(REPORT_SEED, args.tasks, paper_seeds=None)
     else:
-        tasks = build_tasks(args.draw, args.tasks, paper_seeds=[args.draw + i for i in (1, 2, 3)])
+        tasks = build_tasks(args.draw, args.tasks, paper_seeds=[args.draw + i for i in (1, 2, 3)],
+                            randomized=args.randomized is not None)  # fmt: skip
     scored = score_tasks(tasks, library)
     console.print(f"{len(tasks)} tasks simulated and scored in {time.perf_counter() - started:.1f} s")
     calibrated = "calibrated on the library's training activity" if training_activity(library) else "raw"

@@ -218,3 +218,29 @@ def test_bad_requests_are_clear_errors():
         simulate_composite_task(["FLW", "JUMP"], 0)
     with pytest.raises(BrecError, match="non-empty sequence"):
         simulate_composite_task([], 0)
+
+
+def test_the_nominal_domain_is_the_sample_robot():
+    from lab.simulator.domain import Domain
+
+    default = simulate_skill_demo("FLW", 3, n_samples=200)
+    nominal = simulate_skill_demo("FLW", 3, n_samples=200, domain=Domain.nominal())
+    assert default.csv_text() == nominal.csv_text()
+
+
+def test_random_domains_change_the_robot_the_operator_and_the_track():
+    from lab.simulator.domain import Domain
+
+    draws = [Domain.sample(np.random.default_rng(seed)) for seed in range(2)]
+    assert draws[0] != draws[1] and Domain.nominal() not in draws
+    nominal = simulate_skill_demo("FRW", 3, n_samples=300)
+    for domain in draws:
+        run = simulate_skill_demo("FRW", 3, n_samples=300, domain=domain)
+        assert run.ir.dtype.kind == "i" and run.ir.min() >= 0 and run.ir.max() <= 1023
+        assert not np.array_equal(run.ir, nominal.ir)
+        forward = {(round(5 * domain.operator.key_scale),) * 2}
+        assert forward & {tuple(c) for c in run.wheels.tolist()}, "the operator's forward key"
+        # the response curve itself is the domain's: at 2 cm it reads what its own model says
+        assert response(0.02, model=domain.sensors) != pytest.approx(response(0.02))
+    task = simulate_composite_task(["CORRIDOR", "SLALOM"], 5, target_samples=600, domain=draws[0])
+    assert task.n_samples > 100 and [s.skill for s in task.readings[0].segments] == ["CORRIDOR", "SLALOM"]

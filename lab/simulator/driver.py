@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from lab.simulator.domain import Operator
 from lab.simulator.geometry import Arena, cast_rays, nearest, resample_polyline
 from lab.simulator.robot import RADIUS_M, Motors, move
 
@@ -26,6 +27,12 @@ SKILLS = ("FLW", "FRW", "AVOID", "CORRIDOR", "SLALOM")
 # The keyboard: raw wheel speeds (left, right) per key; 5 raw units is 40 mm/s.
 FWD, LEFT, RIGHT, SPIN_L, SPIN_R, STOP = range(6)
 KEYS: tuple[tuple[int, int], ...] = ((5, 5), (2, 5), (5, 2), (-3, 3), (3, -3), (0, 0))
+
+
+def scaled_keys(scale: float) -> tuple[tuple[int, int], ...]:
+    """The keyboard of an operator who drives `scale` times as fast (commands stay integers)."""
+    return tuple((round(left * scale), round(right * scale)) for left, right in KEYS)
+
 
 _FRONT_RAYS = np.deg2rad([0.0, 20.0, -20.0, 40.0, -40.0])
 _FRONT_RANGE = 0.30
@@ -51,18 +58,20 @@ class Human:
     lookahead: float  # how far ahead on a planned line the human aims
 
     @classmethod
-    def sample(cls, rng: np.random.Generator) -> Human:
+    def sample(cls, rng: np.random.Generator, operator: Operator | None = None) -> Human:
+        """A demonstrator drawn from `operator`'s ranges (None: the nominal ones)."""
+        op = operator or Operator()
         return cls(
-            delay=int(rng.integers(2, 4)),
-            switch_delay=int(rng.integers(1, 5)),
-            gap=float(rng.uniform(0.014, 0.022)),
+            delay=int(rng.integers(*op.delay)),
+            switch_delay=int(rng.integers(*op.switch_delay)),
+            gap=float(rng.uniform(*op.gap)),
             tolerance=float(rng.uniform(0.004, 0.007)),
             angle_weight=float(rng.uniform(0.025, 0.04)),
             front_stop=float(rng.uniform(0.018, 0.026)),
             front_slow=float(rng.uniform(0.035, 0.05)),
             react=float(rng.uniform(0.035, 0.05)),
-            hesitation=float(rng.uniform(0.15, 0.3)),
-            pause_rate=float(rng.uniform(0.002, 0.004)),
+            hesitation=float(rng.uniform(*op.hesitation)),
+            pause_rate=float(rng.uniform(*op.pause_rate)),
             lookahead=float(rng.uniform(0.06, 0.085)),
         )
 
@@ -136,9 +145,12 @@ def drive(
     goal_line: tuple[float, float, float, float] | None = None,
     human: Human | None = None,
     dt: float = 0.1,
+    keys: Sequence[tuple[int, int]] = KEYS,
 ) -> Drive:
     """Let `human` (None: one drawn from `rng`) drive `legs` from `start` for at most `n_max` samples, or
-    until the robot crosses `goal_line`. `rng` draws the motors, the slip and the human's moments."""
+    until the robot crosses `goal_line`. `rng` draws the motors, the slip and the human's moments.
+    `keys`: the wheel commands of FWD, LEFT, RIGHT, SPIN_L, SPIN_R, STOP (`scaled_keys` for another
+    operator's speed)."""
     human = human or Human.sample(rng)
     motors = Motors.sample(rng)
     pose = start
@@ -162,12 +174,12 @@ def drive(
         wanted = _policy(leg, seen, seen_pose, human, state, rng)
         key = _press(wanted, state, human, rng)
         poses.append(pose)
-        commands.append(KEYS[key])
+        commands.append(keys[key])
         legs_log.append(leg_index)
         touched_log.append(touched)
         if goal_line is not None and _past(goal_line, pose):
             break
-        actual = _motor_step(actual, KEYS[key], motors, rng)
+        actual = _motor_step(actual, keys[key], motors, rng)
         pose, touched = move(local, pose, actual, dt)
         if math.hypot(pose[0] - center[0], pose[1] - center[1]) > _LOCAL_REFRESH:
             local, center = _local(arena, pose), (pose[0], pose[1])

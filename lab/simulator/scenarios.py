@@ -16,7 +16,8 @@ import numpy as np
 
 from brec_inspect.errors import BrecError
 from brec_inspect.results import Segment
-from lab.simulator.driver import SKILLS, Drive, Human, Leg, drive
+from lab.simulator.domain import Domain, Geometry
+from lab.simulator.driver import SKILLS, Drive, Human, Leg, drive, scaled_keys
 from lab.simulator.geometry import (
     Arena,
     ArenaBuilder,
@@ -41,14 +42,15 @@ _WALL_SIDE = RADIUS_M + 0.018  # where a wall follower's centre runs, from the w
 
 
 def simulate_skill_demo(
-    skill: str, seed: int, n_samples: int = 4000, demonstrator: int | None = 0
+    skill: str, seed: int, n_samples: int = 4000, demonstrator: int | None = 0, domain: Domain | None = None
 ) -> SimulatedRun:
     """A human demonstrating one skill for `n_samples` samples at 10 Hz (the paper used about 4000).
 
     The arena is fixed per skill; the seed draws the motors, the noise and the human's moments.
     `demonstrator` picks the human's habits (None: the seed does), so one person can demonstrate every
-    skill, as in the paper.
+    skill, as in the paper. `domain`: the robot, operator and arena family member (None: the nominal one).
     """
+    domain = domain or Domain.nominal()
     builders = {
         "FLW": _flw_demo,
         "FRW": _frw_demo,
@@ -62,8 +64,8 @@ def simulate_skill_demo(
         raise BrecError(f"simulate_skill_demo: n_samples must be at least 1, got {n_samples}")
     rng = _rng("skill", skill, seed)
     arena, leg, start = builders[skill]()
-    result = drive(arena, [leg], start, n_samples, rng, human=_human(seed, demonstrator))
-    return _finish(f"{skill} demonstration", arena, result, rng, seed, lambda d: [_single_reading(d)])
+    result = _drive(domain, arena, [leg], start, n_samples, rng, _human(seed, demonstrator, domain))
+    return _finish(f"{skill} demonstration", arena, result, rng, seed, lambda d: [_single_reading(d)], domain)
 
 
 def _flw_demo() -> tuple[Arena, Leg, tuple[float, float, float]]:
@@ -140,13 +142,16 @@ def _slalom_demo() -> tuple[Arena, Leg, tuple[float, float, float]]:
 # The paper's two test cases (section IV, figures 2 and 3)
 
 
-def simulate_l_demonstration(seed: int = L_DEMONSTRATION_SEED, demonstrator: int | None = 0) -> SimulatedRun:
+def simulate_l_demonstration(
+    seed: int = L_DEMONSTRATION_SEED, demonstrator: int | None = 0, domain: Domain | None = None
+) -> SimulatedRun:
     """The L-demonstration: along a wall on the left, across to a wall on the right round the bend of the
     L, down a narrow corridor, and out along a wall on the left to the goal (paper, figure 2; its truth
     is FLW 0-14 s, FRW 14-21.5 s, CORRIDOR 21.5-32 s, FLW 32-39 s). The arena is laid out so that
     seeds switch within 3 s of those times (half of them within 1.4 s), the default seed within 0.5 s.
-    The truth is when this human switched. `demonstrator`: see `simulate_skill_demo`.
+    The truth is when this human switched. `demonstrator`, `domain`: see `simulate_skill_demo`.
     """
+    domain = domain or Domain.nominal()
     rng = _rng("l_demonstration", seed)
     width = 0.095
     top = 0.16  # the hallway along the first wall is 16 cm wide
@@ -169,20 +174,23 @@ def simulate_l_demonstration(seed: int = L_DEMONSTRATION_SEED, demonstrator: int
         Leg("FLW", trigger=(0.0, exit_y + 0.01, 0.0, -1.0)),
     ]
     start = (-0.06, top - _WALL_SIDE, 0.0)
-    result = drive(
-        arena, legs, start, 600, rng, goal_line=(0.785, 0.0, 1.0, 0.0), human=_human(seed, demonstrator)
-    )
+    human = _human(seed, demonstrator, domain)
+    result = _drive(domain, arena, legs, start, 600, rng, human, goal_line=(0.785, 0.0, 1.0, 0.0))
     return _finish(
-        "L-demonstration", arena, result, rng, seed, lambda d: [TruthReading("skills", _leg_segments(d))]
-    )
+        "L-demonstration", arena, result, rng, seed,
+        lambda d: [TruthReading("skills", _leg_segments(d))], domain,
+    )  # fmt: skip
 
 
-def simulate_slalom_demonstration(seed: int = 0, demonstrator: int | None = 0) -> SimulatedRun:
+def simulate_slalom_demonstration(
+    seed: int = 0, demonstrator: int | None = 0, domain: Domain | None = None
+) -> SimulatedRun:
     """The Slalom-demonstration: one zigzag through five cones, closer together and staggered unlike the
     SLALOM demo's straight row (paper, figure 3). Two truths: one SLALOM; or FLW while the cone being
-    rounded is on the robot's left and FRW while it is on the right. `demonstrator`: see
+    rounded is on the robot's left and FRW while it is on the right. `demonstrator`, `domain`: see
     `simulate_skill_demo`.
     """
+    domain = domain or Domain.nominal()
     rng = _rng("slalom_demonstration", seed)
     cones = [(0.30, 0.35), (0.46, 0.385), (0.61, 0.33), (0.775, 0.39), (0.93, 0.345)]
     radius = 0.018
@@ -198,12 +206,13 @@ def simulate_slalom_demonstration(seed: int = 0, demonstrator: int | None = 0) -
     )
     legs = [Leg("SLALOM", path=path)]
     goal = (cones[-1][0] + 0.12, 0.0, 1.0, 0.0)
-    result = drive(arena, legs, (0.13, 0.33, 0.0), 600, rng, goal_line=goal, human=_human(seed, demonstrator))
+    human = _human(seed, demonstrator, domain)
+    result = _drive(domain, arena, legs, (0.13, 0.33, 0.0), 600, rng, human, goal_line=goal)
     return _finish(
         "Slalom-demonstration", arena, result, rng, seed, lambda d: [
             TruthReading("SLALOM", [Segment(0.0, len(d.poses) / RATE_HZ, "SLALOM", 1.0)]),
             TruthReading("FLW/FRW", cone_side_segments(d.poses, np.asarray(cones))),
-        ],
+        ], domain,
     )  # fmt: skip
 
 
@@ -242,6 +251,7 @@ def simulate_composite_task(
     target_samples: int | None = None,
     max_samples: int = 3000,
     demonstrator: int | None = 0,
+    domain: Domain | None = None,
 ) -> SimulatedRun:
     """A never-seen task: a track along +x built from one module per skill, in order.
 
@@ -253,7 +263,10 @@ def simulate_composite_task(
     lasts about `target_samples` (drawn in 1850..2400 when None) and never more than `max_samples`.
     Two same skills in a row make one longer module (and one truth segment). `demonstrator`: see
     `simulate_skill_demo`; the default is the person who demonstrated the skills, None a new one per seed.
+    `domain`: see `simulate_skill_demo`; its geometry gives the track's dimensions.
     """
+    domain = domain or Domain.nominal()
+    geo = domain.geometry
     names = [str(k) for k in skills]
     unknown = sorted(set(names) - set(SKILLS))
     if not names or unknown:
@@ -264,7 +277,7 @@ def simulate_composite_task(
     merged = [run[0] for run in runs]
     rng = _rng("composite", "-".join(merged), seed)
     target = float(target_samples) if target_samples else float(rng.uniform(1850, 2400))
-    width = float(rng.uniform(0.32, 0.40))
+    width = float(rng.uniform(*geo.track_width))
     weights = rng.uniform(0.75, 1.25, len(merged)) * np.asarray([len(run) for run in runs])
     seconds = target / RATE_HZ * weights / weights.sum()
     b = ArenaBuilder("composite track")
@@ -273,7 +286,7 @@ def simulate_composite_task(
     start_y = 0.0
     for i, (skill, t) in enumerate(zip(merged, seconds, strict=True)):
         length = max(float(t) * _PROGRESS_M_S[skill], 0.5)
-        module = _MODULES[skill](b, rng, x, length, width)
+        module = _MODULES[skill](b, rng, x, length, width, geo)
         lead = float(rng.uniform(0.0, 0.05))
         trigger = None if i == 0 else (x - lead, 0.0, 1.0, 0.0)
         legs.append(Leg(skill, trigger=trigger, path=module.path, lane_y=module.lane_y))
@@ -286,7 +299,8 @@ def simulate_composite_task(
     arena = b.build(bounds=(-0.12, -half, end, half))
     start = (0.0, start_y, float(rng.normal(0.0, 0.05)))
     goal = (x - 0.02, 0.0, 1.0, 0.0)
-    result = drive(arena, legs, start, max_samples, rng, goal_line=goal, human=_human(seed, demonstrator))
+    human = _human(seed, demonstrator, domain)
+    result = _drive(domain, arena, legs, start, max_samples, rng, human, goal_line=goal)
     return _finish(
         f"composite {'-'.join(names)}",
         arena,
@@ -294,6 +308,7 @@ def simulate_composite_task(
         rng,
         seed,
         lambda d: [TruthReading("skills", _leg_segments(d))],
+        domain,
     )
 
 
@@ -311,7 +326,9 @@ class _Module:
 def _wall_module(side: int):
     """FLW (side +1, wall on the left = the track's +y edge) or FRW (side -1)."""
 
-    def build(b: ArenaBuilder, rng: np.random.Generator, x0: float, length: float, width: float) -> _Module:
+    def build(
+        b: ArenaBuilder, rng: np.random.Generator, x0: float, length: float, width: float, geo: Geometry
+    ) -> _Module:
         edge = side * width / 2
         n_bumps = min(int(rng.integers(0, 2) + length // 1.1), int((length - 0.65) // 0.35))
         if n_bumps > 0:
@@ -331,10 +348,10 @@ def _wall_module(side: int):
 
 
 def _corridor_module(
-    b: ArenaBuilder, rng: np.random.Generator, x0: float, length: float, width: float
+    b: ArenaBuilder, rng: np.random.Generator, x0: float, length: float, width: float, geo: Geometry
 ) -> _Module:
     half = width / 2
-    w = float(rng.uniform(0.09, 0.10))
+    w = float(rng.uniform(*geo.corridor_width))
     approach = 0.55 * width + 0.06
     mouth = x0 + approach
     end = x0 + max(length, approach + 0.35)
@@ -358,35 +375,36 @@ def _corridor_module(
 
 
 def _avoid_module(
-    b: ArenaBuilder, rng: np.random.Generator, x0: float, length: float, width: float
+    b: ArenaBuilder, rng: np.random.Generator, x0: float, length: float, width: float, geo: Geometry
 ) -> _Module:
-    n = max(1, int((length - 0.5) // 0.36) + 1)
+    n = max(1, int((length - 0.5) // geo.obstacle_spacing) + 1)
+    size = geo.obstacle_size
     xs = np.linspace(x0 + 0.3, x0 + length - 0.35, n) + rng.uniform(-0.03, 0.03, n)
     sign = float(rng.choice([-1.0, 1.0]))
     for k, cx in enumerate(xs):
         cy = sign * (-1) ** k * float(rng.uniform(0.0, 0.05))
         if rng.random() < 0.5:
-            b.cone(float(cx), cy, float(rng.uniform(0.02, 0.04)), reflectance=1.0)
+            b.cone(float(cx), cy, float(rng.uniform(size[0] / 2, size[1] / 2)), reflectance=1.0)
         else:
             b.rotated_box(
                 float(cx),
                 cy,
-                float(rng.uniform(0.04, 0.08)),
-                float(rng.uniform(0.04, 0.08)),
+                float(rng.uniform(*size)),
+                float(rng.uniform(*size)),
                 float(rng.uniform(0, np.pi)),
             )
     return _Module(x0 + length, 0.0, lane_y=0.0)
 
 
 def _slalom_module(
-    b: ArenaBuilder, rng: np.random.Generator, x0: float, length: float, width: float
+    b: ArenaBuilder, rng: np.random.Generator, x0: float, length: float, width: float, geo: Geometry
 ) -> _Module:
     row_y = float(rng.uniform(-0.04, 0.04))
-    radius = float(rng.uniform(0.015, 0.022))
+    radius = float(rng.uniform(*geo.cone_radius))
     x, cones = x0 + 0.3, []
     while x < x0 + length - 0.2 or len(cones) < 3:
         cones.append((x, row_y + float(rng.uniform(-0.02, 0.02))))
-        x += float(rng.uniform(0.15, 0.22))
+        x += float(rng.uniform(*geo.cone_spacing))
     for cx, cy in cones:
         b.cone(cx, cy, radius)
     first = int(rng.choice([-1, 1]))
@@ -465,8 +483,17 @@ def _arc(
 # Shared
 
 
-def _human(seed: int, demonstrator: int | None) -> Human:
-    return Human.sample(_rng("human", seed if demonstrator is None else demonstrator))
+def _human(seed: int, demonstrator: int | None, domain: Domain) -> Human:
+    return Human.sample(_rng("human", seed if demonstrator is None else demonstrator), domain.operator)
+
+
+def _drive(
+    domain: Domain, arena: Arena, legs: Sequence[Leg], start: tuple[float, float, float], n_max: int,
+    rng: np.random.Generator, human: Human, goal_line: tuple[float, float, float, float] | None = None,
+) -> Drive:  # fmt: skip
+    """`drive` with the domain operator's keyboard."""
+    keys = scaled_keys(domain.operator.key_scale)
+    return drive(arena, legs, start, n_max, rng, goal_line=goal_line, human=human, keys=keys)
 
 
 def _rng(*key: object) -> np.random.Generator:
@@ -480,9 +507,12 @@ def _single_reading(d: Drive) -> TruthReading:
     return TruthReading("skills", [Segment(0.0, len(d.poses) / RATE_HZ, skill, 1.0)])
 
 
-def _finish(name: str, arena: Arena, d: Drive, rng: np.random.Generator, seed: int, truth) -> SimulatedRun:
+def _finish(
+    name: str, arena: Arena, d: Drive, rng: np.random.Generator, seed: int, truth, domain: Domain
+) -> SimulatedRun:
     """Sensors for the whole trajectory in one pass, the clock, and the truth readings."""
-    ir = noisy_readings(clean_readings(arena, d.poses), rng)
+    model = domain.sensors
+    ir = noisy_readings(clean_readings(arena, d.poses, model=model), rng, model, RATE_HZ)
     n = len(d.poses)
     return SimulatedRun(
         name=name,

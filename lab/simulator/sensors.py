@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from lab.simulator.domain import NOMINAL_AMBIENT, SensorModel
 from lab.simulator.geometry import Arena, cast_rays
 
 SENSOR_NAMES = tuple(f"ir{i}" for i in range(8))
@@ -30,15 +31,16 @@ MAX_RANGE_M = 0.10
 
 RAW_MAX = 1023
 
-_D0_M = 0.024
-_SHAPE = 1.6
-_GAIN = 1.12
+NOMINAL = SensorModel()
 
 
-def response(distance_m: np.ndarray, reflectance: np.ndarray | float = 1.0) -> np.ndarray:
-    """The noiseless raw reading for an echo from `distance_m` (sensor to surface)."""
+def response(
+    distance_m: np.ndarray, reflectance: np.ndarray | float = 1.0, model: SensorModel = NOMINAL
+) -> np.ndarray:
+    """The noiseless raw reading for an echo from `distance_m` (sensor to surface), per-sensor gains aside."""
     d = np.maximum(np.asarray(distance_m, dtype=np.float64), 0.0)
-    return np.minimum(RAW_MAX * _GAIN * reflectance * np.exp(-((d / _D0_M) ** _SHAPE)), RAW_MAX)
+    echo = RAW_MAX * model.gain * reflectance * np.exp(-((d / model.d0_m) ** model.shape))
+    return np.minimum(echo, RAW_MAX)
 
 
 def sensor_rays(poses: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -57,7 +59,9 @@ def sensor_rays(poses: np.ndarray) -> tuple[np.ndarray, ...]:
     )
 
 
-def clean_readings(arena: Arena, poses: np.ndarray, chunk: int = 400) -> np.ndarray:
+def clean_readings(
+    arena: Arena, poses: np.ndarray, chunk: int = 400, model: SensorModel = NOMINAL
+) -> np.ndarray:
     """Noiseless readings (T × 8, float) for robot poses (T × 3), in chunks of nearby geometry."""
     out = np.zeros((len(poses), len(SENSOR_ANGLES_DEG)), dtype=np.float64)
     reach = SENSOR_MOUNT_RADIUS_M + MAX_RANGE_M
@@ -71,17 +75,29 @@ def clean_readings(arena: Arena, poses: np.ndarray, chunk: int = 400) -> np.ndar
         )
         ox, oy, dx, dy = (a.reshape(-1) for a in sensor_rays(p))
         dist, refl = cast_rays(local, ox, oy, dx, dy, MAX_RANGE_M)
-        echo = response(dist, refl).reshape(len(p), len(SENSOR_ANGLES_DEG), len(BEAM_OFFSETS_DEG))
+        echo = response(dist, refl, model).reshape(len(p), len(SENSOR_ANGLES_DEG), len(BEAM_OFFSETS_DEG))
         out[start : start + len(p)] = echo @ BEAM_WEIGHTS
+    if model.sensor_gain != NOMINAL.sensor_gain:
+        out = np.minimum(out * np.asarray(model.sensor_gain), RAW_MAX)
     return out
 
 
-AMBIENT_OFFSET = np.array([9.0, 4.0, 12.0, 6.0, 10.0, 3.0, 14.0, 7.0])
+AMBIENT_OFFSET = np.array(NOMINAL_AMBIENT)
 """What each sensor of the simulated Khepera reads with nothing in front of it. A property of the robot
 (the same in every log), as on the real one; a skill library learns it along with the skills."""
 
 
-def noisy_readings(clean: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Raw integer readings 0..1023: the ambient offset, noise growing with the signal."""
-    noise = rng.standard_normal(clean.shape) * (2.0 + 0.04 * clean)
-    return np.clip(np.rint(clean + AMBIENT_OFFSET + noise), 0, RAW_MAX).astype(np.int64)
+def noisy_readings(
+    clean: np.ndarray, rng: np.random.Generator, model: SensorModel = NOMINAL, rate_hz: float = 10.0
+) -> np.ndarray:
+    """Raw integer readings 0..1023: the ambient offset (and its drift), noise growing with the signal,
+    and spikes (the nominal model has neither drift nor spikes, and draws nothing for them)."""
+    noise = rng.standard_normal(clean.shape) * (model.noise_floor + model.noise_share * clean)
+    raw = clean + np.asarray(model.ambient) + noise
+    if model.drift > 0:
+        t = np.arange(len(clean)) / rate_hz
+        raw += model.drift * (1 + np.sin(2 * np.pi * t / model.drift_period_s))[:, None] / 2
+    if model.spike_rate > 0:
+        spikes = rng.random(clean.shape) < model.spike_rate
+        raw[spikes] = rng.uniform(0, RAW_MAX, int(spikes.sum()))
+    return np.clip(np.rint(raw), 0, RAW_MAX).astype(np.int64)
