@@ -1,0 +1,189 @@
+"""Context-Comparison: which skill the last and the next seconds look like, at several time scales.
+
+Not in the paper. β and AANN judge one event e_t, S short patterns of recent events; none sees that a slalom
+alternates its turns over several seconds while a wall follower keeps one side. This recognizer scores each
+skill on windows of events around t at several time scales (brec_inspect.models.window_features: means,
+spread, turn alternation and side balance of every channel) with one small classifier for all skills:
+
+    α_t(β) = softmax(W2 · tanh(W1 · z_t + b1) + b2)_β,   z_t the standardised window features,
+
+so the activities of one frame sum to 1 (the other recognizers score each skill on its own; the calibrated
+combination, brec_inspect.segmentation.combine, puts them on one footing).
+
+It learns only from the skills' demonstrations, but not from them as they are: every demonstration is
+varied `copies` times (brec_inspect.models.augment: sensor gain, offset, response curve, noise and spikes;
+operator speed as a time-warp and reaction delay), and the variations are cut into stretches and spliced
+in random order, so the classifier also sees windows that span two skills, as every boundary of a task
+has them. The net is trained with torch, already this package's network library (a multinomial logistic
+model is the same code with `hidden=0`). Its state is plain arrays, stored in the library file.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import torch
+
+from brec_inspect.errors import BrecError
+from brec_inspect.models.augment import Augmentation, augmented, spliced
+from brec_inspect.models.base import ProgressFn
+from brec_inspect.models.window_features import turn_signals, window_features
+from brec_inspect.stream import DEFAULT_RATE_HZ, EventStream
+
+DEFAULT_SCALES_S = (1.0, 4.0, 12.0)
+"""Window lengths: one turn (1 s), a manoeuvre (4 s), and long enough to hold a slalom's alternation
+(its turns change side every 4–8 s)."""
+
+
+class ContextComparison:
+    """Context-Comparison for all skills: fit(demonstrations) → self, activity(stream) → (T, K)."""
+
+    name = "context"
+
+    def __init__(
+        self,
+        scales_s: Sequence[float] = DEFAULT_SCALES_S,
+        hidden: int = 32,
+        epochs: int = 30,
+        copies: int = 4,
+        seed: int = 0,
+        piece_s: tuple[float, float] = (8.0, 40.0),
+        stride: int = 2,
+        augmentation: Augmentation | None = None,
+    ) -> None:
+        self.scales_s = tuple(float(s) for s in scales_s)
+        self.hidden = hidden
+        self.epochs = epochs
+        self.copies = copies
+        self.seed = seed
+        self.piece_s = piece_s
+        self.stride = stride
+        self.augmentation = augmentation or Augmentation()
+
+    # ------------------------------------------------------------------------------------------------
+    def fit(
+        self, demonstrations: Mapping[str, Sequence[EventStream]], progress: ProgressFn | None = None
+    ) -> ContextComparison:
+        """Learn the classifier from varied, spliced copies of every skill's scaled demonstrations."""
+        if not demonstrations or any(not streams for streams in demonstrations.values()):
+            raise BrecError("Context-Comparison needs at least one demonstration of every skill")
+        self.skills_ = tuple(demonstrations)
+        streams = [(s, k) for k, items in enumerate(demonstrations.values()) for s in items]
+        rate = streams[0][0].rate_hz or DEFAULT_RATE_HZ
+        self.rate_hz_ = rate
+        self.turn_median_ = np.median(turn_signals(np.vstack([s.y for s, _ in streams])), axis=0)
+        rng = np.random.default_rng(self.seed)
+        features, labels = [], []
+        for copy in range(self.copies + 1):
+            pieces = []
+            for s, k in streams:
+                x, y = (s.x, s.y) if copy == 0 else augmented(s.x, s.y, rate, self.augmentation, rng)
+                pieces.append((x, y, k))
+            x, y, skill = spliced(pieces, rate, self.piece_s, rng)
+            z = window_features(x, y, rate, self.scales_s, self.turn_median_)
+            start = int(rng.integers(0, self.stride))
+            features.append(z[start :: self.stride])
+            labels.append(skill[start :: self.stride])
+        z_all, k_all = np.vstack(features), np.concatenate(labels)
+        self.feature_mean_ = z_all.mean(axis=0)
+        self.feature_scale_ = np.maximum(z_all.std(axis=0), 1e-6)
+        self._train(((z_all - self.feature_mean_) / self.feature_scale_), k_all, progress)
+        return self
+
+    def _train(self, z: np.ndarray, labels: np.ndarray, progress: ProgressFn | None) -> None:
+        torch.manual_seed(self.seed)
+        inputs = torch.as_tensor(z, dtype=torch.float32)
+        targets = torch.as_tensor(labels, dtype=torch.int64)
+        k = len(self.skills_)
+        if self.hidden > 0:
+            model = torch.nn.Sequential(
+                torch.nn.Linear(z.shape[1], self.hidden), torch.nn.Tanh(), torch.nn.Linear(self.hidden, k)
+            )
+        else:
+            model = torch.nn.Sequential(torch.nn.Linear(z.shape[1], k))
+        # every skill counts the same, however long its demonstrations
+        counts = np.bincount(labels, minlength=k).astype(np.float64)
+        weight = torch.as_tensor(len(labels) / (k * np.maximum(counts, 1.0)), dtype=torch.float32)
+        loss_fn = torch.nn.CrossEntropyLoss(weight=weight)
+        optimiser = torch.optim.Adam(model.parameters(), lr=0.01, weight_decay=1e-4)
+        generator = torch.Generator().manual_seed(self.seed)
+        before = torch.get_num_threads()
+        torch.set_num_threads(1)  # a small model: more threads only wait on each other on a busy machine
+        try:
+            for epoch in range(self.epochs):
+                order = torch.randperm(len(targets), generator=generator)
+                for batch in order.split(512):
+                    optimiser.zero_grad()
+                    loss_fn(model(inputs[batch]), targets[batch]).backward()
+                    optimiser.step()
+                if progress is not None:
+                    progress(epoch + 1, self.epochs)
+        finally:
+            torch.set_num_threads(before)
+        layers = [m for m in model if isinstance(m, torch.nn.Linear)]
+        self.weights_ = [(m.weight.detach().numpy().T.copy(), m.bias.detach().numpy().copy()) for m in layers]
+
+    # ------------------------------------------------------------------------------------------------
+    def activity(self, stream: EventStream) -> np.ndarray:
+        """α_t for every sample and skill, (T, K), each row summing to 1."""
+        if stream.n_samples == 0:
+            return np.zeros((0, len(self.skills_)))
+        z = window_features(stream.x, stream.y, self.rate_hz_, self.scales_s, self.turn_median_)
+        h = (z - self.feature_mean_) / self.feature_scale_
+        for i, (w, b) in enumerate(self.weights_):
+            h = h @ w + b
+            if i < len(self.weights_) - 1:
+                h = np.tanh(h)
+        h = h - h.max(axis=1, keepdims=True)
+        e = np.exp(h)
+        return e / e.sum(axis=1, keepdims=True)
+
+    def hyper_parameters(self) -> dict[str, float | int | list[float]]:
+        return {"scales_s": list(self.scales_s), "hidden": self.hidden, "epochs": self.epochs,
+                "copies": self.copies, "seed": self.seed, "stride": self.stride}  # fmt: skip
+
+    def state_arrays(self) -> dict[str, np.ndarray]:
+        arrays = {
+            "context/scales_s": np.asarray(self.scales_s, dtype=np.float64),
+            "context/rate_hz": np.asarray([self.rate_hz_], dtype=np.float64),
+            "context/turn_median": self.turn_median_,
+            "context/feature_mean": self.feature_mean_,
+            "context/feature_scale": self.feature_scale_,
+        }
+        for i, (w, b) in enumerate(self.weights_):
+            arrays[f"context/w{i}"] = w
+            arrays[f"context/b{i}"] = b
+        return arrays
+
+    @classmethod
+    def from_state(cls, skills: Sequence[str], arrays: Mapping[str, np.ndarray]) -> ContextComparison:
+        """The recognizer `state_arrays` describes.
+
+        Raises:
+            BrecError: an array is missing or its shape does not fit the others.
+        """
+        try:
+            model = cls(scales_s=tuple(float(v) for v in arrays["context/scales_s"]))
+            model.skills_ = tuple(skills)
+            model.rate_hz_ = float(np.asarray(arrays["context/rate_hz"]).reshape(-1)[0])
+            model.turn_median_ = np.asarray(arrays["context/turn_median"], dtype=np.float64)
+            model.feature_mean_ = np.asarray(arrays["context/feature_mean"], dtype=np.float64)
+            model.feature_scale_ = np.asarray(arrays["context/feature_scale"], dtype=np.float64)
+            layers, i = [], 0
+            while f"context/w{i}" in arrays:
+                layers.append((np.asarray(arrays[f"context/w{i}"], dtype=np.float64),
+                               np.asarray(arrays[f"context/b{i}"], dtype=np.float64)))  # fmt: skip
+                i += 1
+        except KeyError as err:
+            raise BrecError(f"Context-Comparison state lacks {err}") from err
+        width = len(model.feature_mean_)
+        for w, b in layers:
+            if w.ndim != 2 or w.shape[0] != width or b.shape != (w.shape[1],):
+                raise BrecError("Context-Comparison state: layer shapes do not fit together")
+            width = w.shape[1]
+        if not layers or width != len(skills) or model.feature_scale_.shape != model.feature_mean_.shape:
+            raise BrecError(f"Context-Comparison state does not fit {len(skills)} skills")
+        model.hidden = layers[0][0].shape[1] if len(layers) > 1 else 0
+        model.weights_ = layers
+        return model
