@@ -15,6 +15,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from brec_inspect import pipeline
 from brec_inspect.analysis import METHODS, analyse, load_library
 from brec_inspect.importers import ImportOptions, load_log
 from brec_inspect.interpretations import InterpretationParams
@@ -23,6 +24,7 @@ from brec_inspect.segmentation import SegmentationParams
 from brec_inspect.stream import EventStream
 
 if TYPE_CHECKING:
+    from brec_inspect.models.base import TrainingProgress
     from brec_inspect.models.library import SkillLibrary, TrainingParams
 
 __all__ = [
@@ -46,11 +48,12 @@ def train_library(
     demos: Mapping[str, Sequence[str | Path | EventStream]],
     params: TrainingParams | None = None,
     options: ImportOptions | None = None,
-    progress: bool = False,
+    progress: TrainingProgress | None = None,
 ) -> SkillLibrary:
     """Train a skill library from demonstrations: {skill: [log path or EventStream, ...]}.
 
-    Paths are read with `load_log(path, options)`; `params` defaults to the paper's settings.
+    Paths are read with `load_log(path, options)`; `params` defaults to the paper's settings;
+    `progress(stage, done, total)` is told how training goes.
     """
     from brec_inspect.models.library import SkillLibrary, TrainingParams
 
@@ -70,13 +73,6 @@ def analyse_log(
     params: SegmentationParams | None = None,
 ) -> Analysis:
     """Read a log and analyse it: `skills` is a library file, a loaded SkillLibrary, or None (the default
-    library). The result is what `brec-inspect segment LOG -o OUT.json` writes (`Analysis.to_json()`)."""
-    options = options or ImportOptions()
-    stream = load_log(log, options)
-    if skills is None or isinstance(skills, str | Path):
-        library = load_library(skills)
-        library_path = "(default library)" if skills is None else str(skills)
-    else:
-        library, library_path = skills, ""
-    return analyse(stream, library, method=method, device=device, library_path=library_path,
-                   params=params, max_gap_s=options.max_gap_s)  # fmt: skip
+    library). The result is what `brec-inspect segment LOG -o OUT.json` writes (`Analysis.to_json()`),
+    the user's labels (LOG.labels.json) applied."""
+    return pipeline.analyse_log(log, options, skills, method=method, device=device, params=params).analysis
