@@ -112,13 +112,14 @@ def random_domain(seed: int) -> Domain:
     return Domain.sample(np.random.default_rng([seed, 0xD0]))
 
 
-def randomized_library(seed: int):
-    """A library trained on the five skills demonstrated in the random domain of `seed`."""
+def randomized_library(seed: int, quantile: bool = False):
+    """A library trained on the five skills demonstrated in the random domain of `seed` (`quantile`: with
+    the quantile scaler instead of min–max, for comparison)."""
     from brec_inspect.models.library import SkillLibrary, TrainingParams
 
     domain = random_domain(seed)
     demos = {skill: [simulate_skill_demo(skill, seed, domain=domain).to_stream()] for skill in SKILLS}
-    return SkillLibrary.train(demos, TrainingParams())
+    return SkillLibrary.train(demos, TrainingParams(), quantile_scaling=quantile)
 
 
 def paper_tasks(paper_seeds: Sequence[int] | None, randomized: bool = False) -> list[Task]:
@@ -184,7 +185,7 @@ def score_tasks(tasks: Sequence[Task], library) -> list[Scored]:
     out = []
     for task in tasks:
         a = analyse(task.stream, library)
-        activity = {m: np.asarray(a.activity[m]) for m in RECOGNIZERS}
+        activity = {m: np.asarray(a.activity[m]) for m in RECOGNIZERS if m in a.activity}
         distance = None
         if library.sensor_rest is not None:
             distance = np.abs(library.scale(a.stream)[0].x - library.sensor_rest)
@@ -287,14 +288,15 @@ def report(scored: Sequence[Scored], console: Console) -> None:
     table = Table(
         title="Default segmentation (combined activity) on never-seen demonstrations", title_justify="left"
     )
-    for col in ("task", "samples", "frame acc", "boundary F1", "segments/truth", "best of top 3", "argmax β",
-                "argmax AANN", "argmax S", "argmax comb.", "seg β", "seg AANN", "seg S"):  # fmt: skip
+    methods = [m for m in RECOGNIZERS if m in scored[0].activity]
+    for col in ("task", "samples", "frame acc", "boundary F1", "segments/truth", "best of top 3",
+                *(f"argmax {m}" for m in (*methods, "comb.")), *(f"seg {m}" for m in methods)):  # fmt: skip
         table.add_column(col, justify="left" if col == "task" else "right")
     composite_rows: list[Figures] = []
     offsets: list[BoundaryOffset] = []
     best_offered: list[Figures] = []
-    per_method: dict[str, list[Figures]] = {m: [] for m in RECOGNIZERS}
-    argmax_right: dict[str, list[tuple[int, int]]] = {m: [] for m in (*RECOGNIZERS, "combined")}
+    per_method: dict[str, list[Figures]] = {m: [] for m in methods}
+    argmax_right: dict[str, list[tuple[int, int]]] = {m: [] for m in (*methods, "combined")}
     for s in scored:
         if s.task.kind == "slalom":
             continue
@@ -310,11 +312,11 @@ def report(scored: Sequence[Scored], console: Console) -> None:
         offered = max((figures(i.segments, truth, s.time_s) for i in ranked[:TOP]), key=lambda f: f.accuracy)
         best_offered.append(offered)
         cells = [f"{offered.accuracy:.1%}"]
-        for m in (*RECOGNIZERS, "combined"):
+        for m in (*methods, "combined"):
             acc = frame_accuracy(argmax_labels(activity[m], s.skills), truth, s.time_s)
             argmax_right[m].append((round(acc * row.frames_counted), row.frames_counted))
             cells.append(f"{acc:.1%}")
-        for m in RECOGNIZERS:
+        for m in methods:
             alone = figures(
                 segment_activity(activity[m], s.skills, s.time_s, quiet=quiet, hold_s=s.hold_s).segments,
                 truth,
@@ -396,16 +398,17 @@ def tune(scored: Sequence[Scored], console: Console) -> None:
     settings that keep both slalom readings in the top three and the L-demonstration ≥ 95 % first, then
     by pooled frame accuracy + boundary F1.
     """
+    methods = [m for m in RECOGNIZERS if m in scored[0].activity]
     weight_grid = sorted(
         {tuple(float(v) for v in np.round(np.asarray(w) / max(w), 3))
-         for w in itertools.product((0.0, 0.5, 1.0, 2.0), repeat=3) if any(w)}
+         for w in itertools.product((0.0, 0.5, 1.0, 2.0), repeat=len(methods)) if any(w)}
     )  # fmt: skip
     kinds = [s.task.kind for s in scored]
     n_composite, n_l, n_slalom = (kinds.count(k) for k in ("composite", "L", "slalom"))
     console.print(f"tuning tasks: {n_composite} composite, {n_l} L-, {n_slalom} Slalom-demonstrations")
     stage1 = []
     for w in weight_grid:
-        weights = dict(zip(RECOGNIZERS, w, strict=True))
+        weights = dict(zip(methods, w, strict=True))
         for cost in (0.3, 1.0, 3.0):
             params = SegmentationParams(switch_cost_s=cost)
             e = evaluate(scored, lambda a, t, weights=weights: combine(a, weights, t), params)
@@ -437,7 +440,7 @@ def tune(scored: Sequence[Scored], console: Console) -> None:
     best_weights = list(dict.fromkeys(r[3] for r in stage1))[:3]
     stage2 = []
     for w in best_weights:
-        weights = dict(zip(RECOGNIZERS, w, strict=True))
+        weights = dict(zip(methods, w, strict=True))
         for values in itertools.product(*grid.values()):
             params = SegmentationParams(**dict(zip(grid, values, strict=True)))
             params = dataclasses.replace(params, unknown_min_duration_s=params.min_duration_s)
@@ -478,6 +481,7 @@ def main(argv: list[str] | None = None) -> int:
         help="train a library in the random domain of SEED and report on tasks drawn from SEED, each in a "
         "never-seen random domain (robot, operator, arena) of its own",
     )
+    parser.add_argument("--quantile", action="store_true", help="with --randomized: the quantile scaler")
     args = parser.parse_args(argv)
     if args.randomized is not None and (args.draw is not None or args.tune):
         parser.error("--randomized draws its own tasks: leave out --draw and --tune")
@@ -492,7 +496,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--draw {args.draw} would reuse the tuning seeds {TUNE_PAPER_SEEDS}")
     started = time.perf_counter()
     if args.randomized is not None:
-        library = randomized_library(args.randomized)
+        library = randomized_library(args.randomized, args.quantile)
         console.print(f"library trained in the random domain of {args.randomized} in "
                       f"{time.perf_counter() - started:.1f} s")  # fmt: skip
     else:

@@ -40,6 +40,7 @@ from rich.table import Table
 from brec_inspect.analysis import analyse
 from brec_inspect.api import train_library
 from brec_inspect.importers import load_log
+from brec_inspect.models.library import SkillLibrary, TrainingParams
 from brec_inspect.results import Analysis, Segment
 from brec_inspect.segmentation.metrics import (
     argmax_labels,
@@ -192,10 +193,16 @@ class FormatScore:
         return list(dict.fromkeys(m for s in self.logs for m in s.argmax))
 
 
-def score_format(data: Path, manifest: Mapping, fmt: str, console: Console) -> FormatScore:
+def score_format(
+    data: Path, manifest: Mapping, fmt: str, console: Console, quantile: bool = False
+) -> FormatScore:
     started = time.perf_counter()
     demos = {skill: [data / entry[fmt]] for skill, entry in manifest["demos"].items() if fmt in entry}
-    library = train_library(demos)
+    if quantile:  # the unit-free scaler, for comparison with the default
+        streams = {skill: [load_log(p) for p in paths] for skill, paths in demos.items()}
+        library = SkillLibrary.train(streams, TrainingParams(), quantile_scaling=True)
+    else:
+        library = train_library(demos)
     trained = time.perf_counter()
     logs = []
     for name, entry in manifest["tasks"].items():
@@ -268,6 +275,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--data", type=Path, required=True, help="a folder laid out like independent_sim")
     parser.add_argument("--formats", default=",".join(FORMATS), help="comma-separated (default all three)")
     parser.add_argument("--per-log", action="store_true", help="also print every log's figures")
+    parser.add_argument("--quantile", action="store_true", help="train with the quantile scaler, to compare")
     args = parser.parse_args(argv)
     console = Console(highlight=False, width=220)
     manifest_path = args.data / "manifest.json"
@@ -278,11 +286,13 @@ def main(argv: list[str] | None = None) -> int:
     unknown = sorted(set(formats) - set(FORMATS))
     if unknown:
         parser.error(f"unknown formats {unknown}; choose from {list(FORMATS)}")
-    results = [score_format(args.data, manifest, fmt, console) for fmt in formats]
-    for r in results:
+    results = []
+    for fmt in formats:  # each format's tables as soon as it is scored
+        results.append(score_format(args.data, manifest, fmt, console, args.quantile))
         if args.per_log:
-            console.print(log_table(r))
-        console.print(skill_table(r))
+            console.print(log_table(results[-1]))
+        console.print(skill_table(results[-1]))
+        console.print(summary_table(results[-1:]))
     console.print(summary_table(results))
     accs = [r.mean("accuracy") for r in results]
     if len(accs) > 1:

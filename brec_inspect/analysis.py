@@ -94,9 +94,14 @@ def analyse(
     """
     if method not in METHODS:
         raise BrecError(f"--method must be one of {', '.join(METHODS)}, got {method!r}")
+    if method != COMBINED and method not in library.methods:
+        raise BrecError(
+            f"--method {method}: this skill library holds no {RECOGNIZER_NAMES[method]} (it was trained "
+            "before it existed, or merged from two libraries); retrain it with `brec-inspect train`"
+        )
     library.check_compatible(stream)
     on_clock = resample(stream, library.params.rate_hz, max_gap_s)
-    activity = dict(library.score(on_clock, methods=RECOGNIZERS, device=device))
+    activity = dict(library.score(on_clock, device=device))
     activity[COMBINED] = combine(activity, training=training_activity(library))
     quiet = quiet_frames(on_clock, library, params)
     interpretations = interpret_activity(

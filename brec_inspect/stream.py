@@ -192,20 +192,48 @@ def find_gaps(time_s: np.ndarray, max_gap_s: float) -> list[Gap]:
     return [Gap(float(time_s[i]), float(time_s[i + 1])) for i in np.flatnonzero(dt > max_gap_s)]
 
 
+SCALER_KNOTS = 1025
+"""How many quantiles of each channel's training values a ChannelScaler keeps: with fewer distinct values
+than this (a Khepera's integer IR counts, keyboard wheel commands) every value the demonstrations held is
+a knot, so the scaling is exactly invariant to any increasing change of unit on them."""
+
+
 @dataclass(frozen=True)
 class ChannelScaler:
-    """Scales every channel to [0, 1] with the range seen in the training data (paper, section IV).
+    """Maps every channel onto [0, 1] by its empirical distribution over the training demonstrations.
 
-    Fitted once on a skill library's demonstrations and stored with it, so every log scored later is
-    scaled the same way. Values outside the training range are clipped, and the count is reported.
+    A value becomes the share of training values below it (the empirical CDF, ties at their mid-rank,
+    linear between the stored quantiles `knots`). That depends only on the order of the values, so a log
+    in other units (raw IR counts, metres of a Range message, an offset or gain on a sensor) scales the same
+    as long as its library was trained in those units too; the min–max of raw values (the paper's "rescaled
+    to a number between 0 and 1") would let one outlier or a nonlinear unit squeeze the readings that
+    matter. Fitted once on a skill library's demonstrations and stored with it as plain arrays, so every
+    log scored later is scaled the same way. Values outside the training range take the level of the
+    nearest end of it and are counted as clipped. A constant channel reads 0.5.
+
+    `knots` is None for a scaler read from a library written before the quantile scaling: it scales
+    min–max with `low` and `high` exactly as that library was trained.
     """
 
     channel_names: tuple[str, ...]
     low: np.ndarray
     high: np.ndarray
+    knots: np.ndarray | None = None  # (n_channels, SCALER_KNOTS) quantiles, non-decreasing per row
+
+    def __post_init__(self) -> None:
+        n = len(self.channel_names)
+        if self.low.shape != (n,) or self.high.shape != (n,):
+            raise BrecError(f"a scaler for {n} channels needs {n} low and high values")
+        if self.knots is not None and (
+            self.knots.ndim != 2 or self.knots.shape[0] != n or np.any(np.diff(self.knots, axis=1) < 0)
+        ):
+            raise BrecError(f"a scaler's knots must be {n} non-decreasing rows, got shape {self.knots.shape}")
 
     @classmethod
-    def fit(cls, streams: Sequence[EventStream]) -> ChannelScaler:
+    def fit(
+        cls, streams: Sequence[EventStream], n_knots: int = SCALER_KNOTS, quantile: bool = True
+    ) -> ChannelScaler:
+        """Fitted on the events of `streams`; `quantile` False: min–max of the raw values (the paper's)."""
         if not streams:
             raise BrecError("cannot fit a scaler on no demonstrations")
         names = streams[0].channel_names
@@ -215,35 +243,79 @@ class ChannelScaler:
                     f"demonstrations have different channels: {list(names)} vs {list(s.channel_names)}"
                 )
         events = np.vstack([s.events for s in streams])
-        return cls(names, events.min(axis=0), events.max(axis=0))
+        if not quantile:
+            return cls(names, events.min(axis=0), events.max(axis=0))
+        # "inverted_cdf" keeps every knot a value the demonstrations really held (see SCALER_KNOTS).
+        knots = np.quantile(events, np.linspace(0.0, 1.0, n_knots), axis=0, method="inverted_cdf").T
+        return cls(names, events.min(axis=0), events.max(axis=0), np.ascontiguousarray(knots))
+
+    @property
+    def is_quantile(self) -> bool:
+        return self.knots is not None
+
+    def scale_values(self, events: np.ndarray) -> np.ndarray:
+        """Raw events (T × n_channels, in the scaler's channel order) on [0, 1] (not clipped for min–max)."""
+        events = np.asarray(events, dtype=np.float64)
+        if self.knots is None:
+            span = np.where(self.high > self.low, self.high - self.low, 1.0)
+            return (events - self.low) / span
+        out = np.empty_like(events)
+        levels = np.linspace(0.0, 1.0, self.knots.shape[1])
+        for c, row in enumerate(self.knots):
+            values, index = np.unique(row, return_inverse=True)
+            # a value held by many knots (a tie) sits at the middle of the share of values it holds
+            mid = np.bincount(index, weights=levels) / np.bincount(index)
+            if len(values) == 1:
+                out[:, c] = 0.5
+            else:
+                out[:, c] = np.interp(events[:, c], values, mid)
+        return out
+
+    def raw_values(self, levels: np.ndarray) -> np.ndarray:
+        """The raw values that scale to `levels` (T × k, the first k channels): `scale_values` undone."""
+        levels = np.atleast_2d(np.asarray(levels, dtype=np.float64))
+        out = np.empty_like(levels)
+        for c in range(levels.shape[1]):
+            if self.knots is None:
+                span = self.high[c] - self.low[c] if self.high[c] > self.low[c] else 1.0
+                out[:, c] = self.low[c] + levels[:, c] * span
+                continue
+            values, index = np.unique(self.knots[c], return_inverse=True)
+            mid = np.bincount(index, weights=np.linspace(0.0, 1.0, self.knots.shape[1])) / np.bincount(index)
+            out[:, c] = np.interp(levels[:, c], mid, values) if len(values) > 1 else values[0]
+        return out
 
     def transform(self, stream: EventStream) -> tuple[EventStream, int]:
-        """The scaled stream and how many values were clipped into [0, 1]."""
+        """The scaled stream and how many values lay outside the training range (clipped into [0, 1])."""
         if stream.channel_names != self.channel_names:
             raise BrecError(
                 f"{stream.source.path}: log channels {list(stream.channel_names)} do not match "
                 f"the scaler's {list(self.channel_names)}"
             )
-        span = np.where(self.high > self.low, self.high - self.low, 1.0)
-        scaled = (stream.events - self.low) / span
-        clipped = int(np.count_nonzero((scaled < 0) | (scaled > 1)))
-        scaled = np.clip(scaled, 0.0, 1.0)
+        events = stream.events
+        clipped = int(np.count_nonzero((events < self.low) | (events > self.high)))
+        scaled = np.clip(self.scale_values(events), 0.0, 1.0)
         n_x = len(stream.sensor_names)
         return dataclasses.replace(stream, x=scaled[:, :n_x], y=scaled[:, n_x:]), clipped
 
     def to_dict(self) -> dict:
-        return {
+        out: dict = {
             "channel_names": list(self.channel_names),
             "low": [float(v) for v in self.low],
             "high": [float(v) for v in self.high],
         }
+        if self.knots is not None:
+            out["knots"] = self.knots.tolist()
+        return out
 
     @classmethod
     def from_dict(cls, data: Mapping) -> ChannelScaler:
+        knots = data.get("knots")
         return cls(
             tuple(data["channel_names"]),
             np.asarray(data["low"], dtype=np.float64),
             np.asarray(data["high"], dtype=np.float64),
+            None if knots is None else np.asarray(knots, dtype=np.float64),
         )
 
 

@@ -48,7 +48,7 @@ def test_import_brec_inspect_stays_light() -> None:
 
 def test_analysis_has_every_recognizer_on_the_library_clock(l_analysis, library) -> None:
     a = l_analysis
-    assert set(a.activity) == {"beta", "aann", "s", "combined"}
+    assert set(a.activity) == {"beta", "aann", "s", "context", "combined"}
     assert a.skills == tuple(library.skills)
     assert a.time_s[0] == 0.0 and a.rate_hz == pytest.approx(library.params.rate_hz)
     for levels in a.activity.values():
@@ -101,7 +101,7 @@ def test_json_contract(l_analysis) -> None:
     assert data["log"] == str(L_DEMO) and data["skills"] == list(l_analysis.skills)
     n = len(data["time_s"])
     assert n == len(l_analysis.time_s) and data["time_s"][0] == 0.0
-    assert set(data["activity"]) == {"beta", "aann", "s", "combined"}
+    assert set(data["activity"]) == {"beta", "aann", "s", "context", "combined"}
     for method, per_skill in data["activity"].items():
         assert list(per_skill) == data["skills"]
         for j, values in enumerate(per_skill.values()):

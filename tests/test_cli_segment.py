@@ -29,7 +29,7 @@ def test_writes_the_json_contract(tmp_path: Path) -> None:
     data = json.loads(out.read_text())
     assert set(data) == {"log", "skills", "rate_hz", "time_s", "activity", "segments", "interpretations"}
     n = len(data["time_s"])
-    assert set(data["activity"]) == {"beta", "aann", "s", "combined"}
+    assert set(data["activity"]) == {"beta", "aann", "s", "context", "combined"}
     assert all(len(v) == n for per_skill in data["activity"].values() for v in per_skill.values())
     assert data["interpretations"][0]["segments"] == data["segments"]
     assert [p.name for p in out.parent.iterdir()] == [out.name]  # no temporary file left behind

@@ -71,7 +71,7 @@ def test_training_records_what_it_learned_from(library, logs):
 
 def test_scores_are_activity_levels_per_skill(library, logs):
     scores = library.score(_probe(logs))
-    assert set(scores) == {"beta", "aann", "s"}
+    assert set(scores) == {"beta", "aann", "s", "context"}
     for levels in scores.values():
         assert levels.shape == (120, 2)
         assert np.all((levels >= 0) & (levels <= 1))
@@ -89,6 +89,7 @@ def test_round_trip_gives_the_same_library(library, logs, tmp_path):
     assert loaded.training_files == library.training_files
     assert loaded.params == library.params
     np.testing.assert_array_equal(loaded.scaler.low, library.scaler.low)
+    assert loaded.methods == ("beta", "aann", "s", "context")
     probe = _probe(logs)
     a, b = library.score(probe), loaded.score(probe)
     for method in a:
@@ -290,7 +291,9 @@ def test_a_library_extended_with_new_skills_scores_the_old_ones_unchanged(librar
     assert len(both.training_files) == 4
     probe = _probe(logs)
     old, new = library.score(probe), both.score(probe)
-    for method in old:
+    # Context-Comparison is one classifier over all of a library's skills: a merged library goes without it
+    assert both.methods == ("beta", "aann", "s") and "context" in library.methods
+    for method in both.methods:
         np.testing.assert_array_equal(new[method][:, :2], old[method])
     # RIGHT2 was trained on the same file as RIGHT with the same seed-per-skill scheme: same kind of activity.
     assert new["s"][:, 2].mean() > new["s"][:, 0].mean()
@@ -360,11 +363,9 @@ def test_the_rest_level_is_what_the_sensors_read_most_and_marks_quiet_frames(lib
     np.testing.assert_allclose(library.sensor_rest, np.median(scaled, axis=0))
     probe = _probe(logs)
     assert not library.quiet_frames(probe, 0.05).any()  # the right wall is in sight the whole time
-    span = library.scaler.high[:8] - library.scaler.low[:8]
-    rest_raw = library.scaler.low[:8] + library.sensor_rest * span
-    x = np.tile(rest_raw, (probe.n_samples, 1))
-    x[::2, 3] += 0.1 * span[3]  # every other frame one sensor sees something
-    at_rest = dataclasses.replace(probe, x=x)
+    levels = np.tile(library.sensor_rest, (probe.n_samples, 1))
+    levels[::2, 3] += 0.1  # every other frame one sensor sees something
+    at_rest = dataclasses.replace(probe, x=library.scaler.raw_values(levels))
     quiet = library.quiet_frames(at_rest, 0.05)
     assert quiet.shape == (probe.n_samples,)
     assert quiet[1::2].all() and not quiet[::2].any()
@@ -423,11 +424,10 @@ def _at_rest_but(library: SkillLibrary, logs, bumps: dict[int, float]) -> EventS
     """The probe with every sensor at its rest level, except on even frames, where sensor i reads
     bumps[i] (scaled units) above it."""
     probe = _probe(logs)
-    span = library.scaler.high[:8] - library.scaler.low[:8]
-    x = np.tile(library.scaler.low[:8] + library.sensor_rest * span, (probe.n_samples, 1))
+    levels = np.tile(library.sensor_rest, (probe.n_samples, 1))
     for i, bump in bumps.items():
-        x[::2, i] += bump * span[i]
-    return dataclasses.replace(probe, x=x)
+        levels[::2, i] += bump
+    return dataclasses.replace(probe, x=library.scaler.raw_values(levels))
 
 
 def test_side_sensors_may_see_a_faint_wall_on_quiet_frames(library, logs, tmp_path):
@@ -488,3 +488,47 @@ def test_a_missing_or_bad_hold_array(library, tmp_path):
     for bad, fragment in ((np.zeros(5), "shape"), (np.array([-1.0, 1.0]), "≥ 0 s")):
         members = _with_arrays(library, lambda arrays, bad=bad: arrays.update({"rest/hold_s": bad}))
         _refused(_write_zip(tmp_path / "hold.brec", members), "rest/hold_s", fragment)
+
+
+def _as_older_file(library: SkillLibrary, path: Path) -> Path:
+    """The library as a file written before the quantile scaler and Context-Comparison: min–max scaler,
+    three recognizers (the same manifest and arrays, less what is new)."""
+    with zipfile.ZipFile(io.BytesIO(library.to_bytes())) as z:
+        manifest = json.loads(z.read("manifest.json"))
+        with np.load(io.BytesIO(z.read("arrays.npz")), allow_pickle=False) as npz:
+            arrays = {k: npz[k] for k in npz.files}
+    new = [k for k in arrays if k.startswith("context/") or k in ("scaler/knots", "calibration/context")]
+    for k in new:
+        del arrays[k]
+    manifest["arrays"] = sorted(arrays)
+    del manifest["recognizers"]["context"], manifest["scaler"]["kind"]
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    with zipfile.ZipFile(path, "w") as z:
+        z.writestr("manifest.json", json.dumps(manifest))
+        z.writestr("arrays.npz", buffer.getvalue())
+    return path
+
+
+def test_a_quantile_scaled_library_round_trips(library, logs, tmp_path):
+    demos = {"LEFT": [load_log(logs["left1"])], "RIGHT": [load_log(logs["right"])]}
+    quantile = SkillLibrary.train(demos, library.params, quantile_scaling=True)
+    assert quantile.scaler.is_quantile
+    loaded = SkillLibrary.load(_save(quantile, tmp_path / "quantile.brec"))
+    np.testing.assert_array_equal(loaded.scaler.knots, quantile.scaler.knots)
+    probe = _probe(logs)
+    for method, levels in quantile.score(probe).items():
+        np.testing.assert_array_equal(loaded.score(probe)[method], levels)
+    assert loaded.to_bytes() == quantile.to_bytes()
+
+
+def test_an_older_library_still_loads_and_scores_as_it_was_trained(library, logs, tmp_path):
+    older = SkillLibrary.load(_as_older_file(library, tmp_path / "older.brec"))
+    assert older.methods == ("beta", "aann", "s") and not older.scaler.is_quantile
+    scores = older.score(_probe(logs))
+    assert set(scores) == {"beta", "aann", "s"}
+    # min–max of the training range, as such a file was trained with
+    scaled = older.scale(_probe(logs))[0]
+    span = older.scaler.high - older.scaler.low
+    expected = np.clip((_probe(logs).events - older.scaler.low) / np.where(span > 0, span, 1), 0, 1)
+    np.testing.assert_allclose(scaled.events, expected)

@@ -328,7 +328,7 @@ def test_batch_writes_pages_and_files(inline_run: Path) -> None:
             assert f"{stem}{suffix}" in names
     assert "broken.html" not in names
     data = json.loads((inline_run / "l_demonstration.segments.json").read_text())
-    assert data["segments"] and set(data["activity"]) == {"beta", "aann", "s", "combined"}
+    assert data["segments"] and set(data["activity"]) == {"beta", "aann", "s", "context", "combined"}
     page = (inline_run / "l_demonstration.html").read_text()
     assert "truth: skills" not in page  # bands are in the figure; the page lists the readings as a table
     assert 'id="truth"' in page and "CORRIDOR" in page

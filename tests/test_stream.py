@@ -45,29 +45,58 @@ def test_gaps_longer_than_the_limit_are_reported_not_hidden():
     assert out.x[10, 0] == 2  # held through the gap, but the gap is listed
 
 
-def test_scaler_maps_training_range_to_unit_interval_and_counts_clipping():
+def test_scaler_is_the_empirical_cdf_of_the_training_values_and_counts_clipping():
     train = make_stream([0, 1, 2], [[0, 10], [5, 20], [10, 30]])
     scaler = ChannelScaler.fit([train])
     assert scaler.low.tolist() == [0, 10] and scaler.high.tolist() == [10, 30]
     log = make_stream([0, 1], [[5, 40], [-5, 15]])
     scaled, clipped = scaler.transform(log)
-    # (5-0)/10 = 0.5; (40-10)/20 = 1.5 -> 1; (-5-0)/10 = -0.5 -> 0; (15-10)/20 = 0.25
-    np.testing.assert_allclose(scaled.x, [[0.5, 1.0], [0.0, 0.25]])
+    # each training value holds a third of the 1025 knots: 0 → knots 0..341 (mean level 170.5/1024),
+    # 5 → 342..682 (512/1024), 10 → 683..1024 (853.5/1024); 15 lies halfway between 10 and 20
+    low, mid, high = 170.5 / 1024, 0.5, 853.5 / 1024
+    np.testing.assert_allclose(scaled.x, [[mid, high], [low, (low + mid) / 2]])
     assert clipped == 2
+
+
+def test_scaling_does_not_depend_on_the_unit():
+    rng = np.random.default_rng(0)
+    train = rng.integers(0, 300, (3000, 3)).astype(float)
+    log = rng.integers(0, 300, (500, 3)).astype(float)
+    times = np.arange(3000) / 10
+    scaled = ChannelScaler.fit([make_stream(times, train)]).transform(make_stream(times[:500], log))[0].x
+
+    def in_other_unit(v: np.ndarray) -> np.ndarray:  # any increasing map: an offset, a gain, a curve
+        return 0.06 * np.log1p(v) ** 1.5 + 3.0
+
+    other = ChannelScaler.fit([make_stream(times, in_other_unit(train))])
+    np.testing.assert_allclose(other.transform(make_stream(times[:500], in_other_unit(log)))[0].x, scaled)
+    # a decreasing unit (a range in metres for a reflected-light count) reverses the order
+    flipped = ChannelScaler.fit([make_stream(times, 1.0 / (train + 1))])
+    reversed_ = flipped.transform(make_stream(times[:500], 1.0 / (log + 1)))[0].x
+    np.testing.assert_allclose(reversed_, 1 - scaled, atol=2e-3)
 
 
 def test_scaler_round_trips_through_a_dict_and_refuses_other_channels():
     scaler = ChannelScaler.fit([make_stream([0, 1], [[0, 1], [2, 3]])])
     again = ChannelScaler.from_dict(scaler.to_dict())
     np.testing.assert_array_equal(again.low, scaler.low)
+    np.testing.assert_array_equal(again.knots, scaler.knots)
     with pytest.raises(BrecError, match="do not match"):
         again.transform(make_stream([0], [[1, 2]], names=("p", "q")))
+
+
+def test_a_scaler_without_knots_scales_min_max_as_older_libraries_were_trained():
+    old = ChannelScaler.from_dict({"channel_names": ["s0", "s1"], "low": [0, 10], "high": [10, 30]})
+    assert not old.is_quantile
+    scaled, clipped = old.transform(make_stream([0, 1], [[5, 40], [-5, 15]]))
+    np.testing.assert_allclose(scaled.x, [[0.5, 1.0], [0.0, 0.25]])
+    assert clipped == 2
 
 
 def test_constant_channel_scales_without_dividing_by_zero():
     scaler = ChannelScaler.fit([make_stream([0, 1], [[3], [3]])])
     scaled, _ = scaler.transform(make_stream([0], [[3]]))
-    assert scaled.x.tolist() == [[0.0]]
+    assert scaled.x.tolist() == [[0.5]]
 
 
 def test_lags_and_differences_are_appended_to_x():

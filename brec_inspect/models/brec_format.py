@@ -27,6 +27,7 @@ from brec_inspect import __version__
 from brec_inspect.errors import BrecError, LibraryError
 from brec_inspect.models.aann import ERROR_SCALE_QUANTILE, AANNComparison
 from brec_inspect.models.beta import BetaComparison
+from brec_inspect.models.context import ContextComparison
 from brec_inspect.models.s_comparison import SComparison
 from brec_inspect.models.training_params import TrainingParams
 from brec_inspect.stream import ChannelScaler
@@ -39,7 +40,13 @@ FORMAT_VERSION = 1
 MANIFEST = "manifest.json"
 ARRAYS = "arrays.npz"
 METHODS: tuple[str, ...] = ("beta", "aann", "s")
-"""The recognizers every library holds, in the order `score` returns them by default."""
+"""The paper's recognizers, which every library holds."""
+CONTEXT = "context"
+"""Context-Comparison (brec_inspect.models.context): held by libraries trained since it exists."""
+ALL_METHODS: tuple[str, ...] = (*METHODS, CONTEXT)
+"""Every recognizer a library may hold, in the order `score` returns them."""
+SCALER_KNOTS = "scaler/knots"
+"""Array: the quantile scaler's knots (n_channels × knots); libraries without it scale min–max."""
 
 _FIXED_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 """Zip members get this date, so the same library always gives the same bytes."""
@@ -69,7 +76,7 @@ class LibraryContents:
     scaler: ChannelScaler
     params: TrainingParams
     training_files: tuple[tuple[str, str, str], ...]
-    recognizers: dict[str, BetaComparison | AANNComparison | SComparison]
+    recognizers: dict[str, BetaComparison | AANNComparison | SComparison | ContextComparison]
     version: str
     training_samples: tuple[int, ...]
     training_activity: dict[str, np.ndarray] | None
@@ -98,6 +105,7 @@ def manifest_of(library: SkillLibrary) -> dict:
         "channels": [{"name": n, "role": "sensor"} for n in library.sensor_names]
         + [{"name": n, "role": "action"} for n in library.action_names],
         "scaler": {
+            "kind": "quantile" if library.scaler.is_quantile else "min-max",
             "low": [float(v) for v in library.scaler.low],
             "high": [float(v) for v in library.scaler.high],
         },
@@ -111,6 +119,11 @@ def manifest_of(library: SkillLibrary) -> dict:
                 "error_tolerance": s.error_tolerance,
                 "patterns": {k: lib.n_patterns for k, lib in zip(s.skills_, s.libraries_, strict=True)},
             },
+            **(
+                {CONTEXT: library.recognizers[CONTEXT].hyper_parameters()}  # type: ignore[union-attr]
+                if CONTEXT in library.recognizers
+                else {}
+            ),
         },
         "training_files": [
             {"skill": k, "file": f, "sha256": h, **({"samples": n} if n is not None else {})}
@@ -128,6 +141,8 @@ def library_bytes(library: SkillLibrary) -> bytes:
     """The `.brec` file of a library: the same library always gives the same bytes."""
     manifest = manifest_of(library)
     arrays = library.state_arrays()
+    if library.scaler.knots is not None:
+        arrays[SCALER_KNOTS] = library.scaler.knots
     if library.training_activity is not None:
         arrays |= {f"{CALIBRATION}/{m}": a for m, a in library.training_activity.items()}
     if library.sensor_rest is not None:
@@ -308,11 +323,18 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
             raise LibraryError(f"{where}: array {name!r} has shape {got}, expected {shape}")
         if not np.all(np.isfinite(arrays[name])):
             raise LibraryError(f"{where}: array {name!r} holds NaN or infinite values")
-    scaler = ChannelScaler(
-        sensors + actions,
-        np.asarray(manifest["scaler"]["low"], dtype=np.float64),
-        np.asarray(manifest["scaler"]["high"], dtype=np.float64),
-    )
+    knots = arrays.get(SCALER_KNOTS)
+    if knots is not None and (knots.ndim != 2 or knots.shape[0] != n_x + n_y or knots.shape[1] < 2):
+        raise LibraryError(f"{where}: array {SCALER_KNOTS!r} has shape {knots.shape}, not (channels, knots)")
+    try:
+        scaler = ChannelScaler(
+            sensors + actions,
+            np.asarray(manifest["scaler"]["low"], dtype=np.float64),
+            np.asarray(manifest["scaler"]["high"], dtype=np.float64),
+            None if knots is None else np.asarray(knots, dtype=np.float64),
+        )
+    except BrecError as err:
+        raise LibraryError(f"{where}: {err}") from err
     try:
         recognizers = recognizers_from_arrays(skills, actions, arrays, params)
         for skill, lib in zip(skills, recognizers["s"].libraries_, strict=True):  # type: ignore[union-attr]
@@ -375,12 +397,13 @@ def _read_side_sensors(
 def _read_calibration(
     arrays: Mapping[str, np.ndarray], n_skills: int, where: str
 ) -> dict[str, np.ndarray] | None:
-    names = {m: f"{CALIBRATION}/{m}" for m in METHODS}
+    methods = (*METHODS, CONTEXT) if f"{CONTEXT}/w0" in arrays else METHODS
+    names = {m: f"{CALIBRATION}/{m}" for m in methods}
     present = [m for m, name in names.items() if name in arrays]
     if not present:
         return None
-    if len(present) != len(METHODS):
-        missing = sorted(set(METHODS) - set(present))
+    if len(present) != len(methods):
+        missing = sorted(set(methods) - set(present))
         raise LibraryError(f"{where}: missing array {names[missing[0]]!r}")
     out = {}
     for method, name in names.items():
@@ -397,13 +420,17 @@ def _read_calibration(
 
 def recognizers_from_arrays(
     skills: Sequence[str], actions: Sequence[str], arrays: Mapping[str, np.ndarray], params: TrainingParams
-) -> dict[str, BetaComparison | AANNComparison | SComparison]:
+) -> dict[str, BetaComparison | AANNComparison | SComparison | ContextComparison]:
+    """The recognizers the arrays hold: the paper's three, and Context-Comparison where present."""
     net_hyper = {"hidden": params.hidden, "epochs": params.epochs, "seed": params.seed, "device": "cpu"}
-    return {
+    out: dict[str, BetaComparison | AANNComparison | SComparison | ContextComparison] = {
         "beta": BetaComparison.from_state(skills, actions, arrays, **net_hyper),
         "aann": AANNComparison.from_state(skills, arrays, **net_hyper),
         "s": SComparison.from_state(skills, arrays, params.creation_threshold, params.error_tolerance),
     }
+    if f"{CONTEXT}/w0" in arrays:
+        out[CONTEXT] = ContextComparison.from_state(skills, arrays)
+    return out
 
 
 def _check_sizes(z: zipfile.ZipFile, where: str, inside: str) -> None:

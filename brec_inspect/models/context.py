@@ -51,6 +51,7 @@ class ContextComparison:
         piece_s: tuple[float, float] = (8.0, 40.0),
         stride: int = 2,
         augmentation: Augmentation | None = None,
+        batch_size: int = 512,
     ) -> None:
         self.scales_s = tuple(float(s) for s in scales_s)
         self.hidden = hidden
@@ -60,6 +61,7 @@ class ContextComparison:
         self.piece_s = piece_s
         self.stride = stride
         self.augmentation = augmentation or Augmentation()
+        self.batch_size = batch_size
 
     # ------------------------------------------------------------------------------------------------
     def fit(
@@ -113,7 +115,7 @@ class ContextComparison:
         try:
             for epoch in range(self.epochs):
                 order = torch.randperm(len(targets), generator=generator)
-                for batch in order.split(512):
+                for batch in order.split(self.batch_size):
                     optimiser.zero_grad()
                     loss_fn(model(inputs[batch]), targets[batch]).backward()
                     optimiser.step()
@@ -122,7 +124,10 @@ class ContextComparison:
         finally:
             torch.set_num_threads(before)
         layers = [m for m in model if isinstance(m, torch.nn.Linear)]
-        self.weights_ = [(m.weight.detach().numpy().T.copy(), m.bias.detach().numpy().copy()) for m in layers]
+        self.weights_ = [
+            (m.weight.detach().numpy().T.astype(np.float64), m.bias.detach().numpy().astype(np.float64))
+            for m in layers
+        ]
 
     # ------------------------------------------------------------------------------------------------
     def activity(self, stream: EventStream) -> np.ndarray:
@@ -150,6 +155,7 @@ class ContextComparison:
             "context/turn_median": self.turn_median_,
             "context/feature_mean": self.feature_mean_,
             "context/feature_scale": self.feature_scale_,
+            "context/settings": np.asarray([self.epochs, self.copies, self.seed, self.stride], float),
         }
         for i, (w, b) in enumerate(self.weights_):
             arrays[f"context/w{i}"] = w
@@ -170,6 +176,8 @@ class ContextComparison:
             model.turn_median_ = np.asarray(arrays["context/turn_median"], dtype=np.float64)
             model.feature_mean_ = np.asarray(arrays["context/feature_mean"], dtype=np.float64)
             model.feature_scale_ = np.asarray(arrays["context/feature_scale"], dtype=np.float64)
+            epochs, copies, seed, stride = (int(v) for v in np.asarray(arrays["context/settings"]).reshape(4))
+            model.epochs, model.copies, model.seed, model.stride = epochs, copies, seed, stride
             layers, i = [], 0
             while f"context/w{i}" in arrays:
                 layers.append((np.asarray(arrays[f"context/w{i}"], dtype=np.float64),
@@ -177,6 +185,8 @@ class ContextComparison:
                 i += 1
         except KeyError as err:
             raise BrecError(f"Context-Comparison state lacks {err}") from err
+        except ValueError as err:
+            raise BrecError(f"Context-Comparison state is malformed: {err}") from err
         width = len(model.feature_mean_)
         for w, b in layers:
             if w.ndim != 2 or w.shape[0] != width or b.shape != (w.shape[1],):

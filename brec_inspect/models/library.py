@@ -20,8 +20,9 @@ from brec_inspect.models import brec_format
 from brec_inspect.models.aann import AANNComparison
 from brec_inspect.models.base import TrainingProgress, stage
 from brec_inspect.models.beta import BetaComparison
-from brec_inspect.models.brec_format import METHODS, SKILL_NAME, recognizers_from_arrays
+from brec_inspect.models.brec_format import ALL_METHODS, CONTEXT, METHODS, SKILL_NAME, recognizers_from_arrays
 from brec_inspect.models.channels import align_channels, roles_in_order
+from brec_inspect.models.context import ContextComparison
 from brec_inspect.models.network_recognizer import fit_jointly
 from brec_inspect.models.s_comparison import SComparison
 from brec_inspect.models.training_params import TrainingParams
@@ -39,6 +40,17 @@ __all__ = ["METHODS", "SkillLibrary", "TrainingParams", "default_library_path"]
 
 _RATE_TOLERANCE = 0.02
 """`score` refuses a stream whose rate is further than this fraction from the library's."""
+
+
+QUANTILE_SCALING = False
+"""Whether `train` fits the quantile scaler (brec_inspect.stream.ChannelScaler: unit-free, the same for
+counts and metres) rather than the paper's min–max. Measured (`bench.accuracy`, `bench.devset`, README):
+with the recognizers' settings chosen for min–max scaling, quantile scaling with Context-Comparison lost
+against min–max with the paper's three on our own draws (tuning tasks 97.8 % / F1 0.90 → 93.6 % / 0.70;
+a library and tasks from random domains, draw 9001, 62.1 % / 0.47 → 44.6 % / 0.35; S-Comparison's σ
+drowns in the noise floor, which the quantiles spread over most of [0, 1], and no frame stays quiet),
+while it made the three formats of the independent set agree (frame accuracy spread 0.125 → 0.024). So
+min–max stays the default until the recognizers and the quiet frames are tuned for quantile units."""
 
 
 def default_library_path() -> Path:
@@ -60,7 +72,7 @@ class SkillLibrary:
         scaler: ChannelScaler,
         params: TrainingParams,
         training_files: Sequence[tuple[str, str, str]],
-        recognizers: Mapping[str, BetaComparison | AANNComparison | SComparison],
+        recognizers: Mapping[str, BetaComparison | AANNComparison | SComparison | ContextComparison],
         version: str = __version__,
         training_samples: Sequence[int] = (),
         training_activity: Mapping[str, np.ndarray] | None = None,
@@ -103,6 +115,12 @@ class SkillLibrary:
         for libraries written before it was stored."""
 
     @property
+    def methods(self) -> tuple[str, ...]:
+        """The recognizers this library holds: the paper's three, and Context-Comparison unless the file
+        is older than it or the library was merged from two."""
+        return tuple(m for m in ALL_METHODS if m in self.recognizers)
+
+    @property
     def channel_names(self) -> tuple[str, ...]:
         return self.sensor_names + self.action_names
 
@@ -115,6 +133,7 @@ class SkillLibrary:
         progress: TrainingProgress | None = None,
         scaler: ChannelScaler | None = None,
         side_sensors: Sequence[str] | None = None,
+        quantile_scaling: bool = QUANTILE_SCALING,
     ) -> SkillLibrary:
         """Learn every skill from its demonstrations (raw units, each on its own clock).
 
@@ -123,8 +142,9 @@ class SkillLibrary:
         batched run) and S pattern libraries are learned from the scaled streams. With `scaler` given
         (to extend an existing library, see `merged`) that scaler is used instead, clipping values outside
         its range, and the demonstrations' channels are put in its order. `side_sensors`: the sensors that
-        look sideways (default: `default_side_sensors`, the Khepera's ir0 and ir5 or none). `progress`
-        is told each training stage's progress (the CLI draws bars from it).
+        look sideways (default: `default_side_sensors`, the Khepera's ir0 and ir5 or none).
+        `quantile_scaling`: fit the unit-free quantile scaler instead of min–max (see QUANTILE_SCALING).
+        `progress` is told each training stage's progress (the CLI draws bars from it).
 
         Raises:
             LibraryError: no skills, a skill without demonstrations, demonstrations whose channels differ,
@@ -139,7 +159,8 @@ class SkillLibrary:
             }
         on_clock = {skill: [resample(s, params.rate_hz) for s in streams] for skill, streams in demos.items()}
         if scaler is None:
-            scaler = ChannelScaler.fit([s for streams in on_clock.values() for s in streams])
+            streams = [s for items in on_clock.values() for s in items]
+            scaler = ChannelScaler.fit(streams, quantile=quantile_scaling)
         scaled = {skill: [scaler.transform(s)[0] for s in streams] for skill, streams in on_clock.items()}
         first = next(iter(demos.values()))[0]
         sides = _side_sensors_among(  # checked before hours of training, not after
@@ -156,6 +177,8 @@ class SkillLibrary:
         s = SComparison(params.creation_threshold, params.error_tolerance)
         fit_jointly([beta, aann], scaled, stage(progress, "β controllers and AANNs (epochs)"))
         s.fit(scaled, stage(progress, "S-Comparison pattern libraries (skills)"))
+        context = ContextComparison(seed=params.seed)
+        context.fit(scaled, stage(progress, "Context-Comparison (epochs)"))
         files = [
             (skill, stream.source.path, _sha256_or_empty(stream.source.path))
             for skill, streams in demos.items()
@@ -164,7 +187,7 @@ class SkillLibrary:
         samples = [s.n_samples for streams in on_clock.values() for s in streams]
         library = cls(
             tuple(demos), first.sensor_names, first.action_names, scaler, params, files,
-            {"beta": beta, "aann": aann, "s": s}, __version__, samples, side_sensors=sides,
+            {"beta": beta, "aann": aann, "s": s, CONTEXT: context}, __version__, samples, side_sensors=sides,
         )  # fmt: skip
         library.training_activity = library._activity_on(on_clock)
         sensors = np.vstack([stream.x for streams in scaled.values() for stream in streams])
@@ -203,13 +226,13 @@ class SkillLibrary:
 
     def _activity_on(self, on_clock: Mapping[str, Sequence[EventStream]]) -> dict[str, np.ndarray]:
         """Mean activity of every skill's model over each skill's demonstrations (sample-weighted)."""
-        out = {m: np.full((len(self.skills), len(self.skills)), np.nan) for m in METHODS}
+        out = {m: np.full((len(self.skills), len(self.skills)), np.nan) for m in self.methods}
         for i, skill in enumerate(self.skills):
             streams = on_clock.get(skill, ())
             if not streams:
                 continue
             scores = [self.score(stream, device=self.params.device) for stream in streams]
-            for method in METHODS:
+            for method in self.methods:
                 out[method][i] = np.vstack([sc[method] for sc in scores]).mean(axis=0)
         return out
 
@@ -229,6 +252,8 @@ class SkillLibrary:
         if not (
             np.array_equal(self.scaler.low, other.scaler.low)
             and np.array_equal(self.scaler.high, other.scaler.high)
+            and (self.scaler.knots is None) == (other.scaler.knots is None)
+            and (self.scaler.knots is None or np.array_equal(self.scaler.knots, other.scaler.knots))
         ):
             raise LibraryError("cannot merge skill libraries scaled differently (train the new skills with "
                                "scaler=base.scaler)")  # fmt: skip
@@ -246,7 +271,9 @@ class SkillLibrary:
         if both:
             raise LibraryError(f"cannot merge skill libraries: skill {both[0]!r} is in both")
         skills = self.skills + other.skills
-        arrays = {**self.state_arrays(), **other.state_arrays()}
+        # Context-Comparison is one classifier over all skills of its library: it cannot be merged
+        arrays = {k: v for k, v in {**self.state_arrays(), **other.state_arrays()}.items()
+                  if not k.startswith(f"{CONTEXT}/")}  # fmt: skip
         arrays["aann/error_scale"] = np.concatenate(
             [self.state_arrays()["aann/error_scale"], other.state_arrays()["aann/error_scale"]]
         )
@@ -284,7 +311,7 @@ class SkillLibrary:
         return self.scaler.transform(self.align(stream))
 
     def score(
-        self, stream: EventStream, methods: Sequence[str] = METHODS, device: str = "cpu"
+        self, stream: EventStream, methods: Sequence[str] | None = None, device: str = "cpu"
     ) -> dict[str, np.ndarray]:
         """Activity levels α_t of every skill: method -> (T, n_skills) in [0, 1], columns in `skills` order.
 
@@ -294,9 +321,10 @@ class SkillLibrary:
             LibraryError: channels that do not fit, or a stream on another clock.
             BrecError: an unknown method.
         """
-        unknown = [m for m in methods if m not in METHODS]
+        methods = self.methods if methods is None else methods
+        unknown = [m for m in methods if m not in self.methods]
         if unknown:
-            raise BrecError(f"unknown recognizer {unknown[0]!r}; choose from {', '.join(METHODS)}")
+            raise BrecError(f"unknown recognizer {unknown[0]!r}; choose from {', '.join(self.methods)}")
         rate = stream.rate_hz
         if stream.n_samples >= 2 and abs(rate - self.params.rate_hz) > _RATE_TOLERANCE * self.params.rate_hz:
             raise LibraryError(
@@ -307,7 +335,7 @@ class SkillLibrary:
         out: dict[str, np.ndarray] = {}
         for method in methods:
             recognizer = self.recognizers[method]
-            if isinstance(recognizer, SComparison):
+            if isinstance(recognizer, SComparison | ContextComparison):
                 out[method] = recognizer.activity(scaled)
             else:
                 out[method] = recognizer.activity(scaled, device=device)
@@ -324,7 +352,7 @@ class SkillLibrary:
 
     def state_arrays(self) -> dict[str, np.ndarray]:
         arrays: dict[str, np.ndarray] = {}
-        for method in METHODS:
+        for method in self.methods:
             arrays.update(self.recognizers[method].state_arrays())
         return arrays
 

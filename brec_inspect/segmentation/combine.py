@@ -16,21 +16,25 @@ import numpy as np
 
 from brec_inspect.errors import BrecError
 
-RECOGNIZERS: tuple[str, ...] = ("beta", "aann", "s")
-"""β-, AANN- and S-Comparison (paper §III A–C), the keys of every activity mapping."""
+RECOGNIZERS: tuple[str, ...] = ("beta", "aann", "s", "context")
+"""β-, AANN- and S-Comparison (paper §III A–C) and Context-Comparison (brec_inspect.models.context), the
+keys of an activity mapping (a library older than Context-Comparison holds only the first three)."""
 
-RECOGNIZER_NAMES: Mapping[str, str] = {"beta": "β-Comparison", "aann": "AANN-Comparison", "s": "S-Comparison"}
+RECOGNIZER_NAMES: Mapping[str, str] = {"beta": "β-Comparison", "aann": "AANN-Comparison", "s": "S-Comparison",
+                                       "context": "Context-Comparison"}  # fmt: skip
 
 COMBINED = "combined"
 
-COMBINATION_WEIGHTS: Mapping[str, float] = {"beta": 1.0, "aann": 1.0, "s": 1.0}
+COMBINATION_WEIGHTS: Mapping[str, float] = {"beta": 1.0, "aann": 1.0, "s": 1.0, "context": 1.0}
 """How much each recognizer counts in the combination: equally. Measured with `bench/accuracy.py --tune
 --tasks 30` (tuning seeds, calibrated activity, jointly with the segmentation defaults, side sensors
 included) and two further draws (`--draw 4242` and `--draw 9001`, 20 composites each). On the tuning
 tasks β 1, AANN 0.5, S 0.5 ranks first (97.7 % / F1 0.91 against 97.1 % / 0.90 for equal weights), but
 on the two further draws it is worse (F1 0.86 and 0.89 against 0.88 and 0.91). The difference is within
 the spread between draws, so the simplest weighting stays. For the weights, those two draws were thus
-a validation set."""
+a validation set. Context-Comparison's weight was measured on the 10 tuning composites with the quantile
+scaler (others 1): 0 → 92.3 % / F1 0.64, 1 → 93.6 % / 0.70, 1.5 → 93.4 % / 0.67, 2 → 90.6 % / 0.64,
+3 → 89.9 % / 0.62, 6 → 87.1 % / 0.60; it was not measured again with the min–max scaler."""
 
 MIN_SPREAD = 0.05
 """The smallest on − off gap a column is divided by (a model that tells its skill apart by less than this
@@ -69,10 +73,15 @@ def combine(
     """The weighted mean of the recognizers' activity matrices (each T × n_skills, in [0, 1]), each first
     calibrated with `training[method]` where given (see `calibrate`).
 
+    With the default weights, recognizers the activity lacks (Context-Comparison of an older library)
+    are left out.
+
     Raises:
         BrecError: a weighted recognizer is missing, or the matrices differ in shape.
     """
-    weights = dict(COMBINATION_WEIGHTS if weights is None else weights)
+    if weights is None:
+        weights = {m: w for m, w in COMBINATION_WEIGHTS.items() if m in activity}
+    weights = dict(weights)
     used = {m: w for m, w in weights.items() if w > 0}
     if not used:
         raise BrecError("the combination needs at least one recognizer with a positive weight")
