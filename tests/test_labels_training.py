@@ -174,7 +174,10 @@ def test_base_library_is_extended_with_the_labeled_skills_and_its_own_skills_sta
     assert extended.skills == ("AVOID", "SLALOM", "left wall", "right wall", "corridor")
     other, _ = other_log(tmp_path)
     stream = resample(other.to_stream(), base.params.rate_hz)
-    for method, levels in base.score(stream).items():
-        np.testing.assert_array_equal(extended.score(stream)[method][:, :2], levels)  # base skills unchanged
+    # base skills unchanged; Context-Comparison, one classifier over all skills, is not carried over
+    assert extended.methods == ("beta", "aann", "s")
+    scores = base.score(stream)
+    for method in extended.methods:
+        np.testing.assert_array_equal(extended.score(stream)[method][:, :2], scores[method])
     clash = run_cli("train", "-o", out, "--from-labels", log, "--base", out, "-q")
     assert_clean_error(clash, "already has skill(s) 'left wall', 'right wall', 'corridor'")
