@@ -115,11 +115,12 @@ def random_domain(seed: int) -> Domain:
 def randomized_library(seed: int, quantile: bool = False):
     """A library trained on the five skills demonstrated in the random domain of `seed` (`quantile`: with
     the quantile scaler instead of min–max, for comparison)."""
-    from brec_inspect.models.library import SkillLibrary, TrainingParams
+    from brec_inspect.models.library import TrainingParams
+    from brec_inspect.training import train_skill_library
 
     domain = random_domain(seed)
     demos = {skill: [simulate_skill_demo(skill, seed, domain=domain).to_stream()] for skill in SKILLS}
-    return SkillLibrary.train(demos, TrainingParams(), quantile_scaling=quantile)
+    return train_skill_library(demos, TrainingParams(), quantile_scaling=quantile)
 
 
 def paper_tasks(paper_seeds: Sequence[int] | None, randomized: bool = False) -> list[Task]:

@@ -40,7 +40,7 @@ from rich.table import Table
 from brec_inspect.analysis import analyse
 from brec_inspect.api import train_library
 from brec_inspect.importers import load_log
-from brec_inspect.models.library import SkillLibrary, TrainingParams
+from brec_inspect.models.library import TrainingParams
 from brec_inspect.results import Analysis, Segment
 from brec_inspect.segmentation.metrics import (
     argmax_labels,
@@ -50,6 +50,7 @@ from brec_inspect.segmentation.metrics import (
     frame_labels,
     near_boundaries,
 )
+from brec_inspect.training import train_skill_library
 
 FORMATS = ("csv", "ros1", "ros2")
 OTHER_READING_MATCH = 0.75
@@ -200,7 +201,7 @@ def score_format(
     demos = {skill: [data / entry[fmt]] for skill, entry in manifest["demos"].items() if fmt in entry}
     if quantile:  # the unit-free scaler, for comparison with the default
         streams = {skill: [load_log(p) for p in paths] for skill, paths in demos.items()}
-        library = SkillLibrary.train(streams, TrainingParams(), quantile_scaling=True)
+        library = train_skill_library(streams, TrainingParams(), quantile_scaling=True)
     else:
         library = train_library(demos)
     trained = time.perf_counter()

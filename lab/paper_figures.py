@@ -24,7 +24,6 @@ from brec_inspect.fileio import atomic_write_bytes
 from brec_inspect.reports.truth import TruthReading, read_truth
 from brec_inspect.results import Analysis, Segment
 
-RECOGNIZERS = ("beta", "aann", "s")
 FIGURES: tuple[tuple[int, str, str, str], ...] = (
     (4, "l_demonstration", "beta", "L-demonstration"),
     (5, "l_demonstration", "aann", "L-demonstration"),
@@ -34,6 +33,9 @@ FIGURES: tuple[tuple[int, str, str, str], ...] = (
     (9, "slalom_demonstration", "s", "Slalom-demonstration"),
 )
 """(paper figure number, sample log, recognizer, the paper's name for the demonstration)."""
+
+RECOGNIZERS: tuple[str, ...] = tuple(dict.fromkeys(method for _, _, method, _ in FIGURES))
+"""The paper's recognizers, the ones its figures show (a library may hold more, see models.registry)."""
 
 INACTIVE_LEVEL = 0.2
 """Below this no skill counts as active (what the paper's plots show as a gap)."""

@@ -16,12 +16,13 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from brec_inspect.cli import options as opt
+from brec_inspect.cli.progress import Progress, terminal_progress
 from brec_inspect.errors import BrecError
 from brec_inspect.importers.base import ImportOptions
-from brec_inspect.results import Segment
+from brec_inspect.results import Analysis, Segment
 
 if TYPE_CHECKING:
-    from brec_inspect.results import Analysis
+    pass
 
 EXAMPLES = """
 [bold]Examples[/bold]
@@ -32,7 +33,8 @@ EXAMPLES = """
 
   brec-inspect view run.mcap --sensors /scan --actions /cmd_vel --wheel-base 0.053 --web
 
-  Without a display (no DISPLAY / WAYLAND_DISPLAY) the recording is written beside the log as LOG.rrd.
+  Where the viewer cannot open a window (no display, a display that is gone) the recording is written
+  beside the log as LOG.rrd, with how to open it.
 """
 
 
@@ -58,30 +60,38 @@ def view(
     labels: Annotated[
         Path | None, typer.Option("--labels", help="Labels file (default: LOG.labels.json beside the log).")
     ] = None,
+    port: Annotated[
+        int,
+        typer.Option(
+            "--port",
+            help="Port of the native viewer on 127.0.0.1; a viewer already there gets the recording beside "
+            "the ones it shows.",
+        ),
+    ] = 9876,
     *,
     import_options: ImportOptions,
 ) -> None:
     options = import_options
     from brec_inspect.views import launch  # imports rerun: only this command pays for it
 
-    # Where the recording goes is checked before the (slow) analysis, so a bad target fails at once.
+    # Where the recording goes is checked before the (slow) analysis, so a bad target fails at once; with
+    # a display the file beside the log is where the recording goes if the viewer cannot open a window.
     if save is not None:
         launch.check_rrd_target(save)
-    elif not web and not launch.has_display():
-        try:
-            launch.check_rrd_target(launch.rrd_beside(log), what="no display, so the recording goes to")
-        except BrecError as err:
-            raise BrecError(f"{err}; choose another place with --save FILE.rrd") from err
+    elif not web:
+        _check_fallback_target(launch, log)
     if labels is not None and not labels.is_file():
         raise BrecError(f"--labels {labels}: no such file")
     from brec_inspect.pipeline import analyse_log
 
-    result = analyse_log(log, options, skills, method=method, labels=labels)
+    progress = terminal_progress()
+    result = analyse_log(log, options, skills, method=method, labels=labels, allow_unfit=True,
+                         progress=progress.step)  # fmt: skip
     for note in (*result.labels.notes, *result.analysis.warnings):
         typer.echo(f"brec-inspect: warning: {note}", err=True)
     analysis, user_labels = result.analysis, result.labels.segments
 
-    show(analysis, user_labels, log, save=save, web=web)
+    show(analysis, user_labels, log, save=save, web=web, port=port, progress=progress)
 
 
 def show(
@@ -90,39 +100,71 @@ def show(
     log: Path,
     save: Path | None = None,
     web: bool = False,
+    port: int = 9876,
+    progress: Progress | None = None,
 ) -> Path | None:
     """Send the recording where the user asked: web viewer, file, native viewer, or (no display) a file
     beside the log. Returns the .rrd written, if any."""
     from brec_inspect.views import launch
 
+    progress = progress or Progress(enabled=False)
     if web:
-        _serve(launch, analysis, user_labels, save)
+        _serve(launch, analysis, user_labels, save, progress)
         return save
     if save is not None:
-        launch.save_recording(analysis, save, user_labels)
+        with progress.step("Writing the recording"):
+            launch.save_recording(analysis, save, user_labels)
         typer.echo(f"Wrote {save}")
         typer.echo(launch.open_instructions(save))
         return save
-    if launch.has_display():
-        launch.open_native_viewer(analysis, user_labels)
-        typer.echo("Sent the recording to the Rerun viewer.")
-        return None
     target = launch.rrd_beside(log)
-    launch.save_recording(analysis, target, user_labels)
-    typer.echo(f"No display (DISPLAY and WAYLAND_DISPLAY are unset): wrote {target} instead of a viewer.")
+    if launch.has_display():
+        try:
+            with progress.step("Sending the recording to the viewer"):
+                launch.open_native_viewer(analysis, user_labels, port=port)
+        except launch.ViewerUnavailable as err:
+            why = f"The Rerun viewer could not open a window ({err})"
+            try:
+                launch.check_rrd_target(target, what="the recording would go to")
+            except BrecError as bad:
+                raise BrecError(f"{why}, and {bad}; choose another place with --save FILE.rrd") from bad
+        else:
+            typer.echo("Sent the recording to the Rerun viewer.")
+            return None
+    else:
+        why = "No display (DISPLAY and WAYLAND_DISPLAY are unset)"
+    with progress.step("Writing the recording"):
+        launch.save_recording(analysis, target, user_labels)
+    typer.echo(f"{why}: wrote {target} instead.")
     typer.echo(launch.open_instructions(target))
     return target
 
 
+def _check_fallback_target(launch: ModuleType, log: Path) -> None:
+    """Refuse, before any work, a log whose folder cannot take LOG.rrd when that is where it would go."""
+    try:
+        launch.check_rrd_target(launch.rrd_beside(log), what="the recording would go to")
+    except BrecError as err:
+        if launch.has_display():
+            return  # only needed if the viewer fails; then the error comes with the reason
+        raise BrecError(f"{err} (no display); choose another place with --save FILE.rrd") from err
+
+
 def _serve(
-    launch: ModuleType, analysis: Analysis, user_labels: Sequence[Segment] | None, save: Path | None
+    launch: ModuleType,
+    analysis: Analysis,
+    user_labels: Sequence[Segment] | None,
+    save: Path | None,
+    progress: Progress,
 ) -> None:
     """Serve the recording in the web viewer: from --save if given, else from a file deleted afterwards."""
     if save is not None:
-        launch.save_recording(analysis, save, user_labels)
+        with progress.step("Writing the recording"):
+            launch.save_recording(analysis, save, user_labels)
         typer.echo(f"Wrote {save}")
         launch.serve_web(save, announce=typer.echo)
         return
     with tempfile.TemporaryDirectory(prefix="brec-inspect-") as folder:
-        rrd = launch.save_recording(analysis, Path(folder) / "recording.rrd", user_labels)
+        with progress.step("Writing the recording"):
+            rrd = launch.save_recording(analysis, Path(folder) / "recording.rrd", user_labels)
         launch.serve_web(rrd, announce=typer.echo)

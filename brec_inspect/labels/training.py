@@ -82,11 +82,11 @@ def train_from_labels(
     progress: TrainingProgress | None = None,
 ) -> SkillLibrary:
     """A library with one skill per label name; with `base`, those skills added to the base library."""
-    from brec_inspect.models.library import SkillLibrary
+    from brec_inspect.training import train_skill_library
 
     demos = demos_from_labels(log_paths, options)
     if base is None:
-        return SkillLibrary.train(demos, params, progress=progress)
+        return train_skill_library(demos, params, progress=progress)
     return extend_library(base, demos, progress=progress)
 
 
@@ -96,12 +96,13 @@ def extend_library(
     progress: TrainingProgress | None = None,
 ) -> SkillLibrary:
     """The base library plus new skills learned from `demos` on the base library's scaler and settings,
-    so the base skills score exactly as before.
+    so the base skills score exactly as before. It holds the base's recognizers that keep one model per
+    skill (brec_inspect.models.registry.mergeable): Context-Comparison is left out.
 
     Raises:
         LibraryError: a label name that is already a skill of the base library, or channels that differ.
     """
-    from brec_inspect.models.library import SkillLibrary
+    from brec_inspect.training import train_skill_library
 
     taken = [name for name in demos if name in base.skills]
     if taken:
@@ -112,9 +113,12 @@ def extend_library(
     for streams in demos.values():
         for stream in streams:
             base.check_compatible(stream)
-    new = SkillLibrary.train(
-        demos, base.params, progress=progress, scaler=base.scaler, side_sensors=base.side_sensors
-    )
+    from brec_inspect.models import registry
+
+    new = train_skill_library(
+        demos, base.params, progress=progress, scaler=base.scaler, side_sensors=base.side_sensors,
+        methods=registry.mergeable(base.methods),  # what the merge keeps: the others are not trained
+    )  # fmt: skip
     return base.merged(new)
 
 

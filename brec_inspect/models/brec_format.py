@@ -1,13 +1,15 @@
 """The `.brec` file: how a skill library is written to bytes and read back, refusing anything unexpected.
 
 A `.brec` is a zip holding exactly two members: `manifest.json` (format version, skills, channels and their
-roles, the fitted scaler, the rate, hyper-parameters, every training file with its sha256, the
+roles, the fitted scaler and its kind, the rate, hyper-parameters, every training file with its sha256, the
 brec-inspect version) and `arrays.npz` (the learned numbers: network weights, pattern trees, and what the
-library stores for the calibration and the quiet frames). Nothing in it is executed or unpickled, so a
-library from a stranger is as safe to open as a CSV: arrays are read with `allow_pickle=False` and only
-numeric dtypes are accepted; every name, shape and type in the manifest is checked before use, and
-anything unexpected is refused with a LibraryError saying what and where. Member dates are fixed, so the
-same library always gives the same bytes.
+library stores for the calibration and the quiet frames, and a quantile scaler's knots). The arrays of an
+optional recognizer (brec_inspect.models.registry) may be absent, as in files written before it existed:
+the library then goes without it; a file without knots scales min–max, as it was trained. Nothing in it
+is executed or unpickled, so a library from a stranger is as safe to open as a CSV: arrays are read with
+`allow_pickle=False` and only numeric dtypes are accepted; every name, shape and type in the manifest is
+checked before use, and anything unexpected is refused with a LibraryError saying what and where. Member
+dates are fixed, so the same library always gives the same bytes.
 """
 
 from __future__ import annotations
@@ -25,28 +27,18 @@ import numpy as np
 
 from brec_inspect import __version__
 from brec_inspect.errors import BrecError, LibraryError
-from brec_inspect.models.aann import ERROR_SCALE_QUANTILE, AANNComparison
-from brec_inspect.models.beta import BetaComparison
-from brec_inspect.models.context import ContextComparison
-from brec_inspect.models.s_comparison import SComparison
+from brec_inspect.models import registry
 from brec_inspect.models.training_params import TrainingParams
 from brec_inspect.stream import ChannelScaler
 
 if TYPE_CHECKING:
+    from brec_inspect.models.base import Recognizer
     from brec_inspect.models.library import SkillLibrary
 
 FORMAT = "brec-skill-library"
 FORMAT_VERSION = 1
 MANIFEST = "manifest.json"
 ARRAYS = "arrays.npz"
-METHODS: tuple[str, ...] = ("beta", "aann", "s")
-"""The paper's recognizers, which every library holds."""
-CONTEXT = "context"
-"""Context-Comparison (brec_inspect.models.context): held by libraries trained since it exists."""
-ALL_METHODS: tuple[str, ...] = (*METHODS, CONTEXT)
-"""Every recognizer a library may hold, in the order `score` returns them."""
-SCALER_KNOTS = "scaler/knots"
-"""Array: the quantile scaler's knots (n_channels × knots); libraries without it scale min–max."""
 
 _FIXED_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 """Zip members get this date, so the same library always gives the same bytes."""
@@ -61,6 +53,8 @@ SENSOR_REST = "rest/sensors"
 """Array: the sensors' rest level, `SkillLibrary.sensor_rest` (optional; older files lack it)."""
 QUIET_HOLD = "rest/hold_s"
 """Array: per skill, how long it may hold a quiet run, `SkillLibrary.quiet_hold_s` (optional)."""
+SCALER_KNOTS = "scaler/knots"
+"""Array: the quantile scaler's knots (n_channels × knots); libraries without it scale min–max."""
 SIDE_SENSORS = "rest/side"
 """Array: 1 for each side sensor, 0 for the others, `SkillLibrary.side_sensors` (optional; written when
 there are any)."""
@@ -76,7 +70,7 @@ class LibraryContents:
     scaler: ChannelScaler
     params: TrainingParams
     training_files: tuple[tuple[str, str, str], ...]
-    recognizers: dict[str, BetaComparison | AANNComparison | SComparison | ContextComparison]
+    recognizers: dict[str, Recognizer]
     version: str
     training_samples: tuple[int, ...]
     training_activity: dict[str, np.ndarray] | None
@@ -91,12 +85,6 @@ class LibraryContents:
 # Writing ------------------------------------------------------------------------------------------------
 def manifest_of(library: SkillLibrary) -> dict:
     """The manifest `library_bytes` writes (without its "arrays" list)."""
-    beta = library.recognizers["beta"]
-    aann = library.recognizers["aann"]
-    s = library.recognizers["s"]
-    assert isinstance(beta, BetaComparison) and isinstance(aann, AANNComparison)
-    assert isinstance(s, SComparison)
-    wheels = None if beta.wheels_ is None else [library.action_names[i] for i in beta.wheels_]
     return {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
@@ -105,26 +93,13 @@ def manifest_of(library: SkillLibrary) -> dict:
         "channels": [{"name": n, "role": "sensor"} for n in library.sensor_names]
         + [{"name": n, "role": "action"} for n in library.action_names],
         "scaler": {
-            "kind": "quantile" if library.scaler.is_quantile else "min-max",
             "low": [float(v) for v in library.scaler.low],
             "high": [float(v) for v in library.scaler.high],
+            "kind": "quantile" if library.scaler.is_quantile else "min-max",
         },
         "rate_hz": float(library.params.rate_hz),
         "params": library.params.to_dict(),
-        "recognizers": {
-            "beta": {**beta.hyper_parameters(), "turning_rate_wheels": wheels},
-            "aann": {**aann.hyper_parameters(), "error_scale_quantile": ERROR_SCALE_QUANTILE},
-            "s": {
-                "creation_threshold": s.creation_threshold,
-                "error_tolerance": s.error_tolerance,
-                "patterns": {k: lib.n_patterns for k, lib in zip(s.skills_, s.libraries_, strict=True)},
-            },
-            **(
-                {CONTEXT: library.recognizers[CONTEXT].hyper_parameters()}  # type: ignore[union-attr]
-                if CONTEXT in library.recognizers
-                else {}
-            ),
-        },
+        "recognizers": {name: library.recognizers[name].manifest_entry() for name in library.methods},
         "training_files": [
             {"skill": k, "file": f, "sha256": h, **({"samples": n} if n is not None else {})}
             for (k, f, h), n in zip(
@@ -141,8 +116,6 @@ def library_bytes(library: SkillLibrary) -> bytes:
     """The `.brec` file of a library: the same library always gives the same bytes."""
     manifest = manifest_of(library)
     arrays = library.state_arrays()
-    if library.scaler.knots is not None:
-        arrays[SCALER_KNOTS] = library.scaler.knots
     if library.training_activity is not None:
         arrays |= {f"{CALIBRATION}/{m}": a for m, a in library.training_activity.items()}
     if library.sensor_rest is not None:
@@ -151,6 +124,8 @@ def library_bytes(library: SkillLibrary) -> bytes:
         arrays[QUIET_HOLD] = np.asarray(library.quiet_hold_s, dtype=np.float64)
     if library.side_sensors:
         arrays[SIDE_SENSORS] = library.side_mask.astype(np.uint8)
+    if library.scaler.knots is not None:
+        arrays[SCALER_KNOTS] = library.scaler.knots
     manifest["arrays"] = sorted(arrays)
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
@@ -306,15 +281,8 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
     unlisted = sorted(set(arrays) - set(listed))
     if unlisted:
         raise LibraryError(f"{where}: array {unlisted[0]!r} is not listed in the manifest")
-    n_x, n_y = len(sensors), len(actions)
-    expected: dict[str, tuple[int | None, ...]] = {"aann/error_scale": (len(skills),)}
-    h = params.hidden
-    for s in skills:
-        expected |= {
-            f"beta/{s}/w1": (n_x, h), f"beta/{s}/b1": (h,), f"beta/{s}/w2": (h, n_y), f"beta/{s}/b2": (n_y,),
-            f"aann/{s}/w1": (n_x + n_y, h), f"aann/{s}/b1": (h,), f"aann/{s}/w2": (h, n_x + n_y),
-            f"aann/{s}/b2": (n_x + n_y,), f"s/{s}/parent": (None,), f"s/{s}/element": (None, n_x + n_y),
-        }  # fmt: skip
+    methods = registry.held(arrays)
+    expected = registry.array_shapes(skills, len(sensors), len(actions), params, methods)
     for name, shape in expected.items():
         if name not in arrays:
             raise LibraryError(f"{where}: missing array {name!r}")
@@ -323,26 +291,12 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
             raise LibraryError(f"{where}: array {name!r} has shape {got}, expected {shape}")
         if not np.all(np.isfinite(arrays[name])):
             raise LibraryError(f"{where}: array {name!r} holds NaN or infinite values")
-    knots = arrays.get(SCALER_KNOTS)
-    if knots is not None and (knots.ndim != 2 or knots.shape[0] != n_x + n_y or knots.shape[1] < 2):
-        raise LibraryError(f"{where}: array {SCALER_KNOTS!r} has shape {knots.shape}, not (channels, knots)")
+    scaler = _read_scaler(manifest["scaler"], arrays, sensors + actions, where)
     try:
-        scaler = ChannelScaler(
-            sensors + actions,
-            np.asarray(manifest["scaler"]["low"], dtype=np.float64),
-            np.asarray(manifest["scaler"]["high"], dtype=np.float64),
-            None if knots is None else np.asarray(knots, dtype=np.float64),
-        )
+        recognizers = registry.restored(skills, actions, arrays, params, methods)
     except BrecError as err:
         raise LibraryError(f"{where}: {err}") from err
-    try:
-        recognizers = recognizers_from_arrays(skills, actions, arrays, params)
-        for skill, lib in zip(skills, recognizers["s"].libraries_, strict=True):  # type: ignore[union-attr]
-            if len(lib.parent) and lib.parent.min() < -1:
-                raise BrecError(f"pattern tree of {skill!r} is inconsistent")
-    except BrecError as err:
-        raise LibraryError(f"{where}: {err}") from err
-    training_activity = _read_calibration(arrays, len(skills), where)
+    training_activity = _read_calibration(arrays, len(skills), methods, where)
     sensor_rest = _read_sensor_rest(arrays, len(sensors), where)
     quiet_hold = _read_quiet_hold(arrays, len(skills), where)
     side = _read_side_sensors(arrays, sensors, where)
@@ -355,6 +309,29 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
         manifest.get("brec_inspect_version", ""), samples if len(samples) == len(files) else (),
         training_activity, sensor_rest, quiet_hold, side,
     )  # fmt: skip
+
+
+def _read_scaler(
+    entry: Mapping, arrays: Mapping[str, np.ndarray], channels: tuple[str, ...], where: str
+) -> ChannelScaler:
+    """The scaler: min–max from the manifest's low and high, quantile where the knots are stored."""
+    knots = arrays.get(SCALER_KNOTS)
+    if knots is not None and (knots.ndim != 2 or knots.shape[0] != len(channels) or knots.shape[1] < 2):
+        raise LibraryError(f"{where}: array {SCALER_KNOTS!r} has shape {knots.shape}, not (channels, knots)")
+    kind = "min-max" if knots is None else "quantile"
+    if entry.get("kind", kind) != kind:  # older files do not say; the knots decide
+        raise LibraryError(
+            f"{where}: bad manifest: scaler kind {entry['kind']!r}, but the arrays hold a {kind} scaler"
+        )
+    try:
+        return ChannelScaler(
+            channels,
+            np.asarray(entry["low"], dtype=np.float64),
+            np.asarray(entry["high"], dtype=np.float64),
+            None if knots is None else np.asarray(knots, dtype=np.float64),
+        )
+    except BrecError as err:
+        raise LibraryError(f"{where}: {err}") from err
 
 
 def _read_sensor_rest(arrays: Mapping[str, np.ndarray], n_sensors: int, where: str) -> np.ndarray | None:
@@ -395,15 +372,15 @@ def _read_side_sensors(
 
 
 def _read_calibration(
-    arrays: Mapping[str, np.ndarray], n_skills: int, where: str
+    arrays: Mapping[str, np.ndarray], n_skills: int, methods: Sequence[str], where: str
 ) -> dict[str, np.ndarray] | None:
-    methods = (*METHODS, CONTEXT) if f"{CONTEXT}/w0" in arrays else METHODS
+    """The training activity of every recognizer `methods` names (the ones the file holds), or None."""
     names = {m: f"{CALIBRATION}/{m}" for m in methods}
     present = [m for m, name in names.items() if name in arrays]
     if not present:
         return None
-    if len(present) != len(methods):
-        missing = sorted(set(methods) - set(present))
+    if len(present) != len(names):
+        missing = sorted(set(names) - set(present))
         raise LibraryError(f"{where}: missing array {names[missing[0]]!r}")
     out = {}
     for method, name in names.items():
@@ -415,21 +392,6 @@ def _read_calibration(
         if np.any(np.isinf(a)) or np.any((a < 0) | (a > 1)):
             raise LibraryError(f"{where}: array {name!r} holds values outside [0, 1]")
         out[method] = a.astype(np.float64)
-    return out
-
-
-def recognizers_from_arrays(
-    skills: Sequence[str], actions: Sequence[str], arrays: Mapping[str, np.ndarray], params: TrainingParams
-) -> dict[str, BetaComparison | AANNComparison | SComparison | ContextComparison]:
-    """The recognizers the arrays hold: the paper's three, and Context-Comparison where present."""
-    net_hyper = {"hidden": params.hidden, "epochs": params.epochs, "seed": params.seed, "device": "cpu"}
-    out: dict[str, BetaComparison | AANNComparison | SComparison | ContextComparison] = {
-        "beta": BetaComparison.from_state(skills, actions, arrays, **net_hyper),
-        "aann": AANNComparison.from_state(skills, arrays, **net_hyper),
-        "s": SComparison.from_state(skills, arrays, params.creation_threshold, params.error_tolerance),
-    }
-    if f"{CONTEXT}/w0" in arrays:
-        out[CONTEXT] = ContextComparison.from_state(skills, arrays)
     return out
 
 

@@ -16,20 +16,28 @@ operator speed as a time-warp and reaction delay), and the variations are cut in
 in random order, so the classifier also sees windows that span two skills, as every boundary of a task
 has them. The net is trained with torch, already this package's network library (a multinomial logistic
 model is the same code with `hidden=0`). Its state is plain arrays, stored in the library file.
+
+A library may go without it (registry entry "context": optional, not mergeable): files written before it
+existed, and libraries merged from two (`SkillLibrary.merged`, e.g. a base library extended with labelled
+skills), since one classifier over all skills cannot be joined from two classifiers.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
 
 from brec_inspect.errors import BrecError
 from brec_inspect.models.augment import Augmentation, augmented, spliced
-from brec_inspect.models.base import ProgressFn
+from brec_inspect.models.base import ProgressFn, TrainingProgress, stage
 from brec_inspect.models.window_features import turn_signals, window_features
 from brec_inspect.stream import DEFAULT_RATE_HZ, EventStream
+
+if TYPE_CHECKING:
+    from brec_inspect.models.training_params import TrainingParams
 
 DEFAULT_SCALES_S = (1.0, 4.0, 12.0)
 """Window lengths: one turn (1 s), a manoeuvre (4 s), and long enough to hold a slalom's alternation
@@ -40,6 +48,7 @@ class ContextComparison:
     """Context-Comparison for all skills: fit(demonstrations) → self, activity(stream) → (T, K)."""
 
     name = "context"
+    training_group = "context"
 
     def __init__(
         self,
@@ -62,6 +71,23 @@ class ContextComparison:
         self.stride = stride
         self.augmentation = augmentation or Augmentation()
         self.batch_size = batch_size
+
+    @classmethod
+    def from_params(cls, params: TrainingParams) -> ContextComparison:
+        """Untrained, seeded from the library's seed; its other settings are its own (epochs, copies,
+        scales: the defaults above), stored with its state."""
+        return cls(seed=params.seed)
+
+    @classmethod
+    def fit_group(
+        cls,
+        recognizers: Sequence[ContextComparison],
+        demonstrations: Mapping[str, Sequence[EventStream]],
+        progress: TrainingProgress | None = None,
+    ) -> None:
+        """Each on its own, one progress stage counted in epochs."""
+        for r in recognizers:
+            r.fit(demonstrations, stage(progress, "Context-Comparison (epochs)"))
 
     # ------------------------------------------------------------------------------------------------
     def fit(
@@ -130,8 +156,9 @@ class ContextComparison:
         ]
 
     # ------------------------------------------------------------------------------------------------
-    def activity(self, stream: EventStream) -> np.ndarray:
-        """α_t for every sample and skill, (T, K), each row summing to 1."""
+    def activity(self, stream: EventStream, device: str | None = None) -> np.ndarray:
+        """α_t for every sample and skill, (T, K), each row summing to 1 (NumPy on the CPU, whatever
+        `device` says)."""
         if stream.n_samples == 0:
             return np.zeros((0, len(self.skills_)))
         z = window_features(stream.x, stream.y, self.rate_hz_, self.scales_s, self.turn_median_)
@@ -148,6 +175,9 @@ class ContextComparison:
         return {"scales_s": list(self.scales_s), "hidden": self.hidden, "epochs": self.epochs,
                 "copies": self.copies, "seed": self.seed, "stride": self.stride}  # fmt: skip
 
+    def manifest_entry(self) -> dict:
+        return self.hyper_parameters()
+
     def state_arrays(self) -> dict[str, np.ndarray]:
         arrays = {
             "context/scales_s": np.asarray(self.scales_s, dtype=np.float64),
@@ -161,6 +191,40 @@ class ContextComparison:
             arrays[f"context/w{i}"] = w
             arrays[f"context/b{i}"] = b
         return arrays
+
+    @classmethod
+    def array_shapes(
+        cls, skills: Sequence[str], n_sensors: int, n_actions: int, params: TrainingParams
+    ) -> dict[str, tuple[int | None, ...]]:
+        """The arrays of one trained as `from_params` builds it (one hidden layer); the feature width
+        depends on its scales (stored with it) and is checked by `from_library_state`."""
+        k = len(skills)
+        n_turn = n_actions + n_actions * (n_actions - 1) // 2
+        return {
+            "context/scales_s": (None,), "context/rate_hz": (1,), "context/turn_median": (n_turn,),
+            "context/feature_mean": (None,), "context/feature_scale": (None,), "context/settings": (4,),
+            "context/w0": (None, None), "context/b0": (None,), "context/w1": (None, k), "context/b1": (k,),
+        }  # fmt: skip
+
+    @classmethod
+    def from_library_state(
+        cls, skills: Sequence[str], action_names: Sequence[str], arrays: Mapping[str, np.ndarray],
+        params: TrainingParams,
+    ) -> ContextComparison:  # fmt: skip
+        """`from_state`, also checking that the features fit the library's channels: per scale, means and
+        spreads of every channel and two figures per turn signal."""
+        model = cls.from_state(skills, arrays)
+        n_actions = len(action_names)
+        n_turn = n_actions + n_actions * (n_actions - 1) // 2
+        if model.turn_median_.shape != (n_turn,):
+            raise BrecError(
+                f"Context-Comparison state: {len(model.turn_median_)} turn signals, expected {n_turn}"
+            )
+        per_scale, rest = divmod(len(model.feature_mean_), max(len(model.scales_s), 1))
+        channels = (per_scale - 2 * n_turn) / 2
+        if rest or not model.scales_s or channels <= n_actions or channels != int(channels):
+            raise BrecError("Context-Comparison state: its features do not fit the library's channels")
+        return model
 
     @classmethod
     def from_state(cls, skills: Sequence[str], arrays: Mapping[str, np.ndarray]) -> ContextComparison:

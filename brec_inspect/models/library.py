@@ -1,8 +1,13 @@
-"""A skill library: the three recognizers trained on named skills, scored on logs, merged.
+"""A skill library: every registered recognizer trained on named skills, scored on logs, merged.
 
 The library module trains, scores and merges; the `.brec` file is `brec_format`, the hyper-parameters are
-`training_params`, channel order is `channels`. `TrainingParams` and `default_library_path` are
-re-exported here, where callers have always imported them from.
+`training_params`, channel order is `channels`, the recognizers are listed in `registry`. `TrainingParams`
+and `default_library_path` are re-exported here, where callers import them from.
+
+The library also stores what the segmentation computed from its training demonstrations about quiet frames
+(`sensor_rest`, `quiet_hold_s`, see brec_inspect.segmentation.quiet) but does not compute it: models never
+import segmentation, so `brec_inspect.training.train_skill_library` (above both) trains the recognizers
+here, then has the segmentation describe the scaled demonstrations (`prepared`) and stores the result.
 """
 
 from __future__ import annotations
@@ -16,31 +21,19 @@ import numpy as np
 from brec_inspect import __version__
 from brec_inspect.errors import BrecError, LibraryError
 from brec_inspect.fileio import atomic_write_bytes, sha256_of
-from brec_inspect.models import brec_format
-from brec_inspect.models.aann import AANNComparison
-from brec_inspect.models.base import TrainingProgress, stage
-from brec_inspect.models.beta import BetaComparison
-from brec_inspect.models.brec_format import ALL_METHODS, CONTEXT, METHODS, SKILL_NAME, recognizers_from_arrays
+from brec_inspect.models import brec_format, registry
+from brec_inspect.models.base import Recognizer, TrainingProgress
+from brec_inspect.models.brec_format import SKILL_NAME
 from brec_inspect.models.channels import align_channels, roles_in_order
-from brec_inspect.models.context import ContextComparison
-from brec_inspect.models.network_recognizer import fit_jointly
-from brec_inspect.models.s_comparison import SComparison
 from brec_inspect.models.training_params import TrainingParams
 from brec_inspect.results import LibrarySummary
-from brec_inspect.segmentation.quiet import (
-    DEFAULT_QUIET_TOLERANCE,
-    DEFAULT_SIDE_QUIET_TOLERANCE,
-    default_side_sensors,
-    hold_seconds,
-    sensor_tolerances,
-)
 from brec_inspect.stream import ChannelScaler, EventStream, resample
 
 __all__ = ["METHODS", "SkillLibrary", "TrainingParams", "default_library_path"]
 
-_RATE_TOLERANCE = 0.02
-"""`score` refuses a stream whose rate is further than this fraction from the library's."""
-
+METHODS: tuple[str, ...] = registry.NAMES
+"""Every recognizer a library may hold, in the order `score` returns them; `SkillLibrary.methods` says
+which one library holds."""
 
 QUANTILE_SCALING = False
 """Whether `train` fits the quantile scaler (brec_inspect.stream.ChannelScaler: unit-free, the same for
@@ -52,6 +45,9 @@ drowns in the noise floor, which the quantiles spread over most of [0, 1], and n
 while it made the three formats of the independent set agree (frame accuracy spread 0.125 → 0.024). So
 min–max stays the default until the recognizers and the quiet frames are tuned for quantile units."""
 
+_RATE_TOLERANCE = 0.02
+"""`score` refuses a stream whose rate is further than this fraction from the library's."""
+
 
 def default_library_path() -> Path:
     """The library trained on the sample skill demonstrations, shipped in the package."""
@@ -59,7 +55,8 @@ def default_library_path() -> Path:
 
 
 class SkillLibrary:
-    """Named skills, each learned by all three recognizers, with the scaler and clock they were trained on.
+    """Named skills, each learned by every recognizer the library holds (`methods`), with the scaler and
+    clock they were trained on.
 
     Build one with `SkillLibrary.train(...)` or `SkillLibrary.load(path)`; score a log with `score`.
     """
@@ -72,7 +69,7 @@ class SkillLibrary:
         scaler: ChannelScaler,
         params: TrainingParams,
         training_files: Sequence[tuple[str, str, str]],
-        recognizers: Mapping[str, BetaComparison | AANNComparison | SComparison | ContextComparison],
+        recognizers: Mapping[str, Recognizer],
         version: str = __version__,
         training_samples: Sequence[int] = (),
         training_activity: Mapping[str, np.ndarray] | None = None,
@@ -99,30 +96,28 @@ class SkillLibrary:
         higher than another); the combination calibrates each column against this. NaN where unknown
         (merged libraries: a base skill's model was never run on the new skills' demonstrations)."""
         self.sensor_rest: np.ndarray | None = None if sensor_rest is None else np.asarray(sensor_rest, float)
-        """(n_sensors,) what each scaled sensor reads with nothing in sight: its median over all training
-        demonstrations (most sensors see nothing most of the time, whatever the skill; an IR sensor's
-        noise floor, a range sensor's maximum). Frames where every sensor is near it are *quiet*, see
-        `quiet_frames`. None for libraries written before it was stored."""
+        """(n_sensors,) what each scaled sensor reads with nothing in sight (segmentation.quiet.rest_level
+        of the training demonstrations). None for libraries trained without it or written before it
+        was stored."""
         self.quiet_hold_s: tuple[float, ...] | None = (
             None if quiet_hold_s is None else tuple(float(h) for h in quiet_hold_s)
         )
-        """Per skill, how long (s) its segments may hold a quiet run that follows them: the 90th
-        percentile of the quiet runs' lengths in its demonstrations, at the default quiet tolerances
-        (brec_inspect.segmentation.quiet). None for libraries written before it was stored."""
+        """Per skill, how long (s) its segments may hold a quiet run that follows them
+        (segmentation.quiet.hold_seconds of its demonstrations). None like `sensor_rest`."""
         self.side_sensors: tuple[str, ...] = _side_sensors_among(self.sensor_names, side_sensors)
         """The sensors that look sideways: on quiet frames they may read up to the segmentation's
         `side_quiet_tolerance` from rest (brec_inspect.segmentation.quiet). Empty for other robots and
         for libraries written before it was stored."""
 
     @property
-    def methods(self) -> tuple[str, ...]:
-        """The recognizers this library holds: the paper's three, and Context-Comparison unless the file
-        is older than it or the library was merged from two."""
-        return tuple(m for m in ALL_METHODS if m in self.recognizers)
-
-    @property
     def channel_names(self) -> tuple[str, ...]:
         return self.sensor_names + self.action_names
+
+    @property
+    def methods(self) -> tuple[str, ...]:
+        """The recognizers this library holds, in registry order: every one when trained, less an optional
+        one that its file is older than or that a merge cannot keep (brec_inspect.models.registry)."""
+        return tuple(m for m in METHODS if m in self.recognizers)
 
     # Training ------------------------------------------------------------------------------------------
     @classmethod
@@ -132,25 +127,30 @@ class SkillLibrary:
         params: TrainingParams | None = None,
         progress: TrainingProgress | None = None,
         scaler: ChannelScaler | None = None,
-        side_sensors: Sequence[str] | None = None,
+        side_sensors: Sequence[str] = (),
         quantile_scaling: bool = QUANTILE_SCALING,
+        methods: Sequence[str] | None = None,
     ) -> SkillLibrary:
         """Learn every skill from its demonstrations (raw units, each on its own clock).
 
         The demonstrations are resampled to `params.rate_hz`, one ChannelScaler is fitted on all of them
-        (paper §IV: everything rescaled to [0, 1]), and the β controllers, AANNs (trained together in one
-        batched run) and S pattern libraries are learned from the scaled streams. With `scaler` given
-        (to extend an existing library, see `merged`) that scaler is used instead, clipping values outside
-        its range, and the demonstrations' channels are put in its order. `side_sensors`: the sensors that
-        look sideways (default: `default_side_sensors`, the Khepera's ir0 and ir5 or none).
-        `quantile_scaling`: fit the unit-free quantile scaler instead of min–max (see QUANTILE_SCALING).
-        `progress` is told each training stage's progress (the CLI draws bars from it).
+        (paper §IV: everything rescaled to [0, 1]; min–max, or quantiles with `quantile_scaling`, see
+        QUANTILE_SCALING), and every registered recognizer is learned from the scaled streams (one training
+        group together: the β controllers and AANNs in one batched run). With `scaler` given (to extend an
+        existing library, see `merged`) that scaler is used instead, clipping values outside its range, and
+        the demonstrations' channels are put in its order. `side_sensors`: the sensors that look sideways
+        (kept for the quiet frames). `progress` is told each training stage's progress (the CLI draws bars
+        from it). `methods`: the recognizers to train (default: every registered one; the optional ones may
+        be left out). The quiet statistics are left None: see the module docstring.
 
         Raises:
             LibraryError: no skills, a skill without demonstrations, demonstrations whose channels differ,
                 channels that do not fit the given scaler, or side sensors that are not sensor channels.
+            BrecError: `methods` names an unknown recognizer or leaves out a required one.
         """
         params = params or TrainingParams()
+        if methods is not None:
+            _check_methods(methods)
         _check_demos(demos)
         if scaler is not None:
             demos = {
@@ -163,22 +163,13 @@ class SkillLibrary:
             scaler = ChannelScaler.fit(streams, quantile=quantile_scaling)
         scaled = {skill: [scaler.transform(s)[0] for s in streams] for skill, streams in on_clock.items()}
         first = next(iter(demos.values()))[0]
-        sides = _side_sensors_among(  # checked before hours of training, not after
-            first.sensor_names,
-            default_side_sensors(first.sensor_names) if side_sensors is None else side_sensors,
-        )
-        hyper = {
-            "hidden": params.hidden,
-            "epochs": params.epochs,
-            "seed": params.seed,
-            "device": params.device,
-        }
-        beta, aann = BetaComparison(**hyper), AANNComparison(**hyper)
-        s = SComparison(params.creation_threshold, params.error_tolerance)
-        fit_jointly([beta, aann], scaled, stage(progress, "β controllers and AANNs (epochs)"))
-        s.fit(scaled, stage(progress, "S-Comparison pattern libraries (skills)"))
-        context = ContextComparison(seed=params.seed)
-        context.fit(scaled, stage(progress, "Context-Comparison (epochs)"))
+        sides = _side_sensors_among(first.sensor_names, side_sensors)  # before hours of training, not after
+        recognizers = registry.untrained(params, registry.NAMES if methods is None else methods)
+        groups: dict[str, list[Recognizer]] = {}
+        for recognizer in recognizers.values():
+            groups.setdefault(type(recognizer).training_group, []).append(recognizer)
+        for group in groups.values():
+            type(group[0]).fit_group(group, scaled, progress)
         files = [
             (skill, stream.source.path, _sha256_or_empty(stream.source.path))
             for skill, streams in demos.items()
@@ -187,42 +178,20 @@ class SkillLibrary:
         samples = [s.n_samples for streams in on_clock.values() for s in streams]
         library = cls(
             tuple(demos), first.sensor_names, first.action_names, scaler, params, files,
-            {"beta": beta, "aann": aann, "s": s, CONTEXT: context}, __version__, samples, side_sensors=sides,
+            recognizers, __version__, samples, side_sensors=sides,
         )  # fmt: skip
         library.training_activity = library._activity_on(on_clock)
-        sensors = np.vstack([stream.x for streams in scaled.values() for stream in streams])
-        library.sensor_rest = np.median(sensors, axis=0)
-        library.quiet_hold_s = tuple(
-            hold_seconds([library._quiet(stream.x) for stream in scaled[skill]], params.rate_hz)
-            for skill in library.skills
-        )
         return library
+
+    def prepared(self, stream: EventStream) -> EventStream:
+        """A log or demonstration (raw units, its own clock) as the recognizers see it: on the library
+        clock, in the library's channel order, scaled to [0, 1] (clipped)."""
+        return self.scale(resample(stream, self.params.rate_hz))[0]
 
     @property
     def side_mask(self) -> np.ndarray:
         """(n_sensors,) bool: which sensors are side sensors."""
         return np.isin(np.asarray(self.sensor_names, dtype=object), self.side_sensors)
-
-    def _quiet(
-        self,
-        scaled_x: np.ndarray,
-        tolerance: float = DEFAULT_QUIET_TOLERANCE,
-        side_tolerance: float = DEFAULT_SIDE_QUIET_TOLERANCE,
-    ) -> np.ndarray:
-        assert self.sensor_rest is not None
-        limits = sensor_tolerances(self.side_mask, tolerance, side_tolerance)
-        return np.all(np.abs(scaled_x - self.sensor_rest) <= limits, axis=1)
-
-    def quiet_frames(
-        self, stream: EventStream, tolerance: float, side_tolerance: float = DEFAULT_SIDE_QUIET_TOLERANCE
-    ) -> np.ndarray | None:
-        """Per sample of `stream` (raw units), whether the robot sees nothing: every scaled sensor within
-        `tolerance` of its rest level (`sensor_rest`), the side sensors within `side_tolerance`. None
-        when the library has no rest level or the tolerance is 0 (the segmentation then treats no frame
-        as quiet)."""
-        if self.sensor_rest is None or tolerance <= 0:
-            return None
-        return self._quiet(self.scale(stream)[0].x, tolerance, side_tolerance)
 
     def _activity_on(self, on_clock: Mapping[str, Sequence[EventStream]]) -> dict[str, np.ndarray]:
         """Mean activity of every skill's model over each skill's demonstrations (sample-weighted)."""
@@ -239,7 +208,9 @@ class SkillLibrary:
     def merged(self, other: SkillLibrary) -> SkillLibrary:
         """A library with the skills of both (this one's first), e.g. a base library plus skills a user
         labeled. Every skill's models are independent, so this is sound when both were trained on the
-        same channels, scaler, clock and hyper-parameters.
+        same channels, scaler, clock and hyper-parameters. It holds the recognizers both hold that keep
+        one model per skill (`registry.mergeable`); one with a single model over all skills of its library
+        is not kept (retrain on all skills to have it).
 
         Raises:
             LibraryError: one line naming what differs, or the skill that is in both.
@@ -271,13 +242,12 @@ class SkillLibrary:
         if both:
             raise LibraryError(f"cannot merge skill libraries: skill {both[0]!r} is in both")
         skills = self.skills + other.skills
-        # Context-Comparison is one classifier over all skills of its library: it cannot be merged
-        arrays = {k: v for k, v in {**self.state_arrays(), **other.state_arrays()}.items()
-                  if not k.startswith(f"{CONTEXT}/")}  # fmt: skip
-        arrays["aann/error_scale"] = np.concatenate(
-            [self.state_arrays()["aann/error_scale"], other.state_arrays()["aann/error_scale"]]
-        )
-        recognizers = recognizers_from_arrays(skills, self.action_names, arrays, self.params)
+        kept = registry.mergeable([m for m in self.methods if m in other.methods])
+        mine, theirs = self.state_arrays(kept), other.state_arrays(kept)
+        arrays = {**mine, **theirs}
+        for name in set(mine) & set(theirs):  # one row per skill (see Recognizer.state_arrays)
+            arrays[name] = np.concatenate([mine[name], theirs[name]])
+        recognizers = registry.restored(skills, self.action_names, arrays, self.params, kept)
         n_self = len(self.training_samples) == len(self.training_files)
         n_other = len(other.training_samples) == len(other.training_files)
         return SkillLibrary(
@@ -285,14 +255,13 @@ class SkillLibrary:
             self.training_files + other.training_files, recognizers, __version__,
             self.training_samples + other.training_samples if n_self and n_other else (),
             _merged_activity(self.training_activity, other.training_activity, len(self.skills),
-                             len(other.skills)),
+                             len(other.skills), kept),
             _merged_rest(self, other),
             None if self.quiet_hold_s is None or other.quiet_hold_s is None
             else self.quiet_hold_s + other.quiet_hold_s,
             self.side_sensors,
         )  # fmt: skip
 
-    # Scoring -------------------------------------------------------------------------------------------
     # Scoring -------------------------------------------------------------------------------------------
     def check_compatible(self, stream: EventStream) -> None:
         """Raise LibraryError unless the log has this library's sensor and action channels (any order).
@@ -313,7 +282,8 @@ class SkillLibrary:
     def score(
         self, stream: EventStream, methods: Sequence[str] | None = None, device: str = "cpu"
     ) -> dict[str, np.ndarray]:
-        """Activity levels α_t of every skill: method -> (T, n_skills) in [0, 1], columns in `skills` order.
+        """Activity levels α_t of every skill: method -> (T, n_skills) in [0, 1], columns in `skills` order,
+        for `methods` (default: every one the library holds, `methods`).
 
         `stream` must be on the library clock (`resample(stream, library.params.rate_hz)`), in raw units.
 
@@ -332,27 +302,20 @@ class SkillLibrary:
                 f"{self.params.rate_hz:.4g} Hz; resample it first (brec_inspect.stream.resample)"
             )
         scaled, _ = self.scale(stream)
-        out: dict[str, np.ndarray] = {}
-        for method in methods:
-            recognizer = self.recognizers[method]
-            if isinstance(recognizer, SComparison | ContextComparison):
-                out[method] = recognizer.activity(scaled)
-            else:
-                out[method] = recognizer.activity(scaled, device=device)
-        return out
+        return {method: self.recognizers[method].activity(scaled, device=device) for method in methods}
 
     def summary(self, path: str | Path = "") -> LibrarySummary:
         return LibrarySummary(str(path), self.skills, self.training_files, self.version)
 
     # The file ------------------------------------------------------------------------------------------
-    # The file ------------------------------------------------------------------------------------------
     def manifest(self) -> dict:
         """What the `.brec` file's manifest.json says about this library (see `brec_format`)."""
         return brec_format.manifest_of(self)
 
-    def state_arrays(self) -> dict[str, np.ndarray]:
+    def state_arrays(self, methods: Sequence[str] | None = None) -> dict[str, np.ndarray]:
+        """The learned arrays of the recognizers `methods` (default: every one the library holds)."""
         arrays: dict[str, np.ndarray] = {}
-        for method in self.methods:
+        for method in self.methods if methods is None else methods:
             arrays.update(self.recognizers[method].state_arrays())
         return arrays
 
@@ -373,6 +336,16 @@ class SkillLibrary:
                 version, arrays holding Python objects, missing or mis-shaped arrays.
         """
         return cls(**brec_format.read_library(path).as_arguments())
+
+
+def _check_methods(methods: Sequence[str]) -> None:
+    for name in methods:
+        registry.entry(name)  # an unknown name is refused, naming the known ones
+    left_out = [e.name for e in registry.ENTRIES if not e.optional and e.name not in methods]
+    if left_out:
+        raise BrecError(
+            f"every skill library holds {', '.join(left_out)}; only optional recognizers may be left out"
+        )
 
 
 def _side_sensors_among(sensor_names: Sequence[str], side_sensors: Sequence[str]) -> tuple[str, ...]:
@@ -402,14 +375,19 @@ def _merged_rest(mine: SkillLibrary, theirs: SkillLibrary) -> np.ndarray | None:
 
 
 def _merged_activity(
-    mine: Mapping[str, np.ndarray] | None, theirs: Mapping[str, np.ndarray] | None, n_mine: int, n_theirs: int
+    mine: Mapping[str, np.ndarray] | None,
+    theirs: Mapping[str, np.ndarray] | None,
+    n_mine: int,
+    n_theirs: int,
+    methods: Sequence[str],
 ) -> dict[str, np.ndarray] | None:
-    """Both libraries' training activity on one matrix; the cross terms were never measured (NaN)."""
+    """Both libraries' training activity of `methods` on one matrix; the cross terms were never measured
+    (NaN)."""
     if mine is None or theirs is None:
         return None
     n = n_mine + n_theirs
     out = {}
-    for method in METHODS:
+    for method in methods:
         m = np.full((n, n), np.nan)
         m[:n_mine, :n_mine] = mine[method]
         m[n_mine:, n_mine:] = theirs[method]

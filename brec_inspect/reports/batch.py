@@ -130,7 +130,7 @@ def _report_log(task: LogTask, options: ReportOptions, timings: dict[str, float]
         library, library_name = _library(options.library)
     result = analyse_log(
         task.log, options.import_options, library, method=options.method, device=options.device,
-        strict_labels=False, library_name=library_name, progress=clock.stage,
+        strict_labels=False, library_name=library_name, allow_unfit=True, progress=clock.stage,
     )  # fmt: skip
     with clock("import"):
         truth = read_truth(task.log)
@@ -206,7 +206,9 @@ class _PhaseClock:
 
     def stage(self, stage: str) -> _PhaseClock:
         """The pipeline's progress hook: its stages timed as this page's phases."""
-        return self("import" if stage == "reading the log" else "scoring")
+        from brec_inspect.pipeline import READING
+
+        return self("import" if stage == READING else "scoring")
 
 
 _LIBRARIES: dict[tuple[str, float], tuple[object, str]] = {}

@@ -1,4 +1,4 @@
-"""The combination of the three recognizers' activity levels that the default segmentation uses.
+"""The combination of the recognizers' activity levels that the default segmentation uses.
 
 Each recognizer's levels mean different things per skill: β's SLALOM controller agrees with most turning
 (≈0.75 on every skill's demonstration), an AANN's own skill may sit at 0.45 and the others at 0.1.
@@ -15,17 +15,17 @@ from collections.abc import Mapping
 import numpy as np
 
 from brec_inspect.errors import BrecError
+from brec_inspect.models import registry
 
-RECOGNIZERS: tuple[str, ...] = ("beta", "aann", "s", "context")
-"""β-, AANN- and S-Comparison (paper §III A–C) and Context-Comparison (brec_inspect.models.context), the
-keys of an activity mapping (a library older than Context-Comparison holds only the first three)."""
+RECOGNIZERS: tuple[str, ...] = registry.NAMES
+"""The recognizers' names (brec_inspect.models.registry), the keys of an activity mapping (a library
+older than an optional recognizer, or merged from two, holds fewer: `SkillLibrary.methods`)."""
 
-RECOGNIZER_NAMES: Mapping[str, str] = {"beta": "β-Comparison", "aann": "AANN-Comparison", "s": "S-Comparison",
-                                       "context": "Context-Comparison"}  # fmt: skip
+RECOGNIZER_NAMES: Mapping[str, str] = registry.TITLES
 
 COMBINED = "combined"
 
-COMBINATION_WEIGHTS: Mapping[str, float] = {"beta": 1.0, "aann": 1.0, "s": 1.0, "context": 1.0}
+COMBINATION_WEIGHTS: Mapping[str, float] = dict.fromkeys(RECOGNIZERS, 1.0)
 """How much each recognizer counts in the combination: equally. Measured with `bench/accuracy.py --tune
 --tasks 30` (tuning seeds, calibrated activity, jointly with the segmentation defaults, side sensors
 included) and two further draws (`--draw 4242` and `--draw 9001`, 20 composites each). On the tuning
@@ -73,8 +73,8 @@ def combine(
     """The weighted mean of the recognizers' activity matrices (each T × n_skills, in [0, 1]), each first
     calibrated with `training[method]` where given (see `calibrate`).
 
-    With the default weights, recognizers the activity lacks (Context-Comparison of an older library)
-    are left out.
+    With the default weights, recognizers the activity lacks (an optional one that an older or a merged
+    library does not hold, see brec_inspect.models.registry) are left out.
 
     Raises:
         BrecError: a weighted recognizer is missing, or the matrices differ in shape.
