@@ -4,6 +4,10 @@
     .venv/bin/python -m bench.accuracy --tune     the grid the defaults were chosen from (tuning seeds)
     .venv/bin/python -m bench.accuracy --draw 4242 --tasks 20
                                                   the same report on another draw of never-seen tasks
+    .venv/bin/python -m bench.accuracy --randomized 9001
+                                                  a family of robots: a library trained on
+                                                  demonstrations of one random domain (lab.simulator.domain),
+                                                  every task from a never-seen domain of its own
 
 Tasks: the L- and Slalom-demonstrations, and composite tasks from lab.simulator
 (random sequences of skills, 1500–3000 samples, new geometry, a new demonstrator and new noise; never used
@@ -60,8 +64,10 @@ from brec_inspect.stream import EventStream
 from lab.simulator import (
     simulate_composite_task,
     simulate_l_demonstration,
+    simulate_skill_demo,
     simulate_slalom_demonstration,
 )
+from lab.simulator.domain import Domain
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -101,9 +107,26 @@ def composite_tasks(seed: int, count: int) -> list[tuple[list[str], int, int]]:
     return tasks
 
 
-def paper_tasks(paper_seeds: Sequence[int] | None) -> list[Task]:
+def random_domain(seed: int) -> Domain:
+    """The domain (robot, operator, arena family member) of `seed`'s draw."""
+    return Domain.sample(np.random.default_rng([seed, 0xD0]))
+
+
+def randomized_library(seed: int, quantile: bool = False):
+    """A library trained on the five skills demonstrated in the random domain of `seed` (`quantile`: with
+    the quantile scaler instead of min–max, for comparison)."""
+    from brec_inspect.models.library import TrainingParams
+    from brec_inspect.training import train_skill_library
+
+    domain = random_domain(seed)
+    demos = {skill: [simulate_skill_demo(skill, seed, domain=domain).to_stream()] for skill in SKILLS}
+    return train_skill_library(demos, TrainingParams(), quantile_scaling=quantile)
+
+
+def paper_tasks(paper_seeds: Sequence[int] | None, randomized: bool = False) -> list[Task]:
     """The paper's two test cases: the sample logs and their truth (`paper_seeds` None), or simulated
-    anew with other demonstrators and noise, one pair per seed (for tuning)."""
+    anew with other demonstrators and noise, one pair per seed (for tuning); `randomized`: each in the
+    random domain of its seed."""
     tasks = []
     cases = (("L-demonstration", "L", "l_demonstration", simulate_l_demonstration),
              ("Slalom", "slalom", "slalom_demonstration", simulate_slalom_demonstration))  # fmt: skip
@@ -114,7 +137,7 @@ def paper_tasks(paper_seeds: Sequence[int] | None) -> list[Task]:
             tasks.append(Task(name, kind, load_log(log), readings))
             continue
         for seed in paper_seeds or [None]:
-            run = make() if seed is None else make(seed)
+            run = make() if seed is None else make(seed, domain=random_domain(seed) if randomized else None)
             label = name if seed is None else f"{name} (seed {seed})"
             tasks.append(
                 Task(label, kind, run.to_stream(), tuple((r.name, tuple(r.segments)) for r in run.readings))
@@ -122,11 +145,18 @@ def paper_tasks(paper_seeds: Sequence[int] | None) -> list[Task]:
     return tasks
 
 
-def build_tasks(seed: int, count: int, paper_seeds: Sequence[int] | None) -> list[Task]:
-    """The paper's two test cases and `count` composite tasks drawn from `seed`."""
-    tasks = paper_tasks(paper_seeds)
+def build_tasks(
+    seed: int, count: int, paper_seeds: Sequence[int] | None, randomized: bool = False
+) -> list[Task]:
+    """The paper's two test cases and `count` composite tasks drawn from `seed` (`randomized`: each in
+    the random domain of its simulator seed, with a new demonstrator per task)."""
+    tasks = paper_tasks(paper_seeds, randomized)
     for sequence, sim_seed, samples in composite_tasks(seed, count):
-        run = simulate_composite_task(sequence, sim_seed, target_samples=samples, max_samples=3000)
+        domain = random_domain(sim_seed) if randomized else None
+        run = simulate_composite_task(
+            sequence, sim_seed, target_samples=samples, max_samples=3000, domain=domain,
+            demonstrator=None if randomized else 0,
+        )  # fmt: skip
         readings = tuple((r.name, tuple(r.segments)) for r in run.readings)
         tasks.append(Task("-".join(sequence), "composite", run.to_stream(), readings))
     return tasks
@@ -156,7 +186,7 @@ def score_tasks(tasks: Sequence[Task], library) -> list[Scored]:
     out = []
     for task in tasks:
         a = analyse(task.stream, library)
-        activity = {m: np.asarray(a.activity[m]) for m in RECOGNIZERS}
+        activity = {m: np.asarray(a.activity[m]) for m in RECOGNIZERS if m in a.activity}
         distance = None
         if library.sensor_rest is not None:
             distance = np.abs(library.scale(a.stream)[0].x - library.sensor_rest)
@@ -259,14 +289,15 @@ def report(scored: Sequence[Scored], console: Console) -> None:
     table = Table(
         title="Default segmentation (combined activity) on never-seen demonstrations", title_justify="left"
     )
-    for col in ("task", "samples", "frame acc", "boundary F1", "segments/truth", "best of top 3", "argmax β",
-                "argmax AANN", "argmax S", "argmax comb.", "seg β", "seg AANN", "seg S"):  # fmt: skip
+    methods = [m for m in RECOGNIZERS if m in scored[0].activity]
+    for col in ("task", "samples", "frame acc", "boundary F1", "segments/truth", "best of top 3",
+                *(f"argmax {m}" for m in (*methods, "comb.")), *(f"seg {m}" for m in methods)):  # fmt: skip
         table.add_column(col, justify="left" if col == "task" else "right")
     composite_rows: list[Figures] = []
     offsets: list[BoundaryOffset] = []
     best_offered: list[Figures] = []
-    per_method: dict[str, list[Figures]] = {m: [] for m in RECOGNIZERS}
-    argmax_right: dict[str, list[tuple[int, int]]] = {m: [] for m in (*RECOGNIZERS, "combined")}
+    per_method: dict[str, list[Figures]] = {m: [] for m in methods}
+    argmax_right: dict[str, list[tuple[int, int]]] = {m: [] for m in (*methods, "combined")}
     for s in scored:
         if s.task.kind == "slalom":
             continue
@@ -282,11 +313,11 @@ def report(scored: Sequence[Scored], console: Console) -> None:
         offered = max((figures(i.segments, truth, s.time_s) for i in ranked[:TOP]), key=lambda f: f.accuracy)
         best_offered.append(offered)
         cells = [f"{offered.accuracy:.1%}"]
-        for m in (*RECOGNIZERS, "combined"):
+        for m in (*methods, "combined"):
             acc = frame_accuracy(argmax_labels(activity[m], s.skills), truth, s.time_s)
             argmax_right[m].append((round(acc * row.frames_counted), row.frames_counted))
             cells.append(f"{acc:.1%}")
-        for m in RECOGNIZERS:
+        for m in methods:
             alone = figures(
                 segment_activity(activity[m], s.skills, s.time_s, quiet=quiet, hold_s=s.hold_s).segments,
                 truth,
@@ -368,16 +399,17 @@ def tune(scored: Sequence[Scored], console: Console) -> None:
     settings that keep both slalom readings in the top three and the L-demonstration ≥ 95 % first, then
     by pooled frame accuracy + boundary F1.
     """
+    methods = [m for m in RECOGNIZERS if m in scored[0].activity]
     weight_grid = sorted(
         {tuple(float(v) for v in np.round(np.asarray(w) / max(w), 3))
-         for w in itertools.product((0.0, 0.5, 1.0, 2.0), repeat=3) if any(w)}
+         for w in itertools.product((0.0, 0.5, 1.0, 2.0), repeat=len(methods)) if any(w)}
     )  # fmt: skip
     kinds = [s.task.kind for s in scored]
     n_composite, n_l, n_slalom = (kinds.count(k) for k in ("composite", "L", "slalom"))
     console.print(f"tuning tasks: {n_composite} composite, {n_l} L-, {n_slalom} Slalom-demonstrations")
     stage1 = []
     for w in weight_grid:
-        weights = dict(zip(RECOGNIZERS, w, strict=True))
+        weights = dict(zip(methods, w, strict=True))
         for cost in (0.3, 1.0, 3.0):
             params = SegmentationParams(switch_cost_s=cost)
             e = evaluate(scored, lambda a, t, weights=weights: combine(a, weights, t), params)
@@ -409,7 +441,7 @@ def tune(scored: Sequence[Scored], console: Console) -> None:
     best_weights = list(dict.fromkeys(r[3] for r in stage1))[:3]
     stage2 = []
     for w in best_weights:
-        weights = dict(zip(RECOGNIZERS, w, strict=True))
+        weights = dict(zip(methods, w, strict=True))
         for values in itertools.product(*grid.values()):
             params = SegmentationParams(**dict(zip(grid, values, strict=True)))
             params = dataclasses.replace(params, unknown_min_duration_s=params.min_duration_s)
@@ -442,7 +474,20 @@ def main(argv: list[str] | None = None) -> int:
         help="report on composites drawn from this seed and paper cases simulated with the next three seeds "
         "(default: the reporting draw and the sample logs)",
     )
+    parser.add_argument(
+        "--randomized",
+        type=int,
+        default=None,
+        metavar="SEED",
+        help="train a library in the random domain of SEED and report on tasks drawn from SEED, each in a "
+        "never-seen random domain (robot, operator, arena) of its own",
+    )
+    parser.add_argument("--quantile", action="store_true", help="with --randomized: the quantile scaler")
     args = parser.parse_args(argv)
+    if args.randomized is not None and (args.draw is not None or args.tune):
+        parser.error("--randomized draws its own tasks: leave out --draw and --tune")
+    if args.randomized is not None:
+        args.draw = args.randomized
     console = Console(highlight=False, width=200)
     report_seed = REPORT_SEED if args.draw is None else args.draw
     report_draws = {seed for _, seed, _ in composite_tasks(report_seed, args.tasks)}
@@ -450,14 +495,21 @@ def main(argv: list[str] | None = None) -> int:
     assert not report_draws & tune_draws, "tuning and reporting tasks must differ"
     if args.draw is not None and {args.draw + i for i in (1, 2, 3)} & set(TUNE_PAPER_SEEDS):
         parser.error(f"--draw {args.draw} would reuse the tuning seeds {TUNE_PAPER_SEEDS}")
-    library = load_library(args.skills)
+    started = time.perf_counter()
+    if args.randomized is not None:
+        library = randomized_library(args.randomized, args.quantile)
+        console.print(f"library trained in the random domain of {args.randomized} in "
+                      f"{time.perf_counter() - started:.1f} s")  # fmt: skip
+    else:
+        library = load_library(args.skills)
     started = time.perf_counter()
     if args.tune:
         tasks = build_tasks(TUNE_SEED, args.tasks, paper_seeds=TUNE_PAPER_SEEDS)
     elif args.draw is None:
         tasks = build_tasks(REPORT_SEED, args.tasks, paper_seeds=None)
     else:
-        tasks = build_tasks(args.draw, args.tasks, paper_seeds=[args.draw + i for i in (1, 2, 3)])
+        tasks = build_tasks(args.draw, args.tasks, paper_seeds=[args.draw + i for i in (1, 2, 3)],
+                            randomized=args.randomized is not None)  # fmt: skip
     scored = score_tasks(tasks, library)
     console.print(f"{len(tasks)} tasks simulated and scored in {time.perf_counter() - started:.1f} s")
     calibrated = "calibrated on the library's training activity" if training_activity(library) else "raw"

@@ -27,10 +27,13 @@ def train_skill_library(
     progress: TrainingProgress | None = None,
     scaler: ChannelScaler | None = None,
     side_sensors: Sequence[str] | None = None,
+    quantile_scaling: bool | None = None,
+    methods: Sequence[str] | None = None,
 ) -> SkillLibrary:
     """A library of every skill in `demos` (raw units, each on its own clock), with its quiet statistics.
 
-    `params`, `progress`, `scaler`: as `SkillLibrary.train`. `side_sensors`: the sensors that look
+    `params`, `progress`, `scaler`, `methods`: as `SkillLibrary.train`; `quantile_scaling` too (None: its
+    default, min–max). `side_sensors`: the sensors that look
     sideways; None: `default_side_sensors` of the demonstrations' sensors (the Khepera's ir0 and ir5, none
     for other robots).
 
@@ -42,7 +45,8 @@ def train_skill_library(
     if side_sensors is None:
         first = next(iter(demos.values()), ())
         side_sensors = default_side_sensors(first[0].sensor_names) if first else ()
-    library = SkillLibrary.train(demos, params, progress, scaler, side_sensors)
+    options = {} if quantile_scaling is None else {"quantile_scaling": quantile_scaling}
+    library = SkillLibrary.train(demos, params, progress, scaler, side_sensors, methods=methods, **options)
     scaled = {skill: [library.prepared(stream) for stream in demos[skill]] for skill in library.skills}
     statistics = quiet_statistics(scaled, library.side_mask, library.params.rate_hz)
     library.sensor_rest, library.quiet_hold_s = statistics.rest, statistics.hold_s

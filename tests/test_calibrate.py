@@ -27,7 +27,7 @@ from brec_inspect.segmentation.labelled import labelled_figures
 from lab.simulator import simulate_composite_task
 from tests.conftest import SAMPLE_LOGS, assert_clean_error, run_cli
 
-SMALL_GRID = {"switch_cost_s": (0.5, 3.0), "lead_in_s": (0.0, 8.0), "weights": ((1.0, 0.5, 0.5),)}
+SMALL_GRID = {"switch_cost_s": (0.5, 3.0), "lead_in_s": (0.0, 8.0), "weights": ((1.0, 0.5, 0.5, 1.0),)}
 LOGS = ("l_demonstration", "slalom_demonstration")
 
 
@@ -65,7 +65,7 @@ def test_the_estimator_has_the_scikit_learn_shape(library, logs) -> None:
 def test_predict_is_what_analyse_finds(library, logs) -> None:
     prepared, _, streams = logs
     params = SegmentationParams(switch_cost_s=0.7, lead_in_s=4.0)
-    weights = {"beta": 1.0, "aann": 0.5, "s": 0.0}
+    weights = {"beta": 1.0, "aann": 0.5, "s": 0.0, "context": 1.0}
     segmenter = BehaviorSegmenter(library, switch_cost_s=0.7, lead_in_s=4.0, weight_s=0.0, weight_aann=0.5)
     expected = analyse(streams[0], library, params=params, weights=weights).segments
     assert segmenter.predict(prepared[0]) == expected
@@ -141,7 +141,7 @@ def test_a_calibrated_library_keeps_its_recognizers_byte_for_byte(library, tmp_p
     [
         (lambda s: s["params"].update(switch_cost_s="high"), "'switch_cost_s' has a bad value"),
         (lambda s: s["params"].update(speed=1.0), "unknown segmentation parameter 'speed'"),
-        (lambda s: s["weights"].update(beta=0.0, aann=0.0, s=0.0), "at least one > 0"),
+        (lambda s: s["weights"].update(beta=0.0, aann=0.0, s=0.0, context=0.0), "at least one > 0"),
         (lambda s: s["logs"][0].pop("sha256"), "needs a path and a sha256"),
     ],
 )

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from brec_inspect.errors import BrecError
 from brec_inspect.importers import load_log
 from brec_inspect.models import registry
 from brec_inspect.models.base import Recognizer
@@ -53,8 +54,29 @@ def test_restored_recognizers_score_as_the_trained_ones(library: SkillLibrary) -
 
 
 def test_an_unknown_recognizer_is_refused_naming_the_known_ones() -> None:
-    with pytest.raises(Exception, match="unknown recognizer 'x'; choose from beta, aann, s"):
+    with pytest.raises(Exception, match=r"unknown recognizer 'x'; choose from beta, aann, s, context$"):
         registry.entry("x")
+
+
+def test_an_optional_recognizer_may_be_absent_from_a_library_file(library: SkillLibrary) -> None:
+    """Context-Comparison is optional: a file written before it holds the paper's three only."""
+    optional = tuple(e.name for e in registry.ENTRIES if e.optional)
+    assert optional == ("context",)
+    arrays = library.state_arrays()
+    assert registry.held(arrays) == registry.NAMES
+    older = {k: v for k, v in arrays.items() if not k.startswith(tuple(f"{n}/" for n in optional))}
+    assert registry.held(older) == ("beta", "aann", "s")
+    restored = registry.restored(library.skills, library.action_names, older, library.params)
+    assert tuple(restored) == ("beta", "aann", "s")
+
+
+def test_a_recognizer_that_cannot_be_merged_is_optional_and_a_merge_leaves_it_out() -> None:
+    """One classifier over all skills of a library (Context-Comparison) cannot be joined from two:
+    a merged library (e.g. a base library extended with labelled skills) goes without it."""
+    assert registry.mergeable(registry.NAMES) == ("beta", "aann", "s")
+    assert all(e.optional for e in registry.ENTRIES if not e.mergeable)
+    with pytest.raises(BrecError, match="'x': one that cannot be merged must be optional"):
+        registry.RecognizerEntry("x", "X", "brec_inspect.models.x", "X", mergeable=False)
 
 
 def test_the_names_cost_no_torch_import() -> None:

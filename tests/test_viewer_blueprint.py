@@ -120,3 +120,25 @@ def test_with_labels_every_lane_still_has_its_room_at_1280x800() -> None:
     lanes = heights["Segments: suggested, your labels, where nothing is in sight"]
     assert lanes >= bp.TITLE_PX + bp.LANES_AXIS_PX + 3 * bp.LANE_PX - 1
     assert min(heights.values()) >= 100, heights
+
+
+def test_every_recognizer_of_the_library_has_its_tab_under_its_registry_title() -> None:
+    """The default library's recognizers, Context-Comparison included, as the viewer names them."""
+    from pathlib import Path
+
+    from brec_inspect.models import registry
+    from brec_inspect.pipeline import analyse_log
+    from brec_inspect.reports.figure import METHOD_TITLES, ordered_methods
+
+    log = Path(__file__).resolve().parents[1] / "sample_logs" / "l_demonstration.csv"
+    analysis = analyse_log(log, read_labels=False).analysis
+    assert tuple(analysis.activity) == (*registry.NAMES, "combined")
+    tabs = bp.build_blueprint(analysis).root_container.contents[0].contents[2]
+    titles = [registry.TITLES[m] for m in registry.NAMES]
+    assert "Context-Comparison" in titles
+    assert [v.name for v in tabs.contents] == [
+        "Activity: combined (segments)",
+        *(f"Activity: {t}" for t in titles),
+    ]
+    # the report figure draws one panel per recognizer, titled the same way
+    assert [METHOD_TITLES[m] for m in ordered_methods(analysis)] == [*titles, "combined"]

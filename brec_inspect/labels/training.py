@@ -96,7 +96,8 @@ def extend_library(
     progress: TrainingProgress | None = None,
 ) -> SkillLibrary:
     """The base library plus new skills learned from `demos` on the base library's scaler and settings,
-    so the base skills score exactly as before.
+    so the base skills score exactly as before. It holds the base's recognizers that keep one model per
+    skill (brec_inspect.models.registry.mergeable): Context-Comparison is left out.
 
     Raises:
         LibraryError: a label name that is already a skill of the base library, or channels that differ.
@@ -112,9 +113,12 @@ def extend_library(
     for streams in demos.values():
         for stream in streams:
             base.check_compatible(stream)
+    from brec_inspect.models import registry
+
     new = train_skill_library(
-        demos, base.params, progress=progress, scaler=base.scaler, side_sensors=base.side_sensors
-    )
+        demos, base.params, progress=progress, scaler=base.scaler, side_sensors=base.side_sensors,
+        methods=registry.mergeable(base.methods),  # what the merge keeps: the others are not trained
+    )  # fmt: skip
     return base.merged(new)
 
 

@@ -1,13 +1,15 @@
 """The `.brec` file: how a skill library is written to bytes and read back, refusing anything unexpected.
 
 A `.brec` is a zip holding exactly two members: `manifest.json` (format version, skills, channels and their
-roles, the fitted scaler, the rate, hyper-parameters, every training file with its sha256, the
+roles, the fitted scaler and its kind, the rate, hyper-parameters, every training file with its sha256, the
 brec-inspect version) and `arrays.npz` (the learned numbers: network weights, pattern trees, and what the
-library stores for the calibration and the quiet frames). Nothing in it is executed or unpickled, so a
-library from a stranger is as safe to open as a CSV: arrays are read with `allow_pickle=False` and only
-numeric dtypes are accepted; every name, shape and type in the manifest is checked before use, and
-anything unexpected is refused with a LibraryError saying what and where. Member dates are fixed, so the
-same library always gives the same bytes.
+library stores for the calibration and the quiet frames, and a quantile scaler's knots). The arrays of an
+optional recognizer (brec_inspect.models.registry) may be absent, as in files written before it existed:
+the library then goes without it; a file without knots scales min–max, as it was trained. Nothing in it
+is executed or unpickled, so a library from a stranger is as safe to open as a CSV: arrays are read with
+`allow_pickle=False` and only numeric dtypes are accepted; every name, shape and type in the manifest is
+checked before use, and anything unexpected is refused with a LibraryError saying what and where. Member
+dates are fixed, so the same library always gives the same bytes.
 """
 
 from __future__ import annotations
@@ -55,6 +57,8 @@ QUIET_HOLD = "rest/hold_s"
 SEGMENTATION = "segmentation"
 """Manifest section: the calibrated segmentation (`brec_inspect.segmentation.calibration`; optional,
 a library without it is not calibrated). The recognizers' arrays do not change with it."""
+SCALER_KNOTS = "scaler/knots"
+"""Array: the quantile scaler's knots (n_channels × knots); libraries without it scale min–max."""
 SIDE_SENSORS = "rest/side"
 """Array: 1 for each side sensor, 0 for the others, `SkillLibrary.side_sensors` (optional; written when
 there are any)."""
@@ -96,10 +100,11 @@ def manifest_of(library: SkillLibrary) -> dict:
         "scaler": {
             "low": [float(v) for v in library.scaler.low],
             "high": [float(v) for v in library.scaler.high],
+            "kind": "quantile" if library.scaler.is_quantile else "min-max",
         },
         "rate_hz": float(library.params.rate_hz),
         "params": library.params.to_dict(),
-        "recognizers": {name: library.recognizers[name].manifest_entry() for name in registry.NAMES},
+        "recognizers": {name: library.recognizers[name].manifest_entry() for name in library.methods},
         "training_files": [
             {"skill": k, "file": f, "sha256": h, **({"samples": n} if n is not None else {})}
             for (k, f, h), n in zip(
@@ -124,6 +129,8 @@ def library_bytes(library: SkillLibrary) -> bytes:
         arrays[QUIET_HOLD] = np.asarray(library.quiet_hold_s, dtype=np.float64)
     if library.side_sensors:
         arrays[SIDE_SENSORS] = library.side_mask.astype(np.uint8)
+    if library.scaler.knots is not None:
+        arrays[SCALER_KNOTS] = library.scaler.knots
     manifest["arrays"] = sorted(arrays)
     if library.calibration is not None:
         manifest[SEGMENTATION] = library.calibration.to_dict()
@@ -281,7 +288,8 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
     unlisted = sorted(set(arrays) - set(listed))
     if unlisted:
         raise LibraryError(f"{where}: array {unlisted[0]!r} is not listed in the manifest")
-    expected = registry.array_shapes(skills, len(sensors), len(actions), params)
+    methods = registry.held(arrays)
+    expected = registry.array_shapes(skills, len(sensors), len(actions), params, methods)
     for name, shape in expected.items():
         if name not in arrays:
             raise LibraryError(f"{where}: missing array {name!r}")
@@ -290,16 +298,12 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
             raise LibraryError(f"{where}: array {name!r} has shape {got}, expected {shape}")
         if not np.all(np.isfinite(arrays[name])):
             raise LibraryError(f"{where}: array {name!r} holds NaN or infinite values")
-    scaler = ChannelScaler(
-        sensors + actions,
-        np.asarray(manifest["scaler"]["low"], dtype=np.float64),
-        np.asarray(manifest["scaler"]["high"], dtype=np.float64),
-    )
+    scaler = _read_scaler(manifest["scaler"], arrays, sensors + actions, where)
     try:
-        recognizers = registry.restored(skills, actions, arrays, params)
+        recognizers = registry.restored(skills, actions, arrays, params, methods)
     except BrecError as err:
         raise LibraryError(f"{where}: {err}") from err
-    training_activity = _read_calibration(arrays, len(skills), where)
+    training_activity = _read_calibration(arrays, len(skills), methods, where)
     sensor_rest = _read_sensor_rest(arrays, len(sensors), where)
     quiet_hold = _read_quiet_hold(arrays, len(skills), where)
     side = _read_side_sensors(arrays, sensors, where)
@@ -318,6 +322,29 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
         manifest.get("brec_inspect_version", ""), samples if len(samples) == len(files) else (),
         training_activity, sensor_rest, quiet_hold, side, calibration,
     )  # fmt: skip
+
+
+def _read_scaler(
+    entry: Mapping, arrays: Mapping[str, np.ndarray], channels: tuple[str, ...], where: str
+) -> ChannelScaler:
+    """The scaler: min–max from the manifest's low and high, quantile where the knots are stored."""
+    knots = arrays.get(SCALER_KNOTS)
+    if knots is not None and (knots.ndim != 2 or knots.shape[0] != len(channels) or knots.shape[1] < 2):
+        raise LibraryError(f"{where}: array {SCALER_KNOTS!r} has shape {knots.shape}, not (channels, knots)")
+    kind = "min-max" if knots is None else "quantile"
+    if entry.get("kind", kind) != kind:  # older files do not say; the knots decide
+        raise LibraryError(
+            f"{where}: bad manifest: scaler kind {entry['kind']!r}, but the arrays hold a {kind} scaler"
+        )
+    try:
+        return ChannelScaler(
+            channels,
+            np.asarray(entry["low"], dtype=np.float64),
+            np.asarray(entry["high"], dtype=np.float64),
+            None if knots is None else np.asarray(knots, dtype=np.float64),
+        )
+    except BrecError as err:
+        raise LibraryError(f"{where}: {err}") from err
 
 
 def _read_sensor_rest(arrays: Mapping[str, np.ndarray], n_sensors: int, where: str) -> np.ndarray | None:
@@ -358,9 +385,10 @@ def _read_side_sensors(
 
 
 def _read_calibration(
-    arrays: Mapping[str, np.ndarray], n_skills: int, where: str
+    arrays: Mapping[str, np.ndarray], n_skills: int, methods: Sequence[str], where: str
 ) -> dict[str, np.ndarray] | None:
-    names = {m: f"{CALIBRATION}/{m}" for m in registry.NAMES}
+    """The training activity of every recognizer `methods` names (the ones the file holds), or None."""
+    names = {m: f"{CALIBRATION}/{m}" for m in methods}
     present = [m for m, name in names.items() if name in arrays]
     if not present:
         return None

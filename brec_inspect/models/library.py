@@ -36,7 +36,18 @@ from brec_inspect.stream import ChannelScaler, EventStream, resample
 __all__ = ["METHODS", "SkillLibrary", "TrainingParams", "default_library_path"]
 
 METHODS: tuple[str, ...] = registry.NAMES
-"""The recognizers every library holds, in the order `score` returns them by default."""
+"""Every recognizer a library may hold, in the order `score` returns them; `SkillLibrary.methods` says
+which one library holds."""
+
+QUANTILE_SCALING = False
+"""Whether `train` fits the quantile scaler (brec_inspect.stream.ChannelScaler: unit-free, the same for
+counts and metres) rather than the paper's min–max. Measured (`bench.accuracy`, `bench.devset`, README):
+with the recognizers' settings chosen for min–max scaling, quantile scaling with Context-Comparison lost
+against min–max with the paper's three on our own draws (tuning tasks 97.8 % / F1 0.90 → 93.6 % / 0.70;
+a library and tasks from random domains, draw 9001, 62.1 % / 0.47 → 44.6 % / 0.35; S-Comparison's σ
+drowns in the noise floor, which the quantiles spread over most of [0, 1], and no frame stays quiet),
+while it made the three formats of the independent set agree (frame accuracy spread 0.125 → 0.024). So
+min–max stays the default until the recognizers and the quiet frames are tuned for quantile units."""
 
 _RATE_TOLERANCE = 0.02
 """`score` refuses a stream whose rate is further than this fraction from the library's."""
@@ -48,7 +59,8 @@ def default_library_path() -> Path:
 
 
 class SkillLibrary:
-    """Named skills, each learned by all three recognizers, with the scaler and clock they were trained on.
+    """Named skills, each learned by every recognizer the library holds (`methods`), with the scaler and
+    clock they were trained on.
 
     Build one with `SkillLibrary.train(...)` or `SkillLibrary.load(path)`; score a log with `score`.
     """
@@ -109,6 +121,12 @@ class SkillLibrary:
     def channel_names(self) -> tuple[str, ...]:
         return self.sensor_names + self.action_names
 
+    @property
+    def methods(self) -> tuple[str, ...]:
+        """The recognizers this library holds, in registry order: every one when trained, less an optional
+        one that its file is older than or that a merge cannot keep (brec_inspect.models.registry)."""
+        return tuple(m for m in METHODS if m in self.recognizers)
+
     # Training ------------------------------------------------------------------------------------------
     @classmethod
     def train(
@@ -118,22 +136,29 @@ class SkillLibrary:
         progress: TrainingProgress | None = None,
         scaler: ChannelScaler | None = None,
         side_sensors: Sequence[str] = (),
+        quantile_scaling: bool = QUANTILE_SCALING,
+        methods: Sequence[str] | None = None,
     ) -> SkillLibrary:
         """Learn every skill from its demonstrations (raw units, each on its own clock).
 
         The demonstrations are resampled to `params.rate_hz`, one ChannelScaler is fitted on all of them
-        (paper §IV: everything rescaled to [0, 1]), and the β controllers, AANNs (trained together in one
-        batched run) and S pattern libraries are learned from the scaled streams. With `scaler` given
-        (to extend an existing library, see `merged`) that scaler is used instead, clipping values outside
-        its range, and the demonstrations' channels are put in its order. `side_sensors`: the sensors that
-        look sideways (kept for the quiet frames). `progress` is told each training stage's progress
-        (the CLI draws bars from it). The quiet statistics are left None: see the module docstring.
+        (paper §IV: everything rescaled to [0, 1]; min–max, or quantiles with `quantile_scaling`, see
+        QUANTILE_SCALING), and every registered recognizer is learned from the scaled streams (one training
+        group together: the β controllers and AANNs in one batched run). With `scaler` given (to extend an
+        existing library, see `merged`) that scaler is used instead, clipping values outside its range, and
+        the demonstrations' channels are put in its order. `side_sensors`: the sensors that look sideways
+        (kept for the quiet frames). `progress` is told each training stage's progress (the CLI draws bars
+        from it). `methods`: the recognizers to train (default: every registered one; the optional ones may
+        be left out). The quiet statistics are left None: see the module docstring.
 
         Raises:
             LibraryError: no skills, a skill without demonstrations, demonstrations whose channels differ,
                 channels that do not fit the given scaler, or side sensors that are not sensor channels.
+            BrecError: `methods` names an unknown recognizer or leaves out a required one.
         """
         params = params or TrainingParams()
+        if methods is not None:
+            _check_methods(methods)
         _check_demos(demos)
         if scaler is not None:
             demos = {
@@ -142,11 +167,12 @@ class SkillLibrary:
             }
         on_clock = {skill: [resample(s, params.rate_hz) for s in streams] for skill, streams in demos.items()}
         if scaler is None:
-            scaler = ChannelScaler.fit([s for streams in on_clock.values() for s in streams])
+            streams = [s for items in on_clock.values() for s in items]
+            scaler = ChannelScaler.fit(streams, quantile=quantile_scaling)
         scaled = {skill: [scaler.transform(s)[0] for s in streams] for skill, streams in on_clock.items()}
         first = next(iter(demos.values()))[0]
         sides = _side_sensors_among(first.sensor_names, side_sensors)  # before hours of training, not after
-        recognizers = registry.untrained(params)
+        recognizers = registry.untrained(params, registry.NAMES if methods is None else methods)
         groups: dict[str, list[Recognizer]] = {}
         for recognizer in recognizers.values():
             groups.setdefault(type(recognizer).training_group, []).append(recognizer)
@@ -177,20 +203,22 @@ class SkillLibrary:
 
     def _activity_on(self, on_clock: Mapping[str, Sequence[EventStream]]) -> dict[str, np.ndarray]:
         """Mean activity of every skill's model over each skill's demonstrations (sample-weighted)."""
-        out = {m: np.full((len(self.skills), len(self.skills)), np.nan) for m in METHODS}
+        out = {m: np.full((len(self.skills), len(self.skills)), np.nan) for m in self.methods}
         for i, skill in enumerate(self.skills):
             streams = on_clock.get(skill, ())
             if not streams:
                 continue
             scores = [self.score(stream, device=self.params.device) for stream in streams]
-            for method in METHODS:
+            for method in self.methods:
                 out[method][i] = np.vstack([sc[method] for sc in scores]).mean(axis=0)
         return out
 
     def merged(self, other: SkillLibrary) -> SkillLibrary:
         """A library with the skills of both (this one's first), e.g. a base library plus skills a user
         labeled. Every skill's models are independent, so this is sound when both were trained on the
-        same channels, scaler, clock and hyper-parameters.
+        same channels, scaler, clock and hyper-parameters. It holds the recognizers both hold that keep
+        one model per skill (`registry.mergeable`); one with a single model over all skills of its library
+        is not kept (retrain on all skills to have it).
 
         Raises:
             LibraryError: one line naming what differs, or the skill that is in both.
@@ -203,6 +231,8 @@ class SkillLibrary:
         if not (
             np.array_equal(self.scaler.low, other.scaler.low)
             and np.array_equal(self.scaler.high, other.scaler.high)
+            and (self.scaler.knots is None) == (other.scaler.knots is None)
+            and (self.scaler.knots is None or np.array_equal(self.scaler.knots, other.scaler.knots))
         ):
             raise LibraryError("cannot merge skill libraries scaled differently (train the new skills with "
                                "scaler=base.scaler)")  # fmt: skip
@@ -220,11 +250,12 @@ class SkillLibrary:
         if both:
             raise LibraryError(f"cannot merge skill libraries: skill {both[0]!r} is in both")
         skills = self.skills + other.skills
-        mine, theirs = self.state_arrays(), other.state_arrays()
+        kept = registry.mergeable([m for m in self.methods if m in other.methods])
+        mine, theirs = self.state_arrays(kept), other.state_arrays(kept)
         arrays = {**mine, **theirs}
         for name in set(mine) & set(theirs):  # one row per skill (see Recognizer.state_arrays)
             arrays[name] = np.concatenate([mine[name], theirs[name]])
-        recognizers = registry.restored(skills, self.action_names, arrays, self.params)
+        recognizers = registry.restored(skills, self.action_names, arrays, self.params, kept)
         n_self = len(self.training_samples) == len(self.training_files)
         n_other = len(other.training_samples) == len(other.training_files)
         return SkillLibrary(
@@ -232,7 +263,7 @@ class SkillLibrary:
             self.training_files + other.training_files, recognizers, __version__,
             self.training_samples + other.training_samples if n_self and n_other else (),
             _merged_activity(self.training_activity, other.training_activity, len(self.skills),
-                             len(other.skills)),
+                             len(other.skills), kept),
             _merged_rest(self, other),
             None if self.quiet_hold_s is None or other.quiet_hold_s is None
             else self.quiet_hold_s + other.quiet_hold_s,
@@ -262,9 +293,10 @@ class SkillLibrary:
         return self.scaler.transform(self.align(stream))
 
     def score(
-        self, stream: EventStream, methods: Sequence[str] = METHODS, device: str = "cpu"
+        self, stream: EventStream, methods: Sequence[str] | None = None, device: str = "cpu"
     ) -> dict[str, np.ndarray]:
-        """Activity levels α_t of every skill: method -> (T, n_skills) in [0, 1], columns in `skills` order.
+        """Activity levels α_t of every skill: method -> (T, n_skills) in [0, 1], columns in `skills` order,
+        for `methods` (default: every one the library holds, `methods`).
 
         `stream` must be on the library clock (`resample(stream, library.params.rate_hz)`), in raw units.
 
@@ -272,9 +304,10 @@ class SkillLibrary:
             LibraryError: channels that do not fit, or a stream on another clock.
             BrecError: an unknown method.
         """
-        unknown = [m for m in methods if m not in METHODS]
+        methods = self.methods if methods is None else methods
+        unknown = [m for m in methods if m not in self.methods]
         if unknown:
-            raise BrecError(f"unknown recognizer {unknown[0]!r}; choose from {', '.join(METHODS)}")
+            raise BrecError(f"unknown recognizer {unknown[0]!r}; choose from {', '.join(self.methods)}")
         rate = stream.rate_hz
         if stream.n_samples >= 2 and abs(rate - self.params.rate_hz) > _RATE_TOLERANCE * self.params.rate_hz:
             raise LibraryError(
@@ -292,9 +325,10 @@ class SkillLibrary:
         """What the `.brec` file's manifest.json says about this library (see `brec_format`)."""
         return brec_format.manifest_of(self)
 
-    def state_arrays(self) -> dict[str, np.ndarray]:
+    def state_arrays(self, methods: Sequence[str] | None = None) -> dict[str, np.ndarray]:
+        """The learned arrays of the recognizers `methods` (default: every one the library holds)."""
         arrays: dict[str, np.ndarray] = {}
-        for method in METHODS:
+        for method in self.methods if methods is None else methods:
             arrays.update(self.recognizers[method].state_arrays())
         return arrays
 
@@ -324,6 +358,16 @@ _ARGUMENTS = (
 """SkillLibrary's constructor arguments, each kept as an attribute of the same name."""
 
 
+def _check_methods(methods: Sequence[str]) -> None:
+    for name in methods:
+        registry.entry(name)  # an unknown name is refused, naming the known ones
+    left_out = [e.name for e in registry.ENTRIES if not e.optional and e.name not in methods]
+    if left_out:
+        raise BrecError(
+            f"every skill library holds {', '.join(left_out)}; only optional recognizers may be left out"
+        )
+
+
 def _side_sensors_among(sensor_names: Sequence[str], side_sensors: Sequence[str]) -> tuple[str, ...]:
     """The side sensors in the library's channel order.
 
@@ -351,14 +395,19 @@ def _merged_rest(mine: SkillLibrary, theirs: SkillLibrary) -> np.ndarray | None:
 
 
 def _merged_activity(
-    mine: Mapping[str, np.ndarray] | None, theirs: Mapping[str, np.ndarray] | None, n_mine: int, n_theirs: int
+    mine: Mapping[str, np.ndarray] | None,
+    theirs: Mapping[str, np.ndarray] | None,
+    n_mine: int,
+    n_theirs: int,
+    methods: Sequence[str],
 ) -> dict[str, np.ndarray] | None:
-    """Both libraries' training activity on one matrix; the cross terms were never measured (NaN)."""
+    """Both libraries' training activity of `methods` on one matrix; the cross terms were never measured
+    (NaN)."""
     if mine is None or theirs is None:
         return None
     n = n_mine + n_theirs
     out = {}
-    for method in METHODS:
+    for method in methods:
         m = np.full((n, n), np.nan)
         m[:n_mine, :n_mine] = mine[method]
         m[n_mine:, n_mine:] = theirs[method]

@@ -6,6 +6,10 @@ benchmarks) reads `ENTRIES`. A new recognizer is one module with a class that fo
 built or loaded, so reading names and titles costs no torch or SciPy import (the CLI lists them in
 `--help`).
 
+A library holds every required recognizer; an `optional` one may be absent: from a file written before it
+existed, and from a merge of two libraries where it is not `mergeable` (one model over all skills cannot
+be joined from two; see `SkillLibrary.merged`). `SkillLibrary.methods` names what a library holds.
+
 No entry has a colour: every panel colours activity by skill (brec_inspect.colors), never by recognizer.
 """
 
@@ -34,6 +38,15 @@ class RecognizerEntry:
     title: str
     module: str
     class_name: str
+    optional: bool = False
+    """A library may go without it (its arrays absent from the file)."""
+    mergeable: bool = True
+    """Its state is one model per skill, so `SkillLibrary.merged` joins two libraries' arrays; False: a
+    merged library goes without it (the entry must then be optional)."""
+
+    def __post_init__(self) -> None:
+        if not (self.mergeable or self.optional):
+            raise BrecError(f"recognizer {self.name!r}: one that cannot be merged must be optional")
 
     def load(self) -> type[Recognizer]:
         return getattr(importlib.import_module(self.module), self.class_name)
@@ -43,8 +56,13 @@ ENTRIES: tuple[RecognizerEntry, ...] = (
     RecognizerEntry("beta", "β-Comparison", "brec_inspect.models.beta", "BetaComparison"),
     RecognizerEntry("aann", "AANN-Comparison", "brec_inspect.models.aann", "AANNComparison"),
     RecognizerEntry("s", "S-Comparison", "brec_inspect.models.s_comparison", "SComparison"),
-)
-"""The paper's three recognizers (§III A–C), in the paper's order: the order of every listing."""
+    RecognizerEntry(
+        "context", "Context-Comparison", "brec_inspect.models.context", "ContextComparison",
+        optional=True, mergeable=False,
+    ),
+)  # fmt: skip
+"""The paper's three recognizers (§III A–C), in the paper's order, then Context-Comparison (not in the
+paper: temporal context, brec_inspect.models.context): the order of every listing."""
 
 NAMES: tuple[str, ...] = tuple(e.name for e in ENTRIES)
 """Every recognizer's name, in order: the keys of every activity mapping."""
@@ -65,18 +83,36 @@ def entry(name: str) -> RecognizerEntry:
     raise BrecError(f"unknown recognizer {name!r}; choose from {', '.join(NAMES)}")
 
 
-def untrained(params: TrainingParams) -> dict[str, Recognizer]:
-    """name -> every recognizer, untrained, with the library's hyper-parameters."""
-    return {e.name: e.load().from_params(params) for e in ENTRIES}
+def held(arrays: Mapping[str, np.ndarray]) -> tuple[str, ...]:
+    """The recognizers whose state `arrays` (of a library file or a merge) holds, in order: every required
+    one, and an optional one where some array is named after it (see `Recognizer.state_arrays`)."""
+    return tuple(e.name for e in ENTRIES if not e.optional or any(k.startswith(f"{e.name}/") for k in arrays))
+
+
+def mergeable(names: Sequence[str]) -> tuple[str, ...]:
+    """Of the recognizers `names`, those that a merge of two libraries keeps, in order."""
+    return tuple(e.name for e in ENTRIES if e.name in names and e.mergeable)
+
+
+def untrained(params: TrainingParams, names: Sequence[str] = NAMES) -> dict[str, Recognizer]:
+    """name -> the recognizers `names` (default: every one), untrained, with the library's
+    hyper-parameters."""
+    return {e.name: e.load().from_params(params) for e in ENTRIES if e.name in names}
 
 
 def array_shapes(
-    skills: Sequence[str], n_sensors: int, n_actions: int, params: TrainingParams
+    skills: Sequence[str],
+    n_sensors: int,
+    n_actions: int,
+    params: TrainingParams,
+    names: Sequence[str] = NAMES,
 ) -> dict[str, tuple[int | None, ...]]:
-    """Every array the recognizers keep for these skills and channels, with its shape (None: any)."""
+    """Every array the recognizers `names` (default: every one) keep for these skills and channels, with
+    its shape (None: any)."""
     shapes: dict[str, tuple[int | None, ...]] = {}
     for e in ENTRIES:
-        shapes |= e.load().array_shapes(skills, n_sensors, n_actions, params)
+        if e.name in names:
+            shapes |= e.load().array_shapes(skills, n_sensors, n_actions, params)
     return shapes
 
 
@@ -85,10 +121,17 @@ def restored(
     action_names: Sequence[str],
     arrays: Mapping[str, np.ndarray],
     params: TrainingParams,
+    names: Sequence[str] | None = None,
 ) -> dict[str, Recognizer]:
-    """name -> every recognizer back from the arrays of a library file or a merge.
+    """name -> the recognizers `names` (default: those the arrays hold, `held`) back from the arrays of a
+    library file or a merge.
 
     Raises:
         BrecError: arrays that do not make a consistent recognizer.
     """
-    return {e.name: e.load().from_library_state(skills, action_names, arrays, params) for e in ENTRIES}
+    names = held(arrays) if names is None else names
+    return {
+        e.name: e.load().from_library_state(skills, action_names, arrays, params)
+        for e in ENTRIES
+        if e.name in names
+    }

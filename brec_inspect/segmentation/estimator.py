@@ -50,7 +50,8 @@ if TYPE_CHECKING:
 
 PARAM_NAMES: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(SegmentationParams))
 WEIGHT_NAMES: Mapping[str, str] = {f"weight_{m}": m for m in RECOGNIZERS}
-"""The estimator's hyper-parameters for the combination: weight_beta, weight_aann, weight_s."""
+"""The estimator's hyper-parameters for the combination: weight_beta, weight_aann, weight_s, weight_context
+(one per registered recognizer; a library without an optional one leaves its weight out)."""
 
 MIN_BOUNDARIES = 2
 """The fewest labelled boundaries (in all logs together) calibration accepts."""
@@ -83,7 +84,7 @@ def prepare(stream: EventStream | PreparedLog, library: SkillLibrary, max_gap_s:
         return stream
     library.check_compatible(stream)
     on_clock = resample(stream, library.params.rate_hz, max_gap_s)
-    activity = library.score(on_clock, methods=RECOGNIZERS, device=device)
+    activity = library.score(on_clock, device=device)
     distance = None
     if library.sensor_rest is not None:
         distance = np.abs(library.scale(on_clock)[0].x - library.sensor_rest)
@@ -94,7 +95,8 @@ def segment_prepared(
     log: PreparedLog, library: SkillLibrary, params: SegmentationParams, weights: Mapping[str, float]
 ) -> tuple[Segment, ...]:
     """The segments `brec_inspect.analysis.analyse` finds with these parameters and weights."""
-    combined = combine(log.activity, weights, training=library.training_activity)
+    held = {m: w for m, w in weights.items() if m in log.activity}  # an older library lacks optional ones
+    combined = combine(log.activity, held, training=library.training_activity)
     quiet = None
     if log.rest_distance is not None and params.quiet_tolerance > 0:
         limits = sensor_tolerances(library.side_mask, params.quiet_tolerance, params.side_quiet_tolerance)
@@ -154,7 +156,7 @@ class BehaviorSegmenter(BaseEstimator):
     """Segments logs with a skill library; `fit` calibrates the segmentation to labelled logs.
 
     Hyper-parameters are `SegmentationParams`' fields, the combination's weights (`weight_beta`,
-    `weight_aann`, `weight_s`), `grid` (None: the default grid, `brec_inspect.segmentation.grid`;
+    `weight_aann`, `weight_s`, `weight_context`), `grid` (None: the default grid, `segmentation.grid`;
     `{}`: fit keeps the given parameters, for `GridSearchCV` to search them instead), `tolerance_s`
     (the boundary tolerance of the figures; None: from the labelled spans, `labelled.tolerance_for`) and
     `max_gap_s`, `device` (as `analyse`). What fit learns: `params_`, `weights_`, `calibration_`,
@@ -181,6 +183,7 @@ class BehaviorSegmenter(BaseEstimator):
         weight_beta: float = 1.0,
         weight_aann: float = 1.0,
         weight_s: float = 1.0,
+        weight_context: float = 1.0,
         grid: Mapping[str, Sequence] | None = None,
         tolerance_s: float | None = None,
         max_gap_s: float = DEFAULT_MAX_GAP_S,
@@ -200,6 +203,7 @@ class BehaviorSegmenter(BaseEstimator):
         self.weight_beta = weight_beta
         self.weight_aann = weight_aann
         self.weight_s = weight_s
+        self.weight_context = weight_context
         self.grid = grid
         self.tolerance_s = tolerance_s
         self.max_gap_s = max_gap_s

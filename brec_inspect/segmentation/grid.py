@@ -29,14 +29,14 @@ DEFAULT_GRID: Mapping[str, Sequence] = {
 TIMED = ("switch_cost_s", "min_duration_s", "lead_in_s", "lead_in_min_evidence_s", "unknown_min_duration_s")
 """The parameters in seconds (the switching cost is activity·seconds), scaled with the spans."""
 
-DEFAULT_WEIGHTS: tuple[tuple[float, float, float], ...] = (
-    (1.0, 1.0, 1.0), (1.0, 0.5, 0.5), (0.5, 1.0, 0.5), (0.5, 0.5, 1.0), (1.0, 1.0, 0.0), (0.0, 1.0, 1.0),
-    (1.0, 0.0, 1.0),
+DEFAULT_WEIGHTS: tuple[tuple[float, ...], ...] = (
+    (1.0, 1.0, 1.0, 1.0), (1.0, 0.5, 0.5, 1.0), (0.5, 1.0, 0.5, 1.0), (0.5, 0.5, 1.0, 1.0),
+    (1.0, 1.0, 1.0, 0.0), (0.5, 0.5, 0.5, 1.0), (1.0, 1.0, 1.0, 2.0),
 )  # fmt: skip
-"""Stage 2: (β, AANN, S) weights tried on the best settings of stage 1."""
+"""Stage 2: (β, AANN, S, Context) weights tried on the best settings of stage 1."""
 
 WEIGHTS_KEY = "weights"
-"""A grid's entry for the combination's weights: a sequence of (β, AANN, S)."""
+"""A grid's entry for the combination's weights: a sequence of one weight per registered recognizer."""
 
 
 def param_candidates(
@@ -74,6 +74,8 @@ def weight_candidates(grid: Mapping[str, Sequence] | None) -> list[dict[str, flo
     out = []
     for row in rows:
         if len(row) != len(RECOGNIZERS):
-            raise BrecError(f"a grid weighting needs {len(RECOGNIZERS)} weights (β, AANN, S), got {row!r}")
+            raise BrecError(
+                f"a grid weighting needs one weight per recognizer ({', '.join(RECOGNIZERS)}), got {row!r}"
+            )
         out.append({m: float(w) for m, w in zip(RECOGNIZERS, row, strict=True)})
     return out
