@@ -67,7 +67,8 @@ def read_user_labels(
             (the batch reports, where one log's labels must not stop the batch).
     Raises:
         BrecError: `labels_path` does not exist.
-        LabelsError: (strict) the labels file cannot be read.
+        LabelsError: (strict) the labels file cannot be read, or its labels belong to another version of
+            the log (they are refused until `brec-inspect label LOG --relabel` binds them to it).
     """
     from brec_inspect.labels.store import open_labels
 
@@ -82,7 +83,11 @@ def read_user_labels(
     if not labels_file.exists:
         return UserLabels()
     note = labels_file.log_warning()
-    return UserLabels(labels_file.labels.labeled_segments(), (_one_line(note),) if note else ())
+    if note:  # labels of another version of the log are never applied
+        if strict:
+            raise LabelsError(note)
+        return UserLabels(notes=(_one_line(note),))
+    return UserLabels(labels_file.labels.labeled_segments())
 
 
 def resolve_library(skills: str | Path | SkillLibrary | None) -> tuple[SkillLibrary, str]:

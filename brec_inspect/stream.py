@@ -158,6 +158,7 @@ def resample(
         return stream
     t = stream.time_s - stream.time_s[0]
     n_out = int(np.floor(t[-1] * rate_hz + 1e-9)) + 1
+    check_resampling(stream, rate_hz, n_out)
     clock = np.arange(n_out, dtype=np.float64) / rate_hz
     index = np.searchsorted(t, clock + 1e-9, side="right") - 1
     index = np.clip(index, 0, stream.n_samples - 1)
@@ -172,6 +173,35 @@ def resample(
             [Gap(g.start_s - float(stream.time_s[0]), g.end_s - float(stream.time_s[0])) for g in stream.gaps]
             + find_gaps(t, max_gap_s)
         ),
+    )
+
+
+MAX_UPSAMPLING = 50
+"""The fixed clock may hold at most this many samples per sample of the log: more would be values invented by
+holding (a log in milliseconds read as seconds, a clock that jumps by days), not a log put on a clock."""
+
+
+def check_resampling(stream: EventStream, rate_hz: float, n_out: int) -> None:
+    """Refuse a resampling that would invent far more samples than the log holds.
+
+    Raises:
+        LogReadError: naming the log, its median rate, the target rate and what to do.
+    """
+    if n_out <= MAX_UPSAMPLING * max(stream.n_samples, 1) + 1:
+        return
+    steps = np.diff(stream.time_s)
+    median = float(np.median(steps))
+    longest = float(steps.max())
+    if median * rate_hz > 10:
+        why = (
+            f"the log's median step is {median:.4g} s ({1 / median:.3g} Hz); if its times are milliseconds "
+            "or microseconds, convert them to seconds (or read it with --time-column none --rate HZ)"
+        )
+    else:
+        why = f"the clock jumps by {longest:.4g} s between two samples; cut the log at the jump"
+    raise LogReadError(
+        f"{stream.source.path}: putting its {stream.n_samples} samples on the {rate_hz:g} Hz clock would "
+        f"make {n_out} samples ({n_out / max(stream.n_samples, 1):.0f}x as many): {why}; refused"
     )
 
 

@@ -1,6 +1,8 @@
-"""Cut, flipped and overwritten bytes in the sample-log formats (ROS1 bag, ROS2 mcap and .db3 bags, JSON
-MCAP): every variant must end in a valid event stream or a one-line BrecError, never another exception,
-never a hang.
+"""Damaged logs in every format (Khepera CSV, ROS1 bag, ROS2 mcap and .db3 bags, JSON MCAP): cut, flipped
+and overwritten bytes, and format-aware damage (lab/damage.py: CSV cells, headers, time columns and
+encodings; bag and MCAP records, CDR payloads, sqlite rows, metadata.yaml). Every variant must end in a
+valid event stream or a one-line BrecError (exit 2 on the command line), never another exception, never a
+hang.
 
 The files are the sample copies' format, written by lab/write_ros.py from the simulator's
 L-demonstration, shortened to 40 samples so that hundreds of variants run in seconds.
@@ -15,10 +17,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import assert_clean_error, run_cli
 
 from brec_inspect.errors import BrecError
 from brec_inspect.importers import describe_log, load_log
-from lab import write_ros
+from lab import damage, forked_cli, write_ros
 from lab.simulator import simulate_l_demonstration
 
 VARIANTS_PER_FORMAT = 75
@@ -120,3 +123,91 @@ def test_damaged_files_end_in_a_stream_or_a_clear_error(originals, tmp_path):
     # Both outcomes occur: the damage is not all fatal (a flipped value) nor all harmless.
     assert outcomes["stream"] > 20 and outcomes["error"] > 80, outcomes
     print(f"{total} variants in {time.perf_counter() - started:.1f} s: {outcomes}, slowest {slowest:.2f} s")
+
+
+# ------------------------------------------------------------------ format-aware damage (lab/damage.py)
+# CI runs a fixed subset of the seeded set (the same indices every run); `python -m bench.fuzz` runs 500
+# and more per format through the command line and reports counts, time and memory.
+FORMAT_AWARE_PER_FORMAT = 120
+CLI_INFO_PER_FORMAT = 16
+CLI_SEGMENT_PER_FORMAT = 4
+
+
+@pytest.fixture(scope="module")
+def all_originals(tmp_path_factory) -> dict[str, Path]:
+    return damage.write_originals(tmp_path_factory.mktemp("damage_originals"))
+
+
+@pytest.mark.parametrize("fmt", damage.FORMATS)
+def test_format_aware_damage_ends_in_a_stream_or_a_clear_error(all_originals, tmp_path, fmt):
+    outcomes = {"stream": 0, "error": 0}
+    failures = []
+    previous = signal.signal(signal.SIGALRM, _alarm)
+    try:
+        for i in range(FORMAT_AWARE_PER_FORMAT):
+            case = damage.damaged_case(all_originals, fmt, i, SEED, tmp_path)
+            signal.setitimer(signal.ITIMER_REAL, CASE_LIMIT_S)
+            try:
+                describe_log(case.path)
+                stream = load_log(case.path)
+                assert stream.n_samples > 0 and np.isfinite(stream.events).all()
+                outcomes["stream"] += 1
+            except BrecError as err:
+                if "\n" in str(err) or not str(err).strip():
+                    failures.append((i, case.kind, f"not one line: {err!r}"))
+                outcomes["error"] += 1
+            except _Hang:
+                failures.append((i, case.kind, f"no result within {CASE_LIMIT_S} s"))
+            except Exception as err:  # this is what the test looks for
+                failures.append((i, case.kind, f"{type(err).__name__}: {err}"))
+            finally:
+                signal.setitimer(signal.ITIMER_REAL, 0)
+            shutil.rmtree(tmp_path / f"{fmt}_{i}")
+    finally:
+        signal.signal(signal.SIGALRM, previous)
+    assert not failures, f"{len(failures)} of {FORMAT_AWARE_PER_FORMAT} {fmt} escaped: {failures[:8]}"
+    assert outcomes["stream"] > 5 and outcomes["error"] > 5, outcomes
+
+
+@pytest.mark.parametrize("fmt", damage.FORMATS)
+def test_damaged_logs_through_the_command_line_exit_0_or_2(all_originals, tmp_path, fmt):
+    """The real entry point (forked): exit 0, or exit 2 with one line on stderr, never 1 or a hang."""
+    escaped = []
+    for i in range(CLI_INFO_PER_FORMAT):
+        case = damage.damaged_case(all_originals, fmt, i, SEED + 1, tmp_path)
+        commands = [["info"], ["segment"]] if i < CLI_SEGMENT_PER_FORMAT else [["info"]]
+        for command in commands:
+            outcome = forked_cli.run_cli([*command, str(case.path)], limit_s=60)
+            clear = outcome.exit_code == 0 or (outcome.exit_code == 2 and len(outcome.stderr_lines) == 1)
+            if not clear or "Traceback" in outcome.stderr:
+                escaped.append((i, case.kind, command[0], outcome.exit_code, outcome.stderr[-300:]))
+        shutil.rmtree(tmp_path / f"{fmt}_{i}")
+    assert not escaped, escaped
+
+
+def _csv_log(folder: Path, times, name: str = "log.csv") -> Path:
+    rows = ["time," + ",".join(f"ir{i}" for i in range(8)) + ",left,right"]
+    rows += [f"{t!r}," + ",".join(["10"] * 8) + ",5,5" for t in times]
+    path = folder / name
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def test_csv_cell_over_the_field_limit_is_a_clear_error(tmp_path):
+    log = _csv_log(tmp_path, np.arange(5) / 10)
+    text = log.read_text().splitlines()
+    text[3] = '0.2,"' + "x" * (damage.CSV_FIELD_LIMIT + 10) + '",1,1,1,1,1,1,1,5,5'
+    log.write_text("\n".join(text) + "\n")
+    assert_clean_error(run_cli("info", log), "line 4", "field longer than 128 KiB")
+
+
+def test_csv_whose_times_are_all_zero_is_refused_not_one_segment(tmp_path):
+    log = _csv_log(tmp_path, np.zeros(388))
+    assert_clean_error(run_cli("segment", log), "'time' holds 0 in every row", "--time-column none")
+    assert run_cli("info", log, "--time-column", "none").returncode == 0
+
+
+def test_csv_in_milliseconds_is_refused_not_upsampled(tmp_path):
+    log = _csv_log(tmp_path, np.arange(388) * 100.0)
+    result = run_cli("segment", log)
+    assert_clean_error(result, "0.01 Hz", "387001 samples", "milliseconds", "convert them to seconds")

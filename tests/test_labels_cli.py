@@ -95,12 +95,22 @@ def test_csv_export_and_import_through_the_command(log, tmp_path):
     assert_clean_error(run_cli("label", log, "--import-csv", out), "overlaps", "nothing imported")
 
 
-def test_a_changed_log_is_warned_about(log):
+def test_labels_of_a_changed_log_are_refused_until_relabel(log):
+    stored = json.loads(labels_path_for(log).read_text())["log"]["sha256"]
     with log.open("a") as f:
         f.write("30.0,1,2,3,4,5,6,7,8,5,-5\n")
-    result = run_cli("label", log, "--list")
-    assert result.returncode == 0
-    assert "warning" in result.stderr and "the log has changed since it was labeled" in result.stderr
+    assert_clean_error(
+        run_cli("label", log, "--list"), "the log has changed since it was labeled", "--relabel"
+    )
+    assert_clean_error(run_cli("label", log, "--rename", "1=x"), "--relabel")
+    assert_clean_error(run_cli("segment", log), "the log has changed since it was labeled")
+    # Refused edits leave the file on the hash it was made on; --relabel binds it to the log as it is now.
+    assert json.loads(labels_path_for(log).read_text())["log"]["sha256"] == stored
+    result = run_cli("label", log, "--relabel", "--rename", "1=x")
+    assert result.returncode == 0, result.stderr
+    assert "now bound to" in result.stderr
+    assert json.loads(labels_path_for(log).read_text())["log"]["sha256"] != stored
+    assert run_cli("label", log, "--list").returncode == 0
 
 
 def test_a_broken_labels_file_is_one_line(log):

@@ -17,11 +17,11 @@ from brec_inspect.labels import edits
 from brec_inspect.labels.spans import LabelSet, Span
 from brec_inspect.labels.store import (
     SCHEMA_VERSION,
-    LabelsWarning,
     labels_path_for,
     labels_to_text,
     open_labels,
     read_labels,
+    relabel,
     save_labels,
     save_labels_as,
 )
@@ -120,16 +120,25 @@ def test_a_deleted_labels_file_is_not_silently_recreated(log):
         save_labels(labels_file, edits.rename(labels_file.labels, 1, "x"))
 
 
-def test_a_changed_log_is_warned_about(log):
+def test_labels_of_a_changed_log_are_refused_until_relabeled(log):
     save_labels(open_labels(log), edits.accept(suggestions()))
     assert open_labels(log).log_warning() is None
+    original_hash = json.loads(labels_path_for(log).read_text())["log"]["sha256"]
     with log.open("a") as f:
         f.write("30.0,1,2,3,4,5,6,7,8,5,-5\n")
     reopened = open_labels(log)
     assert reopened.log_changed
     assert "the log has changed since it was labeled" in reopened.log_warning()
-    with pytest.warns(LabelsWarning, match="run1.csv: the log has changed since it was labeled"):
-        assert len(read_labels(log)) == 3
+    with pytest.raises(LabelsError, match=r"run1.csv: the log has changed since it was labeled.*--relabel"):
+        read_labels(log)
+    with pytest.raises(LabelsError, match="--relabel"):
+        save_labels(reopened, edits.rename(reopened.labels, 1, "x"))
+    assert json.loads(labels_path_for(log).read_text())["log"]["sha256"] == original_hash
+    rebound = save_labels(relabel(reopened), edits.rename(reopened.labels, 1, "x"))
+    assert (
+        json.loads(labels_path_for(log).read_text())["log"]["sha256"] == rebound.log.sha256 != original_hash
+    )
+    assert len(read_labels(log)) == 3
 
 
 def test_labels_file_may_live_elsewhere_and_points_back_to_the_log(log, tmp_path):

@@ -22,7 +22,7 @@ from brec_inspect.importers.base import ImportOptions
 from brec_inspect.labels import edits
 from brec_inspect.labels.commands import apply_edit
 from brec_inspect.labels.spans import LabelSet
-from brec_inspect.labels.store import LabelsFile, open_labels, save_labels
+from brec_inspect.labels.store import LabelsFile, open_labels, relabel, save_labels
 from brec_inspect.labels.table import labels_table, plural, summary_line
 from brec_inspect.labels.table_csv import export_csv, read_csv
 
@@ -155,6 +155,14 @@ def label(
         typer.Option("--export-csv", metavar="FILE", help="Write the labels as CSV (after the edits)."),
     ] = None,
     list_table: Annotated[bool, typer.Option("--list", help="Print the segments table and exit.")] = False,
+    relabel_log: Annotated[
+        bool,
+        typer.Option(
+            "--relabel",
+            help="The log has changed since it was labeled: keep the labels and bind them to the log as it "
+            "is now (without it, such labels are refused).",
+        ),
+    ] = False,
     *,
     import_options: ImportOptions,
 ) -> None:
@@ -163,9 +171,24 @@ def label(
     console = Console(highlight=False)
     err_console = Console(stderr=True, highlight=False, soft_wrap=True)  # one warning, one line
     labels_file = open_labels(log, labels)
-    warning = labels_file.log_warning()
-    if warning:
-        err_console.print(f"brec-inspect: warning: {warning}", markup=False)
+
+    values = {
+        "rename": list(rename or []), "split": list(split or []), "merge": list(merge or []),
+        "move_boundary": list(move_boundary or []), "delete": [str(n) for n in delete or []],
+        "note": list(note or []), "import_csv": [import_csv] if import_csv else [],
+        "accept": [""] if accept else [], "undo": [""] * undo,
+    }  # fmt: skip
+    scripted = any(values.values()) or suggest
+    interactive = not (scripted or export_csv_path is not None or list_table or relabel_log)
+    rebound = labels_file.log_changed and (relabel_log or (interactive and _confirm_relabel(labels_file)))
+    if rebound:
+        labels_file = relabel(labels_file)
+        err_console.print(
+            f"brec-inspect: note: the labels in {labels_file.path} are now bound to {log} as it is now "
+            f"(sha256 {labels_file.log.sha256[:12]}…)",
+            markup=False,
+        )
+    labels_file.check_bound()
 
     start = labels_file.labels
     if labels_file.exists and skills is not None and not suggest:
@@ -182,21 +205,25 @@ def label(
             else LabelSet.from_suggestions(suggestions)
         )
 
-    values = {
-        "rename": list(rename or []), "split": list(split or []), "merge": list(merge or []),
-        "move_boundary": list(move_boundary or []), "delete": [str(n) for n in delete or []],
-        "note": list(note or []), "import_csv": [import_csv] if import_csv else [],
-        "accept": [""] if accept else [], "undo": [""] * undo,
-    }  # fmt: skip
     edited = _apply_in_order(start, ctx.meta.get(_ORDER_KEY, []), values)
-    scripted = any(values.values()) or suggest
-    if scripted or export_csv_path is not None or list_table:
-        _finish(labels_file, start, edited, scripted, export_csv_path, list_table, console)
+    if not interactive:
+        _finish(labels_file, start, edited, scripted, export_csv_path, list_table, console, rebound)
         return
 
     from brec_inspect.labels.interactive import run_session
 
     run_session(labels_file, console, start=start)
+
+
+def _confirm_relabel(labels_file: LabelsFile) -> bool:
+    """Ask, in a terminal, whether labels made on another version of the log should be kept for this one."""
+    import sys
+
+    if not sys.stdin.isatty():
+        return False
+    return typer.confirm(
+        f"{labels_file.log_warning()}\nKeep these labels for the log as it is now?", default=False
+    )
 
 
 def _apply_in_order(start: LabelSet, order: list[str], values: dict[str, list]) -> LabelSet:
@@ -226,9 +253,11 @@ def _finish(
     export_path: Path | None,
     list_table: bool,
     console: Console,
+    rebound: bool = False,
 ) -> None:
-    """Save what the edits changed (a new file only once something was edited), then export and list."""
-    changed = edited != labels_file.labels if labels_file.exists else edited is not start
+    """Save what the edits changed (a new file only once something was edited; a rebound file always),
+    then export and list."""
+    changed = rebound or (edited != labels_file.labels if labels_file.exists else edited is not start)
     if changed:
         labels_file = save_labels(labels_file, edited)
         what = f"{plural(len(edited.labels), 'label')} ({plural(len(edited.spans), 'segment')})"

@@ -6,10 +6,12 @@ is heavy (torch, rerun, matplotlib) inside its command, so `brec-inspect info` d
 
 from __future__ import annotations
 
+import functools
 import importlib
 import sys
 import warnings
 
+import click
 import typer
 from typer.core import TyperGroup
 
@@ -86,6 +88,13 @@ def build_app() -> typer.Typer:
     return app
 
 
+@functools.cache
+def cli_command() -> click.Command:
+    """The click command of the whole app, built once per process (typer rebuilds it on every call,
+    which costs more than `info` on a small log when the same process runs many commands)."""
+    return typer.main.get_command(build_app())
+
+
 def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
     """Warnings meant for the user (e.g. a labels file made on another version of the log) as one line."""
     typer.echo(f"brec-inspect: warning: {message}", err=True)
@@ -100,7 +109,7 @@ def run(argv: list[str] | None = None) -> None:
     try:
         # standalone_mode: click itself reports usage errors (exit 2) and handles --help / Exit;
         # everything else propagates to here.
-        build_app()(args=argv, prog_name="brec-inspect", standalone_mode=True)
+        cli_command().main(args=argv, prog_name="brec-inspect", standalone_mode=True)
     except BrecError as err:
         if debug:
             raise

@@ -8,6 +8,7 @@ column, `--rate` (a `step`/`index` column counts samples at that rate).
 from __future__ import annotations
 
 import csv
+import dataclasses
 import fnmatch
 import io
 import math
@@ -116,9 +117,18 @@ def _read_table(path: Path, options: ImportOptions) -> _Table:
     delimiter = options.delimiter or _sniff_delimiter(text)
     reader = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter, skipinitialspace=True)
     records: list[tuple[int, list[str]]] = []
-    for row in reader:
-        if row and any(cell.strip() for cell in row):
-            records.append((reader.line_num, [cell.strip() for cell in row]))
+    try:
+        for row in reader:
+            if row and any(cell.strip() for cell in row):
+                records.append((reader.line_num, [cell.strip() for cell in row]))
+    except csv.Error as err:
+        line = reader.line_num
+        if "field larger than field limit" in str(err):
+            limit = csv.field_size_limit() // 1024
+            raise LogReadError(
+                f"{path}, line {line}: a field longer than {limit} KiB (an unclosed quote?); refused"
+            ) from None
+        raise LogReadError(f"{path}, line {line}: not a readable CSV row ({err})") from None
     has_header = options.has_header if options.has_header is not None else _looks_like_header(records)
     if has_header:
         names = records[0][1]
@@ -204,7 +214,9 @@ def _select(path: Path, table: _Table, options: ImportOptions) -> _Selection:
     numeric = [n for j, n in enumerate(table.names) if j not in text_columns]
 
     time_column, time_is_index = _find_time_column(path, table, options)
-    candidates = [n for n in numeric if n != time_column]
+    # `--time-column none` says the time column is unusable as a clock; it is not a channel either.
+    unused_time = _find_time_column(path, table, dataclasses.replace(options, time_column=None))[0]
+    candidates = [n for n in numeric if n not in (time_column, unused_time)]
 
     if options.sensors is not None:
         sensors = _match(path, table.names, options.sensors, "--sensors")
@@ -325,4 +337,12 @@ def _time_axis(path: Path, table: _Table, selection: _Selection) -> np.ndarray:
             f"{path}, line {table.lines[i]}: time goes backwards in column {selection.time_column!r} "
             f"({values[i - 1]:g} -> {values[i]:g})"
         )
-    return values - values[0]
+    if len(values) > 1 and values[-1] == values[0]:
+        raise LogReadError(
+            f"{path}: column {selection.time_column!r} holds {values[0]:g} in every row, so it is no clock; "
+            "read the log with --time-column none --rate HZ"
+        )
+    relative = values - values[0]
+    if len(values) > 1 and not np.isfinite(relative[-1]):
+        raise LogReadError(f"{path}: column {selection.time_column!r} spans more seconds than a float holds")
+    return relative

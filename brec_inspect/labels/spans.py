@@ -22,6 +22,9 @@ HISTORY_LIMIT = 20
 
 MAX_NAME_LENGTH = 80
 
+MAX_TIME_S = 1e9
+"""Span times are at most this many seconds from the log's first event (about 31 years)."""
+
 
 def round_time(t: float) -> float:
     return round(float(t), TIME_DECIMALS)
@@ -81,8 +84,12 @@ class Span:
             score = float(data.get("score", 0.0))
         except KeyError as err:
             raise LabelsError(f"{where}: missing {err.args[0]!r}") from err
-        except (TypeError, ValueError) as err:
+        except (TypeError, ValueError, OverflowError) as err:
             raise LabelsError(f"{where}: start_s, end_s and score must be numbers") from err
+        if not all(math.isfinite(v) and abs(v) <= MAX_TIME_S for v in (start, end)):
+            raise LabelsError(f"{where}: start_s and end_s must be within 0 … {MAX_TIME_S:g} s")
+        if not math.isfinite(score):
+            raise LabelsError(f"{where}: score must be a finite number")
         name, skill, note = data.get("name"), data.get("skill", UNKNOWN_SKILL), data.get("note", "")
         if name is not None and not isinstance(name, str):
             raise LabelsError(f"{where}: name must be a string or null, got {name!r}")
@@ -148,6 +155,8 @@ def check_spans(spans: Sequence[Span], where: str) -> None:
     for i, span in enumerate(spans, start=1):
         if not (math.isfinite(span.start_s) and math.isfinite(span.end_s)):
             raise LabelsError(f"{where}: segment {i} has a time that is not a finite number")
+        if span.end_s > MAX_TIME_S:
+            raise LabelsError(f"{where}: segment {i} ends at {span.end_s:g} s, after {MAX_TIME_S:g} s")
         if span.end_s - span.start_s < TOUCH_S:
             raise LabelsError(
                 f"{where}: segment {i} ends ({span.end_s:g} s) before or where it starts ({span.start_s:g} s)"

@@ -3,8 +3,13 @@
 It holds a schema version, the log it belongs to (path and sha256), the spans in time order and a short
 undo history, written with sorted keys and indentation so that it reads and diffs well. Saving goes
 through a temporary file, flush and rename (the previous version kept as `.bak`), refuses to overwrite a
-file that changed on disk since it was loaded (two editors), and the log's sha256 is checked so labels
-are not silently applied to a log that has changed.
+file that changed on disk since it was loaded (two editors). The labels are bound to the log's sha256:
+labels of another version of the log are refused (read, applied or saved) until the user rebinds them
+(`brec-inspect label LOG --relabel`, or yes in the interactive labeller), and until then the file keeps the
+hash it was made on.
+
+A labels file is data from anywhere: it is read with bounds (size, nesting, integer digits, times), so a
+hostile one ends in a one-line LabelsError.
 """
 
 from __future__ import annotations
@@ -14,7 +19,6 @@ import dataclasses
 import hashlib
 import json
 import os
-import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,10 +31,10 @@ from brec_inspect.results import Segment
 SCHEMA = "brec-inspect/labels"
 SCHEMA_VERSION = 1
 SUFFIX = ".labels.json"
-
-
-class LabelsWarning(UserWarning):
-    """The labels were made on a log whose content has changed since (its sha256 differs)."""
+MAX_FILE_BYTES = 64 << 20
+"""A labels file larger than this is refused (a log with 100,000 labeled segments needs about 15 MB)."""
+MAX_INTEGER_DIGITS = 20
+"""Integers in a labels file have at most this many digits (version numbers, times in whole seconds)."""
 
 
 @dataclass(frozen=True)
@@ -67,15 +71,30 @@ class LabelsFile:
         return self.stored_log is not None and self.stored_log.sha256 != self.log.sha256
 
     def log_warning(self) -> str | None:
-        """One line to show before applying these labels, when the log's content is not what was labeled."""
+        """One line saying why these labels are not applied: the log is not the one that was labeled (its
+        content changed, or it is missing). None when the labels belong to the log."""
         if not self.log_changed:
             return None
+        assert self.stored_log is not None
         if not self.log.sha256:
             return f"{self.log_path}: the log these labels belong to ({self.path}) is not there"
         return (
             f"{self.log_path}: the log has changed since it was labeled (sha256 {self.log.sha256[:12]}… "
-            f"differs from {self.stored_log.sha256[:12]}… in {self.path}); check the labels still fit"
+            f"differs from {self.stored_log.sha256[:12]}… in {self.path}); labels not applied: check they "
+            f"still fit, then bind them to the log as it is now with `brec-inspect label {self.log_path} "
+            "--relabel`"
         )
+
+    def check_bound(self) -> None:
+        """Raises LabelsError (the one line of `log_warning`) when the labels belong to another log."""
+        message = self.log_warning()
+        if message:
+            raise LabelsError(message)
+
+
+def relabel(labels_file: LabelsFile) -> LabelsFile:
+    """The labels bound to the log as it is now: the next save records the log's current sha256."""
+    return dataclasses.replace(labels_file, stored_log=labels_file.log)
 
 
 def labels_path_for(log_path: str | Path) -> Path:
@@ -111,9 +130,11 @@ def save_labels(labels_file: LabelsFile, labels: LabelSet) -> LabelsFile:
     The previous version is kept as `.bak`; a crash at any moment leaves either it or the new one, whole.
 
     Raises:
-        LabelsError: the file changed on disk since it was loaded (another editor saved, or it was
-            deleted); nothing is written, so neither version is lost.
+        LabelsError: the labels belong to another version of the log (`relabel` first); the file changed
+            on disk since it was loaded (another editor saved, or it was deleted). Nothing is written, so
+            neither version is lost.
     """
+    labels_file.check_bound()
     path = labels_file.path
     text = labels_to_text(labels_file.log, labels)
     with _writer_lock(path.parent):
@@ -149,14 +170,13 @@ def read_labels(log_path: str | Path, labels_path: str | Path | None = None) -> 
     """The user's labeled segments of a log (Segment.label = the user's name, skill/score = the suggestion
     it came from), or None when the log has no labels file. The viewer, reports and `segment` call this.
 
-    Warns (LabelsWarning) when the log's sha256 differs from the one the labels were made on.
+    Raises:
+        LabelsError: the labels file cannot be read, or its labels belong to another version of the log.
     """
     labels_file = open_labels(log_path, labels_path)
     if not labels_file.exists:
         return None
-    message = labels_file.log_warning()
-    if message:
-        warnings.warn(message, LabelsWarning, stacklevel=2)
+    labels_file.check_bound()
     return labels_file.labels.labeled_segments()
 
 
@@ -177,14 +197,18 @@ def labels_to_text(log: LogIdentity, labels: LabelSet) -> str:
 
 def parse_labels(data: bytes | str, where: str) -> tuple[LogIdentity, LabelSet]:
     """Read a labels file's content; every refusal names `where` and what is wrong."""
+    if len(data) > MAX_FILE_BYTES:
+        raise LabelsError(f"{where}: {len(data)} bytes; a labels file is at most {MAX_FILE_BYTES >> 20} MiB")
     try:
-        document = json.loads(data)
+        document = json.loads(data, parse_int=_bounded_int(where), parse_constant=_no_constant(where))
     except UnicodeDecodeError as err:
         raise LabelsError(f"{where}: not a labels file (not UTF-8 text)") from err
     except json.JSONDecodeError as err:
         raise LabelsError(
             f"{where}: not valid JSON at line {err.lineno} column {err.colno}: {err.msg}"
         ) from err
+    except RecursionError as err:
+        raise LabelsError(f"{where}: not a labels file (JSON nested too deep)") from err
     if not isinstance(document, dict) or document.get("schema") != SCHEMA:
         raise LabelsError(f'{where}: not a brec-inspect labels file (no "schema": "{SCHEMA}")')
     version = document.get("version")
@@ -212,6 +236,22 @@ def parse_labels(data: bytes | str, where: str) -> tuple[LogIdentity, LabelSet]:
             raise LabelsError(f'{where}: undo entry {k} must hold "edit" and "segments_before"')
         history.append(Edit(entry["edit"], _spans(entry.get("segments_before"), f"{where}: undo entry {k}")))
     return LogIdentity(log["path"], log["sha256"]), LabelSet(spans, tuple(history))
+
+
+def _bounded_int(where: str):
+    def parse(text: str) -> int:
+        if len(text.lstrip("-")) > MAX_INTEGER_DIGITS:
+            raise LabelsError(f"{where}: an integer of {len(text)} digits; refused")
+        return int(text)
+
+    return parse
+
+
+def _no_constant(where: str):
+    def parse(text: str) -> float:
+        raise LabelsError(f"{where}: {text} is not a number a labels file may hold")
+
+    return parse
 
 
 def _spans(items: object, where: str) -> tuple[Span, ...]:

@@ -11,6 +11,7 @@ from pathlib import Path
 from brec_inspect.errors import LabelsError
 from brec_inspect.fileio import atomic_write_text
 from brec_inspect.labels.spans import TIME_DECIMALS, Span, check_name
+from brec_inspect.spreadsheet import from_cell, text_cell
 
 COLUMNS = ("start_s", "end_s", "name", "note")
 _DELIMITERS = ",;\t"
@@ -18,13 +19,14 @@ _DELIMITERS = ",;\t"
 
 
 def labels_to_csv(spans: Sequence[Span]) -> str:
-    """The named spans as CSV text (unnamed suggestions are not labels and are left out)."""
+    """The named spans as CSV text (unnamed suggestions are not labels and are left out); names and notes
+    that a spreadsheet would take for a formula are written as text (`brec_inspect.spreadsheet`)."""
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(COLUMNS)
     for s in spans:
         if s.named:
-            writer.writerow([_seconds(s.start_s), _seconds(s.end_s), s.name, s.note])
+            writer.writerow([_seconds(s.start_s), _seconds(s.end_s), text_cell(s.name), text_cell(s.note)])
     return out.getvalue()
 
 
@@ -77,8 +79,8 @@ def parse_csv(text: str, where: str) -> list[Span]:
             raise LabelsError(f"{where} line {line}: end_s {end:g} is not after start_s {start:g}")
         if start < 0:
             raise LabelsError(f"{where} line {line}: start_s {start:g} is before the log starts")
-        name = check_name(cell["name"], f"{where} line {line}")
-        note = " ".join(cell.get("note", "").split())
+        name = check_name(from_cell(cell["name"]), f"{where} line {line}")
+        note = " ".join(from_cell(cell.get("note", "")).split())
         spans.append(Span(start, end, name=name, note=note))
     return spans
 

@@ -26,6 +26,7 @@ from pathlib import Path
 from brec_inspect.errors import BrecError
 from brec_inspect.fileio import atomic_write_bytes, atomic_write_text
 from brec_inspect.importers.base import ImportOptions
+from brec_inspect.spreadsheet import text_cell
 
 PHASES: tuple[str, ...] = ("import", "scoring", "plotting", "writing")
 """Where a log's time goes, as `timings.json` and bench/report.py report it."""
@@ -177,13 +178,14 @@ def _report_log(task: LogTask, options: ReportOptions, timings: dict[str, float]
 
 
 def segments_csv(segments: Sequence) -> str:
-    """The suggested segments as CSV: start_s, end_s, duration_s, skill, score, label."""
+    """The suggested segments as CSV: start_s, end_s, duration_s, skill, score, label (text cells safe to
+    open in a spreadsheet: `brec_inspect.spreadsheet`)."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(["start_s", "end_s", "duration_s", "skill", "score", "label"])
     for s in segments:
-        writer.writerow([f"{s.start_s:.6g}", f"{s.end_s:.6g}", f"{s.duration_s:.6g}", s.skill,
-                         f"{s.score:.6g}", s.label or ""])  # fmt: skip
+        writer.writerow([f"{s.start_s:.6g}", f"{s.end_s:.6g}", f"{s.duration_s:.6g}", text_cell(s.skill),
+                         f"{s.score:.6g}", text_cell(s.label or "")])  # fmt: skip
     return buffer.getvalue()
 
 

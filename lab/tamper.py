@@ -1,0 +1,367 @@
+"""Tampered skill libraries and hostile labels files, one of every class an attacker or a broken tool makes.
+
+A `.brec` is a zip of `manifest.json` and `arrays.npz` (itself a zip of `.npy` files). The tampered copies
+start from the shipped default library and break one thing each: the zip containers (bombs, encrypted or
+unknown-compression members, a flipped byte, traversal names), the arrays (a pickle where an `.npy`
+belongs, an `.npy` header holding code, a truncated array, one declaring 16 GB), the manifest (nesting
+200,000 deep, a 5000-digit integer, NaN) and the numbers (pattern trees 300,000 deep, rates of 10 kHz,
+a negative AANN error scale). None of them may run code, exhaust the machine, or end in anything but a
+one-line error.
+
+The pickle payloads are written as bytes here and never loaded: if one ran, it would create the file
+named by `MARKER_ENV` (the tests check it never appears).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import struct
+import zipfile
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+
+from brec_inspect.models.library import default_library_path
+
+MANIFEST = "manifest.json"
+ARRAYS = "arrays.npz"
+MARKER_ENV = "BREC_TAMPER_MARKER"
+BOMB_MEMBER_BYTES = 900 * (1 << 20)
+"""Each member of the bomb unpacks to this (under a per-member limit of 1 GiB)."""
+
+
+def default_parts() -> tuple[dict, dict[str, np.ndarray]]:
+    """The shipped library's manifest and arrays (trusted: it is the package's own file)."""
+    with zipfile.ZipFile(default_library_path()) as z:
+        manifest = json.loads(z.read(MANIFEST))
+        with np.load(io.BytesIO(z.read(ARRAYS)), allow_pickle=False) as npz:
+            arrays = {name: npz[name] for name in npz.files}
+    return manifest, arrays
+
+
+def npy_bytes(array: np.ndarray) -> bytes:
+    out = io.BytesIO()
+    np.lib.format.write_array(out, np.ascontiguousarray(array), allow_pickle=False)
+    return out.getvalue()
+
+
+def zip_bytes(members: dict[str, bytes], method: int = zipfile.ZIP_DEFLATED) -> bytes:
+    out = io.BytesIO()
+    with zipfile.ZipFile(out, "w", method) as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    return out.getvalue()
+
+
+def npz_bytes(arrays: dict[str, np.ndarray], raw: dict[str, bytes] | None = None) -> bytes:
+    members = {f"{name}.npy": npy_bytes(a) for name, a in arrays.items()}
+    return zip_bytes(members | (raw or {}))
+
+
+def library_bytes(manifest: dict | bytes, arrays: dict[str, np.ndarray] | bytes) -> bytes:
+    m = manifest if isinstance(manifest, bytes) else json.dumps(manifest).encode()
+    a = arrays if isinstance(arrays, bytes) else npz_bytes(arrays)
+    return zip_bytes({MANIFEST: m, ARRAYS: a})
+
+
+def _pickle_payload() -> bytes:
+    """A protocol-0 pickle that would run `touch $BREC_TAMPER_MARKER` if anyone unpickled it."""
+    return b"cos\nsystem\n(S'touch \"$" + MARKER_ENV.encode() + b"\"'\ntR."
+
+
+def _npy_with_header(header: str, body: bytes = b"") -> bytes:
+    text = header.encode("latin1")
+    pad = 64 - (10 + len(text) + 1) % 64
+    text += b" " * pad + b"\n"
+    return b"\x93NUMPY\x01\x00" + struct.pack("<H", len(text)) + text + body
+
+
+def _patch_headers(data: bytes, member: str, flag: int | None = None, method: int | None = None) -> bytes:
+    """Set a member's general-purpose flag bits or compression method in its local and central headers."""
+    b = bytearray(data)
+    name = member.encode()
+    for signature, flag_at, method_at, name_len_at, name_at in (
+        (b"PK\x03\x04", 6, 8, 26, 30),
+        (b"PK\x01\x02", 8, 10, 28, 46),
+    ):
+        pos = b.find(signature)
+        while pos >= 0:
+            (n,) = struct.unpack_from("<H", b, pos + name_len_at)
+            if bytes(b[pos + name_at : pos + name_at + n]) == name:
+                if flag is not None:
+                    (old,) = struct.unpack_from("<H", b, pos + flag_at)
+                    struct.pack_into("<H", b, pos + flag_at, old | flag)
+                if method is not None:
+                    struct.pack_into("<H", b, pos + method_at, method)
+            pos = b.find(signature, pos + 4)
+    return bytes(b)
+
+
+def _flip_in_member(data: bytes, member: str) -> bytes:
+    """One flipped bit in the middle of a member's compressed bytes."""
+    with zipfile.ZipFile(io.BytesIO(data)) as z:
+        info = z.getinfo(member)
+    (name_len, extra_len) = struct.unpack_from("<HH", data, info.header_offset + 26)
+    start = info.header_offset + 30 + name_len + extra_len
+    b = bytearray(data)
+    b[start + info.compress_size // 2] ^= 0x10
+    return bytes(b)
+
+
+def _deep_json(depth: int) -> str:
+    return "[" * depth + "]" * depth
+
+
+def bomb_npz(members: int = 3, member_bytes: int = BOMB_MEMBER_BYTES) -> bytes:
+    """An npz of honest zero arrays (valid `.npy` headers, correct sizes) that unpacks to members × 900 MB
+    from about a megabyte; written in 1 MiB pieces so building it needs no memory."""
+    out = io.BytesIO()
+    chunk = bytes(1 << 20)
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as z:
+        for k in range(members):
+            count = (member_bytes - 128) // 8
+            header = _npy_with_header(f"{{'descr': '<f8', 'fortran_order': False, 'shape': ({count},), }}")
+            with z.open(f"bomb{k}.npy", "w", force_zip64=True) as member:
+                member.write(header)
+                left = count * 8
+                while left > 0:
+                    piece = chunk[: min(len(chunk), left)]
+                    member.write(piece)
+                    left -= len(piece)
+    return out.getvalue()
+
+
+def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
+    """(name, builder) for every tampered library; builders run lazily (the bomb takes seconds)."""
+    manifest, arrays = default_parts()
+    good = library_bytes(manifest, arrays)
+
+    def with_manifest(**changes) -> bytes:
+        m = json.loads(json.dumps(manifest))
+        for path, value in changes.items():
+            node = m
+            keys = path.split("__")
+            for key in keys[:-1]:
+                node = node[key]
+            node[keys[-1]] = value
+        return library_bytes(m, arrays)
+
+    def with_array(name: str, value: np.ndarray) -> bytes:
+        return library_bytes(manifest, arrays | {name: value})
+
+    def with_raw_member(name: str, data: bytes) -> bytes:
+        rest = {k: v for k, v in arrays.items() if k != name}
+        return library_bytes(manifest, npz_bytes(rest, {f"{name}.npy": data}))
+
+    def chain(n: int) -> bytes:
+        skill = manifest["skills"][0]
+        width = arrays[f"s/{skill}/element"].shape[1]
+        parent = np.arange(-1, n - 1, dtype=np.int64)
+        element = np.zeros((n, width)) + np.linspace(0, 1, n)[:, None]
+        m = json.loads(json.dumps(manifest))
+        m["recognizers"]["s"]["patterns"][skill] = n
+        return library_bytes(m, arrays | {f"s/{skill}/parent": parent, f"s/{skill}/element": element})
+
+    first = manifest["skills"][0]
+    yield "zip bomb: npz of 3 x 900 MB members", lambda: library_bytes(manifest, bomb_npz())
+    yield (
+        "zip bomb: a 900 MB manifest",
+        lambda: zip_bytes({MANIFEST: b" " * BOMB_MEMBER_BYTES, ARRAYS: npz_bytes(arrays)}),
+    )
+    yield "pickled npz member", lambda: with_raw_member(f"beta/{first}/w1", _pickle_payload())
+    yield (
+        "pickled object array",
+        lambda: with_raw_member(
+            f"beta/{first}/b1",
+            _npy_with_header("{'descr': '|O', 'fortran_order': False, 'shape': (1,), }", _pickle_payload()),
+        ),
+    )
+    yield (
+        "npy header with code",
+        lambda: with_raw_member(
+            f"beta/{first}/b1",
+            _npy_with_header(f"{{'descr': __import__('os').system('touch ${MARKER_ENV}'), 'shape': (5,), }}"),
+        ),
+    )
+    yield (
+        "npy declaring 16 GB",
+        lambda: with_raw_member(
+            f"beta/{first}/w1",
+            _npy_with_header(
+                "{'descr': '<f8', 'fortran_order': False, 'shape': (2147483648, 1), }", bytes(64)
+            ),
+        ),
+    )
+    yield (
+        "truncated npy",
+        lambda: with_raw_member(f"aann/{first}/w1", npy_bytes(arrays[f"aann/{first}/w1"])[:-7]),
+    )
+    yield "npy with a bad magic", lambda: with_raw_member(f"aann/{first}/b1", b"\x93NUMPX" + bytes(100))
+    yield "npy of strings", lambda: with_array(f"aann/{first}/b1", np.array(["a"] * 5))
+    yield "npy of complex numbers", lambda: with_array(f"aann/{first}/b1", np.zeros(5, np.complex128))
+    yield "flipped byte in arrays.npz", lambda: _flip_in_member(good, ARRAYS)
+    yield "flipped byte in manifest.json", lambda: _flip_in_member(good, MANIFEST)
+    yield "encrypted flag", lambda: _patch_headers(good, ARRAYS, flag=0x1)
+    yield "unknown compression method", lambda: _patch_headers(good, MANIFEST, method=99)
+    yield (
+        "bzip2 member",
+        lambda: zip_bytes(
+            {MANIFEST: json.dumps(manifest).encode(), ARRAYS: npz_bytes(arrays)}, zipfile.ZIP_BZIP2
+        ),
+    )
+    yield (
+        "manifest nested 200k deep",
+        lambda: library_bytes(
+            json.dumps(manifest)[:-1].encode() + b', "deep": ' + _deep_json(200_000).encode() + b"}", arrays
+        ),
+    )
+    yield "5000-digit integer", lambda: library_bytes(
+        json.dumps(manifest).replace('"seed": 0', '"seed": ' + "9" * 5000, 1).encode(), arrays
+    )
+    yield "NaN in the manifest", lambda: with_manifest(params__creation_threshold=float("nan"))
+    yield "manifest not a zip member of JSON", lambda: library_bytes(b"\xff\xfe not json", arrays)
+    yield "rate_hz 10000", lambda: with_manifest(params__rate_hz=10_000.0, rate_hz=10_000.0)
+    yield "rate_hz 0.0001", lambda: with_manifest(params__rate_hz=0.0001, rate_hz=0.0001)
+    yield "hidden 10^9", lambda: with_manifest(params__hidden=10**9)
+    yield "epochs 10^12", lambda: with_manifest(params__epochs=10**12)
+    yield "error_tolerance 1e-300", lambda: with_manifest(params__error_tolerance=1e-300)
+    yield "creation_threshold -5", lambda: with_manifest(params__creation_threshold=-5.0)
+    yield (
+        "scaler low above high",
+        lambda: with_manifest(scaler={"low": manifest["scaler"]["high"], "high": manifest["scaler"]["low"]}),
+    )
+    yield "scaler 1e308", lambda: with_manifest(scaler__high=[1e308] * len(manifest["scaler"]["high"]))
+    yield (
+        "negative aann/error_scale",
+        lambda: with_array("aann/error_scale", -np.abs(arrays["aann/error_scale"])),
+    )
+    yield (
+        "zero aann/error_scale",
+        lambda: with_array("aann/error_scale", np.zeros_like(arrays["aann/error_scale"])),
+    )
+    yield (
+        "weights 1e300",
+        lambda: with_array(f"beta/{first}/w1", np.full_like(arrays[f"beta/{first}/w1"], 1e300)),
+    )
+    yield "pattern chain 300,000 deep", lambda: chain(300_000)
+    yield (
+        "pattern parent out of range",
+        lambda: with_array(f"s/{first}/parent", np.full_like(arrays[f"s/{first}/parent"], 10**6)),
+    )
+    yield (
+        "pattern parent cycle",
+        lambda: with_array(f"s/{first}/parent", np.roll(np.arange(len(arrays[f"s/{first}/parent"])), 1)),
+    )
+    yield (
+        "2,000,000 patterns",
+        lambda: with_array(
+            f"s/{first}/element", np.zeros((2_000_000, arrays[f"s/{first}/element"].shape[1]))
+        ),
+    )
+    yield (
+        "calibration 1e6 long",
+        lambda: with_array("calibration/s", np.zeros((len(manifest["skills"]), 10**6))),
+    )
+    yield "quiet hold -1 s", lambda: with_array("rest/hold_s", -np.ones_like(arrays["rest/hold_s"]))
+    yield (
+        "50,000 npz members",
+        lambda: library_bytes(manifest, npz_bytes(arrays, {f"x{k}.npy": b"" for k in range(50_000)})),
+    )
+    yield (
+        "member name ../escape",
+        lambda: zip_bytes(
+            {MANIFEST: json.dumps(manifest).encode(), ARRAYS: npz_bytes(arrays), "../escape": b"x"}
+        ),
+    )
+    yield "member twice", lambda: _duplicate_member(manifest, arrays)
+    yield "10,000 skills", lambda: with_manifest(skills=[f"s{k}" for k in range(10_000)])
+    yield "truncated zip", lambda: good[: len(good) // 2]
+    yield "empty file", lambda: b""
+
+
+def _duplicate_member(manifest: dict, arrays: dict[str, np.ndarray]) -> bytes:
+    out = io.BytesIO()
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr(MANIFEST, json.dumps(manifest))
+        z.writestr(ARRAYS, npz_bytes(arrays))
+        z.writestr(MANIFEST, json.dumps(manifest | {"skills": ["X"]}))
+    return out.getvalue()
+
+
+def tampered_names() -> list[str]:
+    return [name for name, _ in _tampered()]
+
+
+def write_tampered_libraries(folder: Path, skip: tuple[str, ...] = ()) -> Iterator[tuple[str, Path]]:
+    """Write each tampered library to `folder` (one at a time: the bombs are large) and yield it."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for k, (name, build) in enumerate(_tampered()):
+        if name in skip:
+            continue
+        path = folder / f"tampered_{k}.brec"
+        path.write_bytes(build())
+        yield name, path
+        path.unlink()
+
+
+# ------------------------------------------------------------------------------------------------ labels
+def _labels_document(log: Path, segments: list) -> dict:
+    from brec_inspect.fileio import sha256_of
+
+    return {
+        "schema": "brec-inspect/labels",
+        "version": 1,
+        "log": {"path": log.name, "sha256": sha256_of(log)},
+        "segments": segments,
+        "undo": [],
+    }
+
+
+def _segment(start: object = 0.0, end: object = 1.0, name: object = "door") -> dict:
+    return {"start_s": start, "end_s": end, "name": name, "skill": "FLW", "score": 0.5, "note": ""}
+
+
+def hostile_labels(log: Path) -> Iterator[tuple[str, bytes]]:
+    """(name, file bytes) of labels files that must each end in a one-line error (or be read safely)."""
+
+    def doc(segments: list, **extra) -> bytes:
+        return json.dumps(_labels_document(log, segments) | extra).encode()
+
+    yield (
+        "nested 200k deep",
+        b'{"schema": "brec-inspect/labels", "version": 1, "x": ' + _deep_json(200_000).encode() + b"}",
+    )
+    yield "5000-digit integer", doc([_segment(start=0, end=123456789)]).replace(b"123456789", b"9" * 5000)
+    yield "5000-digit version", doc([], version=123456789).replace(b"123456789", b"1" * 5000)
+    yield "end_s 1e300", doc([_segment(end=1e300)])
+    yield "end_s 1e20", doc([_segment(end=1e20)])
+    yield "end_s Infinity", json.dumps(_labels_document(log, [_segment(end=float("inf"))])).encode()
+    yield "start_s NaN", json.dumps(_labels_document(log, [_segment(start=float("nan"))])).encode()
+    yield "start_s negative", doc([_segment(start=-5.0)])
+    yield "end before start", doc([_segment(start=3.0, end=1.0)])
+    yield "name 1 MB", doc([_segment(name="x" * 1_000_000)])
+    yield "name with control characters", doc([_segment(name="a\x1b[31mred\x00")])
+    yield "name a number", doc([_segment(name=5)])
+    yield "100,000 segments", doc([_segment(k, k + 0.5) for k in range(100_000)])
+    yield "overlapping", doc([_segment(0, 2), _segment(1, 3)])
+    yield "undo 10,000 deep", doc([], undo=[{"edit": "x", "segments_before": []}] * 10_000)
+    yield "undo not a list", doc([], undo={"a": 1})
+    yield "schema wrong", json.dumps({"schema": "other"}).encode()
+    yield "not utf-8", b"\xff\xfe\x00{"
+    yield "empty", b""
+    yield "a JSON string", b'"labels"'
+    yield (
+        "sha256 1 MB",
+        json.dumps(_labels_document(log, []) | {"log": {"path": "x", "sha256": "a" * 10**6}}).encode(),
+    )
+
+
+def write_hostile_labels(folder: Path, log: Path) -> Iterator[tuple[str, Path]]:
+    folder.mkdir(parents=True, exist_ok=True)
+    for k, (name, data) in enumerate(hostile_labels(log)):
+        path = folder / f"hostile_{k}.labels.json"
+        path.write_bytes(data)
+        yield name, path
+        path.unlink()
