@@ -538,7 +538,8 @@ def _raw_record_damage(target: Path, rng: Rng, opcode_len: int) -> str:
     if not offsets:
         return "no-record"
     at = int(rng.choice(offsets))
-    value = int(rng.choice([0, 1, _U64, 1 << 62, len(data), 3]))
+    values = [0, 1, _U64, 1 << 62, len(data), 3]
+    value = values[int(rng.integers(len(values)))]
     struct.pack_into("<Q", data, at + 1, value)
     target.write_bytes(bytes(data))
     return f"length@{at}={value}"

@@ -10,9 +10,11 @@ fork, given separately as `baseline_rss_bytes` so that what one case added can b
 
 from __future__ import annotations
 
+import contextlib
 import os
 import resource
 import signal
+import sys
 import tempfile
 import time
 from collections.abc import Sequence
@@ -58,6 +60,9 @@ def run_cli(argv: Sequence[str], limit_s: float = 30.0, memory_limit_bytes: int 
             try:
                 os.dup2(out_file.fileno(), 1)
                 os.dup2(err_file.fileno(), 2)
+                # The parent's sys.stdout/stderr may be a test runner's capture, not fds 1 and 2.
+                sys.stdout = open(1, "w", encoding="utf-8", closefd=False)  # noqa: SIM115
+                sys.stderr = open(2, "w", encoding="utf-8", closefd=False)  # noqa: SIM115
                 os.setpgid(0, 0)
                 if memory_limit_bytes is not None:
                     with open("/proc/self/statm") as f:
@@ -72,6 +77,9 @@ def run_cli(argv: Sequence[str], limit_s: float = 30.0, memory_limit_bytes: int 
             except BaseException:  # anything reaching here is a failure of the run itself
                 code = 1
             finally:
+                for stream in (sys.stdout, sys.stderr):
+                    with contextlib.suppress(Exception):
+                        stream.flush()
                 os._exit(code)
         deadline = start + limit_s
         status, usage = 0, None

@@ -17,6 +17,7 @@ from __future__ import annotations
 import io
 import json
 import struct
+import warnings
 import zipfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -114,16 +115,23 @@ def _deep_json(depth: int) -> str:
     return "[" * depth + "]" * depth
 
 
-def bomb_npz(members: int = 3, member_bytes: int = BOMB_MEMBER_BYTES) -> bytes:
-    """An npz of honest zero arrays (valid `.npy` headers, correct sizes) that unpacks to members × 900 MB
-    from about a megabyte; written in 1 MiB pieces so building it needs no memory."""
+def bomb_npz(
+    names: tuple[str, ...] = ("bomb0", "bomb1", "bomb2"),
+    member_bytes: int = BOMB_MEMBER_BYTES,
+    rest: dict[str, np.ndarray] | None = None,
+) -> bytes:
+    """An npz of honest zero arrays (valid `.npy` headers, correct sizes), each unpacking to `member_bytes`
+    from about a thousandth of that; written in 1 MiB pieces so building it needs no memory. `rest`: other
+    arrays stored as they are."""
     out = io.BytesIO()
     chunk = bytes(1 << 20)
     with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as z:
-        for k in range(members):
+        for name, a in (rest or {}).items():
+            z.writestr(f"{name}.npy", npy_bytes(a))
+        for name in names:
             count = (member_bytes - 128) // 8
             header = _npy_with_header(f"{{'descr': '<f8', 'fortran_order': False, 'shape': ({count},), }}")
-            with z.open(f"bomb{k}.npy", "w", force_zip64=True) as member:
+            with z.open(f"{name}.npy", "w", force_zip64=True) as member:
                 member.write(header)
                 left = count * 8
                 while left > 0:
@@ -166,9 +174,16 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
 
     first = manifest["skills"][0]
     yield "zip bomb: npz of 3 x 900 MB members", lambda: library_bytes(manifest, bomb_npz())
+    bombed = tuple(f"s/{skill}/element" for skill in manifest["skills"][:3])
+    yield (
+        "zip bomb: 3 listed arrays of 900 MB",
+        lambda: library_bytes(
+            manifest, bomb_npz(bombed, rest={k: v for k, v in arrays.items() if k not in bombed})
+        ),
+    )
     yield (
         "zip bomb: a 900 MB manifest",
-        lambda: zip_bytes({MANIFEST: b" " * BOMB_MEMBER_BYTES, ARRAYS: npz_bytes(arrays)}),
+        lambda: _spaces_manifest(npz_bytes(arrays)),
     )
     yield "pickled npz member", lambda: with_raw_member(f"beta/{first}/w1", _pickle_payload())
     yield (
@@ -217,8 +232,11 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
             json.dumps(manifest)[:-1].encode() + b', "deep": ' + _deep_json(200_000).encode() + b"}", arrays
         ),
     )
-    yield "5000-digit integer", lambda: library_bytes(
-        json.dumps(manifest).replace('"seed": 0', '"seed": ' + "9" * 5000, 1).encode(), arrays
+    yield (
+        "5000-digit integer",
+        lambda: library_bytes(
+            json.dumps(manifest).replace('"seed": 0', '"seed": ' + "9" * 5000, 1).encode(), arrays
+        ),
     )
     yield "NaN in the manifest", lambda: with_manifest(params__creation_threshold=float("nan"))
     yield "manifest not a zip member of JSON", lambda: library_bytes(b"\xff\xfe not json", arrays)
@@ -227,7 +245,7 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
     yield "hidden 10^9", lambda: with_manifest(params__hidden=10**9)
     yield "epochs 10^12", lambda: with_manifest(params__epochs=10**12)
     yield "error_tolerance 1e-300", lambda: with_manifest(params__error_tolerance=1e-300)
-    yield "creation_threshold -5", lambda: with_manifest(params__creation_threshold=-5.0)
+    yield "creation_threshold 1e300", lambda: with_manifest(params__creation_threshold=1e300)
     yield (
         "scaler low above high",
         lambda: with_manifest(scaler={"low": manifest["scaler"]["high"], "high": manifest["scaler"]["low"]}),
@@ -243,9 +261,10 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
     )
     yield (
         "weights 1e300",
-        lambda: with_array(f"beta/{first}/w1", np.full_like(arrays[f"beta/{first}/w1"], 1e300)),
+        lambda: with_array(f"beta/{first}/w1", np.full(arrays[f"beta/{first}/w1"].shape, 1e300)),
     )
     yield "pattern chain 300,000 deep", lambda: chain(300_000)
+    yield "pattern chain 5,000 deep", lambda: chain(5_000)
     yield (
         "pattern parent out of range",
         lambda: with_array(f"s/{first}/parent", np.full_like(arrays[f"s/{first}/parent"], 10**6)),
@@ -281,9 +300,22 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
     yield "empty file", lambda: b""
 
 
+def _spaces_manifest(arrays_npz: bytes, size: int = BOMB_MEMBER_BYTES) -> bytes:
+    """A library whose manifest is `size` bytes of blanks (streamed: building it needs no memory)."""
+    out = io.BytesIO()
+    chunk = b" " * (1 << 20)
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as z:
+        with z.open(MANIFEST, "w", force_zip64=True) as member:
+            for _ in range(size // len(chunk)):
+                member.write(chunk)
+        z.writestr(ARRAYS, arrays_npz)
+    return out.getvalue()
+
+
 def _duplicate_member(manifest: dict, arrays: dict[str, np.ndarray]) -> bytes:
     out = io.BytesIO()
-    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z, warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "Duplicate name": the point of this library
         z.writestr(MANIFEST, json.dumps(manifest))
         z.writestr(ARRAYS, npz_bytes(arrays))
         z.writestr(MANIFEST, json.dumps(manifest | {"skills": ["X"]}))
@@ -294,16 +326,18 @@ def tampered_names() -> list[str]:
     return [name for name, _ in _tampered()]
 
 
-def write_tampered_libraries(folder: Path, skip: tuple[str, ...] = ()) -> Iterator[tuple[str, Path]]:
-    """Write each tampered library to `folder` (one at a time: the bombs are large) and yield it."""
+def write_tampered_libraries(
+    folder: Path, skip: tuple[str, ...] = (), only: tuple[str, ...] | None = None
+) -> Iterator[tuple[str, Path]]:
+    """Write each tampered library (or those named in `only`) to `folder`, one at a time, and yield it."""
     folder.mkdir(parents=True, exist_ok=True)
     for k, (name, build) in enumerate(_tampered()):
-        if name in skip:
+        if name in skip or (only is not None and name not in only):
             continue
         path = folder / f"tampered_{k}.brec"
         path.write_bytes(build())
         yield name, path
-        path.unlink()
+        path.unlink(missing_ok=True)
 
 
 # ------------------------------------------------------------------------------------------------ labels

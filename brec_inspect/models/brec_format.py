@@ -3,11 +3,30 @@
 A `.brec` is a zip holding exactly two members: `manifest.json` (format version, skills, channels and their
 roles, the fitted scaler, the rate, hyper-parameters, every training file with its sha256, the
 brec-inspect version) and `arrays.npz` (the learned numbers: network weights, pattern trees, and what the
-library stores for the calibration and the quiet frames). Nothing in it is executed or unpickled, so a
-library from a stranger is as safe to open as a CSV: arrays are read with `allow_pickle=False` and only
-numeric dtypes are accepted; every name, shape and type in the manifest is checked before use, and
-anything unexpected is refused with a LibraryError saying what and where. Member dates are fixed, so the
-same library always gives the same bytes.
+library stores for the calibration and the quiet frames). Member dates are fixed, so the same library
+always gives the same bytes.
+
+What reading a `.brec` from anyone guarantees (`read_library`; the limits are in `brec_budget`):
+- No code from the file runs: nothing is unpickled (an `.npy` header is parsed with `ast.literal_eval`,
+  its dtype must be a plain integer or float of at most 8 bytes, a member without the `.npy` magic is
+  refused) and the manifest is plain JSON.
+- Memory is bounded before it is used: the file is at most MAX_FILE_BYTES (64 MiB); the zip directories
+  are read from their end record and hold at most MAX_MEMBERS entries; members must be stored or deflate
+  (no bzip2/lzma, no encryption); the manifest declares at most 4 MiB, and the declared sizes of all
+  members, outer and inside `arrays.npz`, together at most MAX_UNPACKED_BYTES (128 MiB), all checked
+  before the first byte is unpacked. A member that declares less than it holds stops at its declared size
+  and fails its CRC. Each `.npy` declares shape × itemsize equal to its member's size, so a header
+  claiming 16 GB, or a truncated array, is refused before anything is allocated.
+- Names before contents: exactly `manifest.json` and `arrays.npz`, no duplicates, and every array member
+  one that the manifest lists.
+- Every number in range: the manifest nests at most 16 levels, its integers have at most 20 digits, no
+  NaN or Infinity, every number within ±10^12; rate_hz 0.1–1000 Hz (the same in `params`), hidden 1–1024,
+  epochs 1–10^6, σ 10^-9–10^6, H within ±10^6, scaler low ≤ high; at most 256 skills and 1024 channels;
+  arrays finite and within ±10^12, of the shapes the skills and channels imply; the AANN error scale
+  positive (so activity stays in [0, 1]); each skill's pattern tree at most 200,000 patterns, parents
+  before children, patterns at most 2,000 events (recognition time grows with that depth); calibration
+  in [0, 1], rest levels in [0, 1], holds ≥ 0 s.
+Anything else is a LibraryError of one line naming the file and what is wrong.
 """
 
 from __future__ import annotations
@@ -25,6 +44,7 @@ import numpy as np
 
 from brec_inspect import __version__
 from brec_inspect.errors import BrecError, LibraryError
+from brec_inspect.models import brec_budget as budget_of
 from brec_inspect.models.aann import ERROR_SCALE_QUANTILE, AANNComparison
 from brec_inspect.models.beta import BetaComparison
 from brec_inspect.models.s_comparison import SComparison
@@ -43,8 +63,6 @@ METHODS: tuple[str, ...] = ("beta", "aann", "s")
 
 _FIXED_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 """Zip members get this date, so the same library always gives the same bytes."""
-_MAX_MEMBER_BYTES = 1 << 30
-"""A member that would unpack to more than this is refused (a library is kilobytes to a few megabytes)."""
 SKILL_NAME = re.compile(r"[^/\\\x00-\x1f]{1,100}")
 """A skill name: 1–100 characters, no slashes or control characters (names become array keys)."""
 
@@ -164,45 +182,41 @@ def _npz_bytes(arrays: Mapping[str, np.ndarray]) -> bytes:
 
 # Reading, checked ----------------------------------------------------------------------------------------
 def read_library(path: str | Path) -> LibraryContents:
-    """Read a `.brec` file, refusing anything that is not exactly what `library_bytes` writes.
+    """Read a `.brec` file, refusing anything that is not exactly what `library_bytes` writes, within the
+    budgets of `brec_budget` (checked on what the file declares, before anything is unpacked).
 
     Raises:
-        LibraryError: not a zip, unexpected or missing members, a bad manifest, a wrong format
-            version, arrays holding Python objects, missing or mis-shaped arrays.
+        LibraryError: not a zip, unexpected or missing members, a member or the whole past its budget,
+            encrypted or unknown-compression members, a bad manifest, a wrong format version, a number out
+            of its range, arrays that are not plain numbers, missing or mis-shaped arrays.
     """
     path = Path(path)
     where = str(path)
     if not path.is_file():
         raise LibraryError(f"{where}: no such skill library file")
-    try:
-        with zipfile.ZipFile(path) as z:
-            names = z.namelist()
-            if len(set(names)) != len(names):
-                raise LibraryError(f"{where}: not a brec-inspect skill library: a member appears twice")
-            _check_sizes(z, where, "")
-            extra = sorted(set(names) - {MANIFEST, ARRAYS})
-            if extra:
-                raise LibraryError(
-                    f"{where}: not a brec-inspect skill library: unexpected member {extra[0]!r} "
-                    f"(a library holds only {MANIFEST} and {ARRAYS})"
-                )
-            for member in (MANIFEST, ARRAYS):
-                if member not in names:
-                    raise LibraryError(f"{where}: not a brec-inspect skill library: {member} is missing")
-            manifest_bytes = z.read(MANIFEST)
-            array_bytes = z.read(ARRAYS)
-    except zipfile.BadZipFile as err:
-        raise LibraryError(f"{where}: not a brec-inspect skill library (not a zip file: {err})") from err
-    manifest = _parse_manifest(manifest_bytes, where)
-    arrays = _read_arrays(array_bytes, where)
+    budget = budget_of.Budget(where)
+    with budget_of.open_zip(path, where) as z:
+        names = z.namelist()
+        if len(set(names)) != len(names):
+            raise LibraryError(f"{where}: not a brec-inspect skill library: a member appears twice")
+        extra = sorted(set(names) - {MANIFEST, ARRAYS})
+        if extra:
+            raise LibraryError(
+                f"{where}: not a brec-inspect skill library: unexpected member {extra[0]!r} "
+                f"(a library holds only {MANIFEST} and {ARRAYS})"
+            )
+        for member in (MANIFEST, ARRAYS):
+            if member not in names:
+                raise LibraryError(f"{where}: not a brec-inspect skill library: {member} is missing")
+        budget_of.take_declared(z, budget, {MANIFEST: budget_of.MAX_MANIFEST_BYTES})
+        manifest = _parse_manifest(budget_of.read_member(z, MANIFEST, where), where)
+        array_bytes = budget_of.read_member(z, ARRAYS, where)
+    arrays = budget_of.read_arrays(array_bytes, manifest["arrays"], where, budget)
     return _from_parts(manifest, arrays, where)
 
 
 def _parse_manifest(data: bytes, where: str) -> dict:
-    try:
-        manifest = json.loads(data.decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise LibraryError(f"{where}: bad manifest: {MANIFEST} is not JSON ({err})") from err
+    manifest = budget_of.parse_manifest_json(data, where)
     if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
         raise LibraryError(
             f"{where}: bad manifest: not a brec-inspect skill library (format is not {FORMAT!r})"
@@ -245,33 +259,10 @@ def _parse_manifest(data: bytes, where: str) -> dict:
             raise LibraryError(f"{where}: bad manifest: training file entry {entry!r}")
     if not isinstance(manifest.get("brec_inspect_version", ""), str):
         raise LibraryError(f"{where}: bad manifest: brec_inspect_version is not a string")
+    if not all(isinstance(name, str) for name in manifest["arrays"]):
+        raise LibraryError(f"{where}: bad manifest: 'arrays' must list array names")
+    budget_of.check_manifest_ranges(manifest, where)
     return manifest
-
-
-def _read_arrays(data: bytes, where: str) -> dict[str, np.ndarray]:
-    try:
-        npz = np.load(io.BytesIO(data), allow_pickle=False)
-    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as err:
-        raise LibraryError(f"{where}: {ARRAYS} is not a NumPy .npz archive ({err})") from err
-    if not isinstance(npz, np.lib.npyio.NpzFile):
-        raise LibraryError(f"{where}: {ARRAYS} is not a NumPy .npz archive")
-    _check_sizes(npz.zip, where, f" in {ARRAYS}")
-    arrays = {}
-    with npz:
-        for name in npz.files:
-            try:
-                a = npz[name]
-            except ValueError as err:  # "Object arrays cannot be loaded when allow_pickle=False"
-                raise LibraryError(
-                    f"{where}: array {name!r} holds Python objects (pickled data); refused, libraries hold "
-                    "only numbers"
-                ) from err
-            except Exception as err:
-                raise LibraryError(f"{where}: array {name!r} cannot be read ({err})") from err
-            if a.dtype.kind not in "fiu":
-                raise LibraryError(f"{where}: array {name!r} has dtype {a.dtype}; only numbers are accepted")
-            arrays[name] = a
-    return arrays
 
 
 def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> LibraryContents:
@@ -308,6 +299,9 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
             raise LibraryError(f"{where}: array {name!r} has shape {got}, expected {shape}")
         if not np.all(np.isfinite(arrays[name])):
             raise LibraryError(f"{where}: array {name!r} holds NaN or infinite values")
+    budget_of.check_error_scale(arrays["aann/error_scale"], where)
+    for s in skills:
+        budget_of.check_pattern_tree(arrays[f"s/{s}/parent"], s, where)
     scaler = ChannelScaler(
         sensors + actions,
         np.asarray(manifest["scaler"]["low"], dtype=np.float64),
@@ -404,14 +398,6 @@ def recognizers_from_arrays(
         "aann": AANNComparison.from_state(skills, arrays, **net_hyper),
         "s": SComparison.from_state(skills, arrays, params.creation_threshold, params.error_tolerance),
     }
-
-
-def _check_sizes(z: zipfile.ZipFile, where: str, inside: str) -> None:
-    for info in z.infolist():
-        if info.file_size > _MAX_MEMBER_BYTES:
-            raise LibraryError(
-                f"{where}: member {info.filename!r}{inside} would unpack to {info.file_size} bytes; refused"
-            )
 
 
 def _require(manifest: dict, key: str, kind: type, where: str) -> None:
