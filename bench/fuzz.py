@@ -5,7 +5,7 @@ first M of them through `segment`; then every tampered library (lab/tamper.py) t
 hostile labels file through `segment --labels`. Each run is a forked child of this process (lab/forked_cli)
 with a time limit and an address-space cap; the table gives the counts of exit 0 / exit 2 / anything else
 (1 = internal error, -1 = no result within the limit, 128+N = killed by signal N) and the largest wall
-time and memory any run reached.
+time and peak resident memory any run reached.
 
     python -m bench.fuzz                       # 500 per format through info, 50 through segment
     python -m bench.fuzz --per-format 2000 --segment 200 --seed 7
@@ -34,22 +34,25 @@ class Tally:
         self.max_rss = 0
         self.slowest = ""
         self.escaped: list[str] = []
+        self.accepted: list[str] = []
 
     def add(self, what: str, outcome: forked_cli.Outcome) -> None:
         self.codes[outcome.exit_code] += 1
         if outcome.wall_s > self.max_wall_s:
             self.max_wall_s, self.slowest = outcome.wall_s, what
         self.max_rss = max(self.max_rss, outcome.max_rss_bytes)
+        if outcome.exit_code == 0:
+            self.accepted.append(what)
         clear = outcome.exit_code == 2 and len(outcome.stderr_lines) == 1
         if outcome.exit_code not in (0, 2) or (outcome.exit_code == 2 and not clear):
             last = outcome.stderr_lines[-1] if outcome.stderr_lines else ""
             self.escaped.append(f"{what}: exit {outcome.exit_code}: {last[:200]}")
 
-    def row(self, baseline: int) -> str:
+    def row(self) -> str:
         other = sum(n for code, n in self.codes.items() if code not in (0, 2))
         return (
             f"{self.name:<28} {sum(self.codes.values()):>6} {self.codes[0]:>7} {self.codes[2]:>7} {other:>6} "
-            f"{self.max_wall_s:>8.2f} {(self.max_rss - baseline) / MIB:>9.0f}   {self.slowest}"
+            f"{self.max_wall_s:>8.2f} {self.max_rss / MIB:>9.0f}   {self.slowest}"
         )
 
 
@@ -84,31 +87,33 @@ def main() -> None:
                 if i < args.segment:
                     run(seg, what, ["segment", str(case.path)])
                 shutil.rmtree(work / "cases" / f"{fmt}_{i}")
-            print(info.row(baseline), flush=True)
-            print(seg.row(baseline), flush=True)
+            print(info.row(), flush=True)
+            print(seg.row(), flush=True)
 
         libraries = Tally("tampered libraries")
         tallies.append(libraries)
         for name, path in tamper.write_tampered_libraries(work / "libraries"):
             run(libraries, name, ["segment", str(originals["csv"]), "--skills", str(path)])
-        print(libraries.row(baseline), flush=True)
+        print(libraries.row(), flush=True)
 
         labels = Tally("hostile labels files")
         tallies.append(labels)
         for name, path in tamper.write_hostile_labels(work / "labels", originals["csv"]):
             run(labels, name, ["segment", str(originals["csv"]), "--labels", str(path)])
-        print(labels.row(baseline), flush=True)
+        print(labels.row(), flush=True)
 
         print()
         print(f"{'group':<28} {'tried':>6} {'exit 0':>7} {'exit 2':>7} {'other':>6} {'max s':>8} "
               f"{'max MiB':>9}   slowest run")  # fmt: skip
         for tally in tallies:
-            print(tally.row(baseline))
-        print(f"(memory: peak resident above the {baseline / MIB:.0f} MiB every forked run starts with)")
+            print(tally.row())
+        print(f"(max MiB: the largest peak resident memory of one run; this process, which every run is "
+              f"forked from, holds {baseline / MIB:.0f} MiB)")  # fmt: skip
         refused = libraries.codes[2]
         print(
             f"tampered libraries refused with a one-line error: {refused} of {sum(libraries.codes.values())}"
         )
+        print(f"hostile labels files read without error: {labels.accepted}")
         escaped = [f"{t.name} {line}" for t in tallies for line in t.escaped]
         print(f"runs that ended in neither a result nor a one-line error: {len(escaped)}")
         for line in escaped[:40]:

@@ -76,7 +76,7 @@ def test_a_log_of_another_robot_is_refused_naming_the_channels(real_logs: Path) 
     assert_clean_error(run_cli("segment", real_logs / "csv" / "epuck_IRsensors.csv"), "ir0")
 
 
-def test_labels_of_a_changed_log_are_used_with_a_warning(tmp_path: Path) -> None:
+def test_labels_of_a_changed_log_are_refused_until_relabel(tmp_path: Path) -> None:
     from brec_inspect.labels.spans import LabelSet, Span
     from brec_inspect.labels.store import open_labels, save_labels
 
@@ -87,6 +87,8 @@ def test_labels_of_a_changed_log_are_used_with_a_warning(tmp_path: Path) -> None
     last = lines[-1].split(",")
     lines.append(",".join([f"{float(last[0]) + 0.1:.3f}", *last[1:]]))  # one more sample: another sha256
     log.write_text("\n".join(lines) + "\n")
+    assert_clean_error(run_cli("segment", log), "the log has changed since it was labeled", "--relabel")
+    assert run_cli("label", log, "--relabel").returncode == 0
     result = run_cli("segment", log)
     assert result.returncode == 0, result.stderr
-    assert "warning:" in result.stdout and "left wall" in result.stdout
+    assert "left wall" in result.stdout and "warning" not in result.stdout

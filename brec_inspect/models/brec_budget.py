@@ -46,6 +46,8 @@ MAX_PATTERNS = 200_000
 MAX_PATTERN_DEPTH = 2_000
 """Longest pattern: recognition works one tree level at a time (the shipped library's is 57; a
 demonstration of N samples makes patterns of at most about sqrt(2N) events)."""
+NAN_ALLOWED = ("calibration/",)
+"""Arrays that may hold NaN: a merged library's training activity between skills never trained together."""
 _METHODS = {zipfile.ZIP_STORED: "stored", zipfile.ZIP_DEFLATED: "deflate"}
 _NUMERIC_KINDS = "fiu"
 
@@ -269,9 +271,12 @@ def _npy(raw: bytes, name: str, where: str) -> np.ndarray:
         )
     array = np.frombuffer(raw, dtype=dtype, count=count, offset=start + header_len)
     array = array.reshape(shape, order="F" if fortran else "C").astype(dtype.newbyteorder("="), copy=True)
-    if array.dtype.kind == "f" and not np.all(np.isfinite(array)):
-        raise LibraryError(f"{what} holds NaN or infinite values")
-    if array.size and max(-float(array.min()), float(array.max())) > MAX_ABS_VALUE:
+    if array.dtype.kind == "f":
+        if np.any(np.isinf(array)) or (not name.startswith(NAN_ALLOWED) and np.any(np.isnan(array))):
+            raise LibraryError(f"{what} holds NaN or infinite values")
+        if np.all(np.isnan(array)):
+            return array
+    if array.size and max(-float(np.nanmin(array)), float(np.nanmax(array))) > MAX_ABS_VALUE:
         raise LibraryError(f"{what} holds values outside ±{MAX_ABS_VALUE:g}")
     return array
 
