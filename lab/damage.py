@@ -281,7 +281,7 @@ def _csv_time(log: Path, rng: Rng) -> str:
         times[:] = 5.0
     elif kind == "gap":
         times[len(times) // 2 :] += 1e5
-    cells = [f"{v!r}" for v in times]
+    cells = [repr(float(v)) for v in times]
     if kind == "nan":
         cells[int(rng.integers(len(cells)))] = "nan"
     elif kind == "text":

@@ -12,11 +12,13 @@ from __future__ import annotations
 
 import shutil
 import signal
+import sqlite3
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from conftest import assert_clean_error, run_cli
 
 from brec_inspect.errors import BrecError
@@ -187,7 +189,7 @@ def test_damaged_logs_through_the_command_line_exit_0_or_2(all_originals, tmp_pa
 
 def _csv_log(folder: Path, times, name: str = "log.csv") -> Path:
     rows = ["time," + ",".join(f"ir{i}" for i in range(8)) + ",left,right"]
-    rows += [f"{t!r}," + ",".join(["10"] * 8) + ",5,5" for t in times]
+    rows += [f"{float(t)!r}," + ",".join(["10"] * 8) + ",5,5" for t in times]
     path = folder / name
     path.write_text("\n".join(rows) + "\n")
     return path
@@ -211,3 +213,40 @@ def test_csv_in_milliseconds_is_refused_not_upsampled(tmp_path):
     log = _csv_log(tmp_path, np.arange(388) * 100.0)
     result = run_cli("segment", log)
     assert_clean_error(result, "0.01 Hz", "387001 samples", "milliseconds", "convert them to seconds")
+
+
+def test_mcap_log_time_past_int64_is_a_clear_error(all_originals, tmp_path):
+    log = tmp_path / "l.mcap"
+    messages = damage._read_mcap(all_originals["mcap-json"])
+    messages[7].log_time = (1 << 63) + 5
+    damage._write_mcap(log, messages, profile="")
+    for command in ("info", "segment"):
+        assert_clean_error(run_cli(command, log), "message", "not a whole number of nanoseconds")
+
+
+def test_db3_row_with_a_text_timestamp_is_a_clear_error(all_originals, tmp_path):
+    bag = tmp_path / "bag"
+    shutil.copytree(all_originals["ros2-db3"], bag)
+    con = sqlite3.connect(damage.storage_file(bag))
+    con.execute("UPDATE messages SET timestamp = 'noon' WHERE id = 5")
+    con.commit()
+    con.close()
+    assert_clean_error(run_cli("info", bag), "its time 'noon'")
+
+
+@pytest.mark.parametrize("count", [0, -3])
+def test_metadata_message_count_zero_or_negative_does_not_drop_the_topic(all_originals, tmp_path, count):
+    bag = tmp_path / "bag"
+    shutil.copytree(all_originals["ros2-mcap"], bag)
+    meta = bag / "metadata.yaml"
+    doc = yaml.safe_load(meta.read_text())
+    for topic in doc["rosbag2_bagfile_information"]["topics_with_message_count"]:
+        if topic["topic_metadata"]["name"] == "/cmd_vel":
+            topic["message_count"] = count
+    meta.write_text(yaml.safe_dump(doc))
+    stream = load_log(bag)
+    assert stream.action_names == ("left", "right")
+    assert stream.n_samples == load_log(all_originals["ros2-mcap"]).n_samples
+    result = run_cli("info", bag)
+    assert result.returncode == 0, result.stderr
+    assert f"/cmd_vel: metadata.yaml lists {count} messages" in result.stdout + result.stderr

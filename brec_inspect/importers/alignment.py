@@ -10,7 +10,7 @@ rates are, and messages may arrive in any order (MCAP files need not be sorted b
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -238,3 +238,19 @@ def _merge(gaps: list[Gap]) -> tuple[Gap, ...]:
         else:
             out.append(g)
     return tuple(out)
+
+
+def times_ns(times: Sequence[object], where: Callable[[int], str]) -> np.ndarray:
+    """Message times as int64 ns. A time that is not a whole number within int64 (a text timestamp in a
+    .db3 row, an MCAP log_time ≥ 2^63) is a LogReadError naming the message (`where(i)`)."""
+    try:
+        return np.asarray(times, dtype=np.int64)
+    except (OverflowError, ValueError, TypeError):
+        for i, t in enumerate(times):
+            if not (isinstance(t, int | np.integer) and -(2**63) <= int(t) < 2**63):
+                shown = repr(t) if len(repr(t)) <= 40 else repr(t)[:40] + "…"
+                raise LogReadError(
+                    f"{where(i)}: its time {shown} is not a whole number of nanoseconds within ±2^63; "
+                    "the log is damaged"
+                ) from None
+        raise

@@ -141,11 +141,15 @@ class RosbagSource:
             error = topic_problem(types, partial(self._decoder, conns[0]))
             # rosbags writes ROS1 types as 'pkg/msg/Name'; show them as the bag has them ('pkg/Name').
             shown = normalize_type(types[0]) if self.ros1 else types[0]
-            topics.append(
-                TopicMeta(
-                    name, shown, sum(max(c.msgcount, 0) for c in conns), "ros1" if self.ros1 else "cdr", error
+            count: int | None = sum(max(c.msgcount, 0) for c in conns)
+            if not self.ros1 and any(c.msgcount <= 0 for c in conns):
+                # metadata.yaml is text anyone can edit; the storage file says what is there.
+                self._notes.append(
+                    f"{name}: metadata.yaml lists {sum(c.msgcount for c in conns)} messages; "
+                    "counted from the storage file instead"
                 )
-            )
+                count = None
+            topics.append(TopicMeta(name, shown, count, "ros1" if self.ros1 else "cdr", error))
         count = sum(t.count or 0 for t in topics)
         # rosbags' end_time is one nanosecond after the last message; an empty bag has start INT64_MAX.
         start, end = self.reader.start_time, self.reader.end_time - 1
@@ -157,7 +161,7 @@ class RosbagSource:
         return [c for c in self.reader.connections if c.topic in wanted]
 
     def first_messages(self, topics: Iterable[str]) -> tuple[dict[str, Any], dict[str, str]]:
-        conns = [c for c in self._connections(topics) if c.msgcount != 0]
+        conns = [c for c in self._connections(topics) if c.msgcount != 0 or not self.ros1]
         first: dict[str, Any] = {}
         errors: dict[str, str] = {}
         pending = {c.topic for c in conns}

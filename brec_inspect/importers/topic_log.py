@@ -17,7 +17,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from brec_inspect.errors import LogReadError
-from brec_inspect.importers.alignment import Aligner, Slot
+from brec_inspect.importers.alignment import Aligner, Slot, times_ns
 from brec_inspect.importers.base import ImportOptions, LogDescription, TopicInfo
 from brec_inspect.importers.cdr_fast import FAST_TYPES
 from brec_inspect.importers.messages import (
@@ -432,7 +432,7 @@ class _Collector:
                 i, _, rest = text[4:].partition(":")
                 text = f"message {self.flushed + int(i)}:{rest}" if i.isdigit() else text
             raise LogReadError(f"{self.where}: {plan.topic}: {text}") from err
-        times = np.asarray(self.times, dtype=np.int64)
+        times = times_ns(self.times, lambda i: f"{self.where}: {plan.topic} message {self.flushed + i}")
         bad = ~np.isfinite(values)
         if bad.any():
             i, j = (int(v) for v in np.argwhere(bad)[0])
