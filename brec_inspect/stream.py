@@ -39,11 +39,14 @@ class Gap:
 
 @dataclass(frozen=True)
 class StreamSource:
-    """Where a stream came from: the file, its format, and per channel the column or topic/field."""
+    """Where a stream came from: the file, its format, per channel the column or topic/field, and the
+    importer's notes on what it read and what it left out (a topic it could not decode, a text column, a
+    count it did not trust), which every command that reads the log prints on stderr."""
 
     path: str
     format: str
     channels: Mapping[str, str] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -247,6 +247,23 @@ def test_metadata_message_count_zero_or_negative_does_not_drop_the_topic(all_ori
     stream = load_log(bag)
     assert stream.action_names == ("left", "right")
     assert stream.n_samples == load_log(all_originals["ros2-mcap"]).n_samples
-    result = run_cli("info", bag)
-    assert result.returncode == 0, result.stderr
-    assert f"/cmd_vel: metadata.yaml lists {count} messages" in result.stdout + result.stderr
+    note = f"note: /cmd_vel: metadata.yaml lists {count} messages; counted from the storage file"
+    for command in ("info", "segment"):
+        result = run_cli(command, bag)
+        assert result.returncode == 0, result.stderr
+        assert note in result.stderr
+
+
+def test_info_and_segment_print_the_same_notes_on_stderr(tmp_path):
+    log = _csv_log(tmp_path, np.arange(100) / 10)
+    lines = log.read_text().splitlines()
+    lines = [lines[0] + ",comment,extra"] + [line + ",hello,3" for line in lines[1:]]
+    log.write_text("\n".join(lines) + "\n")
+    info, segment = run_cli("info", log), run_cli("segment", log)
+    assert info.returncode == segment.returncode == 0, (info.stderr, segment.stderr)
+    notes = [line for line in info.stderr.splitlines() if line.startswith("brec-inspect: note:")]
+    assert notes == [
+        "brec-inspect: note: text column 'comment' is not read",
+        "brec-inspect: note: column(s) 'extra' not used as sensors or actions",
+    ]
+    assert [line for line in segment.stderr.splitlines() if line.startswith("brec-inspect: note:")] == notes

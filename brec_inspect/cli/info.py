@@ -46,7 +46,16 @@ def info(
             "--sensors / --actions TOPIC or TOPIC:FIELD"
         )
         return
-    print_stream(console, load_log(log, options), options.max_gap_s)
+    stream = load_log(log, options)
+    print_notes(stream)
+    print_stream(console, stream, options.max_gap_s)
+
+
+def print_notes(stream: EventStream) -> None:
+    """The importer's notes on what it read and left out, on stderr (`info` and `segment` alike)."""
+    err = Console(stderr=True, highlight=False, soft_wrap=True)
+    for note in stream.source.notes:
+        err.print(f"brec-inspect: note: {note}", markup=False)
 
 
 def nothing_mapped(description: LogDescription, options: ImportOptions) -> bool:

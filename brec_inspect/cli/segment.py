@@ -59,6 +59,9 @@ def segment(
         opt.existing_path(labels)
     console = Console(highlight=False, stderr=output is not None)  # with -o, stdout stays free for pipes
     result = analyse_log(log, import_options, skills, method=method, device=device, labels=labels)
+    from brec_inspect.cli.info import print_notes
+
+    print_notes(result.analysis.stream)
     for note in result.labels.notes:  # e.g. a labels file made on another version of the log
         console.print(f"[yellow]warning:[/yellow] {note}")
     analysis = result.analysis

@@ -95,10 +95,21 @@ class KheperaCsvImporter:
             y=y,
             sensor_names=tuple(selection.sensors),
             action_names=tuple(selection.actions),
-            source=StreamSource(path=str(path), format=self.name, channels=channels),
+            source=StreamSource(str(path), self.name, channels, _left_out(table, selection)),
             # A time column that holds Unix seconds gives the log an absolute clock.
             start_time_ns=round(t0 * 1e9) if t0 > EPOCH_SECONDS_FLOOR else 0,
         )
+
+
+def _left_out(table: _Table, selection: _Selection) -> tuple[str, ...]:
+    """What the stream leaves out: text columns and numeric columns that are no channel."""
+    used = {*selection.sensors, *selection.actions, selection.time_column}
+    text = [table.names[j] for j in sorted(selection.text_columns) if table.names[j] not in used]
+    unused = [n for j, n in enumerate(table.names) if n not in used and j not in selection.text_columns]
+    notes = [f"text column {n!r} is not read" for n in text]
+    if unused:
+        notes.append(f"column(s) {', '.join(map(repr, unused))} not used as sensors or actions")
+    return tuple(notes)
 
 
 def _read_table(path: Path, options: ImportOptions) -> _Table:

@@ -301,7 +301,7 @@ def read_topics(source: TopicSource, options: ImportOptions) -> EventStream:
         y=aligned.matrices["y"],
         sensor_names=tuple(n for p in plan.sensors for n in p.extraction.names),
         action_names=tuple(n for p in plan.actions for n in p.extraction.names),
-        source=StreamSource(path=where, format=source.format, channels=channels),
+        source=StreamSource(where, source.format, channels, tuple(dict.fromkeys([*info.notes, *plan.notes]))),
         start_time_ns=aligned.start_time_ns,
         pose=pose,
         gaps=aligned.gaps,
