@@ -3,8 +3,8 @@ analyse. Every command, the batch reports, the labeller, the paper figures and t
 `analyse_log`, so an option (the import options, `max_gap_s`, the library's description) means the same
 thing everywhere.
 
-Progress is reported through `progress(stage)`, a context manager per stage ("reading the log",
-"scoring", ...): the CLI shows it on a terminal, everything else passes nothing.
+Progress is reported through `progress(stage)`, a context manager per stage ("Reading the log", ...):
+the CLI shows it on a terminal, everything else passes nothing.
 """
 
 from __future__ import annotations
@@ -16,15 +16,18 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from brec_inspect.analysis import DEFAULT_METHOD, analyse, load_library
-from brec_inspect.errors import BrecError, LabelsError
+from brec_inspect.errors import BrecError, LabelsError, LibraryError
 from brec_inspect.importers import ImportOptions, load_log
-from brec_inspect.results import Analysis, Segment
+from brec_inspect.results import Analysis, LibrarySummary, Segment
 from brec_inspect.stream import EventStream
 
 if TYPE_CHECKING:  # the library pulls in torch
     from brec_inspect.interpretations import InterpretationParams
     from brec_inspect.models.library import SkillLibrary
     from brec_inspect.segmentation import SegmentationParams
+
+READING = "Reading the log"
+"""The first stage; the others are "Loading the skill library" and "Scoring the skills and segmenting"."""
 
 Progress = Callable[[str], AbstractContextManager[object]]
 """`with progress("scoring"): ...` around each stage of the pipeline."""
@@ -117,6 +120,7 @@ def analyse_log(
     read_labels: bool = True,
     strict_labels: bool = True,
     library_name: str | None = None,
+    allow_unfit: bool = False,
     progress: Progress = no_progress,
 ) -> LogAnalysis:
     """Read a log and analyse it against a skill library.
@@ -128,16 +132,23 @@ def analyse_log(
         labels, read_labels, strict_labels: the user's labels (`read_user_labels`); read_labels=False
             reads none (the labeller, which edits them itself).
         library_name: how summaries name the library, where the caller knows better (a cached library).
+        allow_unfit: a log whose channels the library does not fit gives an analysis without activity
+            (`unscored_analysis`) instead of an error: the viewer and the reports still show such a log.
     Raises:
         BrecError: the log, the labels or the library cannot be read, or they do not fit each other.
     """
     options = options or ImportOptions()
-    with progress("reading the log"):
+    with progress(READING):
         stream = load_log(log, options)
     user_labels = read_user_labels(log, labels, strict_labels) if read_labels else UserLabels()
-    with progress("loading the skill library"):
+    with progress("Loading the skill library"):
         skill_library, name = resolve_library(library)
-    with progress("scoring and segmenting"):
+    if allow_unfit:
+        try:
+            skill_library.check_compatible(stream)
+        except LibraryError as err:
+            return LogAnalysis(unscored_analysis(log, stream, library_name or name, err), stream, user_labels)
+    with progress("Scoring the skills and segmenting"):
         analysis = analyse(
             stream, skill_library, method=method, device=device, library_path=library_name or name,
             params=params, search=search, max_gap_s=options.max_gap_s,
@@ -145,6 +156,19 @@ def analyse_log(
     if user_labels.segments:
         analysis = analysis.with_labels(user_labels.segments)
     return LogAnalysis(analysis, stream, user_labels)
+
+
+def unscored_analysis(log: str | Path, stream: EventStream, library_name: str, why: Exception) -> Analysis:
+    """The log alone (sensors, actions, path), for a log that the skill library does not fit: it still
+    opens, with one note saying why there is no activity and how to teach brec-inspect its skills."""
+    note = (
+        f"no activity panels, because {why}; to teach brec-inspect this robot's skills: "
+        "brec-inspect train -o mine.brec SKILL=LOG ... and open the log with --skills mine.brec"
+    )
+    return Analysis(
+        log=str(log), stream=stream, skills=(), activity={}, segmenting_method="", interpretations=(),
+        library=LibrarySummary(library_name, ()), warnings=(note,),
+    )  # fmt: skip
 
 
 def _one_line(text: str) -> str:

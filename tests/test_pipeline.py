@@ -46,7 +46,7 @@ def test_stages_are_reported_in_order() -> None:
         yield
 
     result = analyse_log(L_DEMO, read_labels=False, progress=progress)
-    assert seen == ["reading the log", "loading the skill library", "scoring and segmenting"]
+    assert seen == ["Reading the log", "Loading the skill library", "Scoring the skills and segmenting"]
     assert result.analysis.library.path == DEFAULT_LIBRARY
     assert len(result.stream.time_s) == len(result.analysis.time_s)
 

@@ -29,8 +29,9 @@ JSON_HELP = (
 
 
 def register(app: typer.Typer) -> None:
-    app.command("segment", help="Suggest segments (which skill was active when) and alternative readings."
-                + EXAMPLES)(segment)  # fmt: skip
+    summary = "Suggest segments (which skill was active when) and alternative readings."
+    # A blank line before the examples: in rich markup, one newline joins them to the summary.
+    app.command("segment", help=summary + "\n" + EXAMPLES, short_help=summary)(segment)
 
 
 OutputOpt = Annotated[Path | None, typer.Option("-o", "--output", help=JSON_HELP)]
@@ -58,7 +59,10 @@ def segment(
     if labels is not None:
         opt.existing_path(labels)
     console = Console(highlight=False, stderr=output is not None)  # with -o, stdout stays free for pipes
-    result = analyse_log(log, import_options, skills, method=method, device=device, labels=labels)
+    from brec_inspect.cli.progress import terminal_progress
+
+    result = analyse_log(log, import_options, skills, method=method, device=device, labels=labels,
+                         progress=terminal_progress().step)  # fmt: skip
     from brec_inspect.cli.info import print_notes
 
     print_notes(result.analysis.stream)
