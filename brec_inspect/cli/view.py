@@ -7,7 +7,6 @@ window with nothing in it. rerun is imported here, inside the command, so other 
 
 from __future__ import annotations
 
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from types import ModuleType
@@ -164,7 +163,9 @@ def _serve(
         typer.echo(f"Wrote {save}")
         launch.serve_web(save, announce=typer.echo)
         return
-    with tempfile.TemporaryDirectory(prefix="brec-inspect-") as folder:
+    from brec_inspect.views.child_process import temporary_folder
+
+    with temporary_folder("recording") as folder:
         with progress.step("Writing the recording"):
-            rrd = launch.save_recording(analysis, Path(folder) / "recording.rrd", user_labels)
+            rrd = launch.save_recording(analysis, folder / "recording.rrd", user_labels)
         launch.serve_web(rrd, announce=typer.echo)

@@ -29,6 +29,7 @@ import rerun as rr
 
 from brec_inspect.errors import BrecError
 from brec_inspect.results import Analysis, Segment
+from brec_inspect.views import child_process
 from brec_inspect.views.blueprint import build_blueprint
 from brec_inspect.views.rerun_recording import log_analysis
 
@@ -245,13 +246,17 @@ def start_web_viewer(rrd: Path, web_port: int | None = None, grpc_port: int | No
     """
     web_port = web_port or free_port()
     grpc_port = grpc_port or free_port()
-    output = Path(tempfile.mkstemp(prefix="brec-inspect-rerun-", suffix=".log")[1])
+    child_process.remove_stale()
+    output = Path(tempfile.mkstemp(prefix=f"{child_process.own_prefix()}rerun-", suffix=".log")[1])
     command = [
         rerun_executable(), "--web-viewer", "--bind", LOCALHOST, "--web-viewer-port", str(web_port),
         "--port", str(grpc_port), str(rrd),
     ]  # fmt: skip
     with output.open("wb") as sink:
-        process = subprocess.Popen(command, stdout=sink, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        process = subprocess.Popen(
+            command, stdout=sink, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+            preexec_fn=child_process.die_with_parent(),  # served only while brec-inspect runs
+        )  # fmt: skip
     viewer = WebViewer(process, web_port, grpc_port, output)
     deadline = time.monotonic() + ready_timeout_s
     while not (_listening(web_port) and _listening(grpc_port)):
