@@ -188,3 +188,30 @@ def test_two_editors_the_later_save_is_refused_and_can_go_elsewhere(log, tmp_pat
     child.expect(pexpect.EOF)
     assert spans(log)[:2] == [(0.0, 10.0, None), (10.0, 18.0, "theirs")]  # theirs kept, not overwritten
     assert json.loads(elsewhere.read_text())["segments"][0]["name"] == "mine"
+
+
+@pytest.mark.parametrize("answer", ["y", "n"])
+def test_the_interactive_labeller_asks_before_keeping_labels_of_a_changed_log(log, answer):
+    stored = json.loads(labels_path_for(log).read_text())["log"]["sha256"]
+    with log.open("a") as f:
+        f.write("30.0,1,2,3,4,5,6,7,8,5,-5\n")
+    env = {**os.environ, "NO_COLOR": "1", "COLUMNS": "120", "LINES": "50", "TERM": "xterm"}
+    child = pexpect.spawn(
+        sys.executable, ["-m", "brec_inspect", "label", str(log)], cwd=str(REPO), env=env,
+        encoding="utf-8", timeout=60, dimensions=(50, 120),
+    )  # fmt: skip
+    child.expect("Keep these labels for the log as it is now")
+    child.sendline(answer)
+    if answer == "n":
+        child.expect(pexpect.EOF)
+        child.close()
+        assert child.exitstatus == 2 and "--relabel" in " ".join(child.before.split())
+        assert json.loads(labels_path_for(log).read_text())["log"]["sha256"] == stored
+        return
+    child.expect("label> ")
+    command(child, "rename 1 wall")
+    assert "saved" in command(child, "save")
+    child.sendline("quit")
+    child.expect(pexpect.EOF)
+    child.close()
+    assert json.loads(labels_path_for(log).read_text())["log"]["sha256"] != stored
