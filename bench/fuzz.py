@@ -63,6 +63,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=20240101)
     parser.add_argument("--limit-s", type=float, default=60.0, help="time limit of one run")
     parser.add_argument("--memory-gib", type=float, default=4.0, help="address space one run may add")
+    parser.add_argument("--formats", default=",".join(damage.FORMATS), help="comma-separated log formats")
+    parser.add_argument("--no-libraries", action="store_true", help="skip the libraries and labels files")
     args = parser.parse_args()
     memory = int(args.memory_gib * (1 << 30))
     work = Path(tempfile.mkdtemp(prefix="brec-fuzz-"))
@@ -77,7 +79,7 @@ def main() -> None:
         def run(tally: Tally, what: str, argv: list[str]) -> None:
             tally.add(what, forked_cli.run_cli(argv, limit_s=args.limit_s, memory_limit_bytes=memory))
 
-        for fmt in damage.FORMATS:
+        for fmt in args.formats.split(","):
             info, seg = Tally(f"{fmt} info"), Tally(f"{fmt} segment")
             tallies += [info, seg]
             for i in range(args.per_format):
@@ -91,16 +93,15 @@ def main() -> None:
             print(seg.row(), flush=True)
 
         libraries = Tally("tampered libraries")
-        tallies.append(libraries)
-        for name, path in tamper.write_tampered_libraries(work / "libraries"):
-            run(libraries, name, ["segment", str(originals["csv"]), "--skills", str(path)])
-        print(libraries.row(), flush=True)
-
         labels = Tally("hostile labels files")
-        tallies.append(labels)
-        for name, path in tamper.write_hostile_labels(work / "labels", originals["csv"]):
-            run(labels, name, ["segment", str(originals["csv"]), "--labels", str(path)])
-        print(labels.row(), flush=True)
+        if not args.no_libraries:
+            tallies += [libraries, labels]
+            for name, path in tamper.write_tampered_libraries(work / "libraries"):
+                run(libraries, name, ["segment", str(originals["csv"]), "--skills", str(path)])
+            print(libraries.row(), flush=True)
+            for name, path in tamper.write_hostile_labels(work / "labels", originals["csv"]):
+                run(labels, name, ["segment", str(originals["csv"]), "--labels", str(path)])
+            print(labels.row(), flush=True)
 
         print()
         print(f"{'group':<28} {'tried':>6} {'exit 0':>7} {'exit 2':>7} {'other':>6} {'max s':>8} "
