@@ -70,7 +70,7 @@ def main() -> None:
     work = Path(tempfile.mkdtemp(prefix="brec-fuzz-"))
     try:
         originals = damage.write_originals(work / "originals")
-        import brec_inspect.analysis  # noqa: F401 - torch and the recognizers loaded once, before the forks
+        import brec_inspect.pipeline  # noqa: F401 - torch, the recognizers and the pipeline loaded once, before the forks
 
         forked_cli.run_cli(["segment", str(originals["csv"])], limit_s=args.limit_s)  # warm caches
         baseline = forked_cli.baseline_rss_bytes()
