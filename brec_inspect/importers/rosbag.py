@@ -141,11 +141,12 @@ class RosbagSource:
             error = topic_problem(types, partial(self._decoder, conns[0]))
             # rosbags writes ROS1 types as 'pkg/msg/Name'; show them as the bag has them ('pkg/Name').
             shown = normalize_type(types[0]) if self.ros1 else types[0]
-            count: int | None = sum(max(c.msgcount, 0) for c in conns)
-            if not self.ros1 and any(c.msgcount <= 0 for c in conns):
+            listed = [c.msgcount if isinstance(c.msgcount, int) else -1 for c in conns]  # YAML may hold text
+            count: int | None = sum(max(n, 0) for n in listed)
+            if not self.ros1 and any(n <= 0 for n in listed):
                 # metadata.yaml is text anyone can edit; the storage file says what is there.
                 self._notes.append(
-                    f"{name}: metadata.yaml lists {sum(c.msgcount for c in conns)} messages; "
+                    f"{name}: metadata.yaml lists {', '.join(repr(c.msgcount) for c in conns)} messages; "
                     "counted from the storage file instead"
                 )
                 count = None
@@ -215,6 +216,11 @@ class RosbagSource:
             for conn, t, raw in self.reader.messages(connections=conns):
                 decode, sink = routes[conn.id]
                 if decode is None:
+                    if not isinstance(raw, bytes | bytearray | memoryview):  # a .db3 row holding text
+                        raise LogReadError(
+                            f"{self.path}: {conn.topic} at t={(t - t0) / 1e9:.3f} s: the message is stored "
+                            f"as {type(raw).__name__}, not bytes; the log is damaged"
+                        )
                     sink(t, raw)
                     continue
                 try:
