@@ -218,6 +218,8 @@ def test_calibrate_refuses_what_it_cannot_use(tmp_path) -> None:
     other = tmp_path / "arm.csv"
     other.write_text("time,j0,j1,u0\n" + "".join(f"{i / 10},{i % 7},{i % 5},{i % 3}\n" for i in range(50)))
     shutil.copy(tmp_path / "l_demonstration.csv.labels.json", tmp_path / "arm.csv.labels.json")
+    relabelled = run_cli("label", other, "--relabel", "--sensors", "j0,j1", "--actions", "u0")
+    assert relabelled.returncode == 0, relabelled.stderr  # the copied labels now belong to arm.csv
     assert_clean_error(
         run_cli(
             "calibrate", "-q", "-o", out, "--skills", default, other, "--sensors", "j0,j1", "--actions", "u0"

@@ -55,7 +55,15 @@ def info(
             print_description(console, description)
         raise
     print_description(console, description)
+    print_notes(stream)
     print_stream(console, stream, options.max_gap_s)
+
+
+def print_notes(stream: EventStream) -> None:
+    """The importer's notes on what it read and left out, on stderr (`info` and `segment` alike)."""
+    err = Console(stderr=True, highlight=False, soft_wrap=True)
+    for note in stream.source.notes:
+        err.print(f"brec-inspect: note: {note}", markup=False)
 
 
 def nothing_mapped(description: LogDescription, options: ImportOptions) -> bool:

@@ -63,6 +63,9 @@ def segment(
 
     result = analyse_log(log, import_options, skills, method=method, device=device, labels=labels,
                          progress=terminal_progress().step)  # fmt: skip
+    from brec_inspect.cli.info import print_notes
+
+    print_notes(result.analysis.stream)
     for note in result.labels.notes:  # e.g. a labels file made on another version of the log
         console.print(f"[yellow]warning:[/yellow] {note}")
     analysis = result.analysis

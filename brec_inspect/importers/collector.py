@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from brec_inspect.errors import LogReadError
-from brec_inspect.importers.alignment import Aligner
+from brec_inspect.importers.alignment import Aligner, times_ns
 from brec_inspect.importers.fields import header_stamp_getter
 from brec_inspect.importers.messages import TopicPlan
 from brec_inspect.importers.steps import StepAligner
@@ -115,7 +115,7 @@ class TopicCollector:
                 i, _, rest = text[4:].partition(":")
                 text = f"message {self.flushed + int(i)}:{rest}" if i.isdigit() else text
             raise LogReadError(f"{self.where}: {plan.topic}: {text}") from err
-        times = np.asarray(self.times, dtype=np.int64)
+        times = times_ns(self.times, lambda i: f"{self.where}: {plan.topic} message {self.flushed + i}")
         bad = ~np.isfinite(values)
         if bad.any():
             i, j = (int(v) for v in np.argwhere(bad)[0])

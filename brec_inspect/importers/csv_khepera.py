@@ -8,6 +8,7 @@ column, `--rate` (a `step`/`index` column counts samples at that rate).
 from __future__ import annotations
 
 import csv
+import dataclasses
 import fnmatch
 import io
 import math
@@ -97,10 +98,21 @@ class KheperaCsvImporter:
             y=y,
             sensor_names=tuple(selection.sensors),
             action_names=tuple(selection.actions),
-            source=StreamSource(path=str(path), format=self.name, channels=channels),
+            source=StreamSource(str(path), self.name, channels, _left_out(table, selection)),
             # A time column that holds Unix seconds gives the log an absolute clock.
             start_time_ns=round(t0 * 1e9) if t0 > EPOCH_SECONDS_FLOOR else 0,
         )
+
+
+def _left_out(table: _Table, selection: _Selection) -> tuple[str, ...]:
+    """What the stream leaves out: text columns and numeric columns that are no channel."""
+    used = {*selection.sensors, *selection.actions, selection.time_column}
+    text = [table.names[j] for j in sorted(selection.text_columns) if table.names[j] not in used]
+    unused = [n for j, n in enumerate(table.names) if n not in used and j not in selection.text_columns]
+    notes = [f"text column {n!r} is not read" for n in text]
+    if unused:
+        notes.append(f"column(s) {', '.join(map(repr, unused))} not used as sensors or actions")
+    return tuple(notes)
 
 
 def _read_table(path: Path, options: ImportOptions) -> _Table:
@@ -119,9 +131,18 @@ def _read_table(path: Path, options: ImportOptions) -> _Table:
     delimiter = options.delimiter or _sniff_delimiter(text)
     reader = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter, skipinitialspace=True)
     records: list[tuple[int, list[str]]] = []
-    for row in reader:
-        if row and any(cell.strip() for cell in row):
-            records.append((reader.line_num, [cell.strip() for cell in row]))
+    try:
+        for row in reader:
+            if row and any(cell.strip() for cell in row):
+                records.append((reader.line_num, [cell.strip() for cell in row]))
+    except csv.Error as err:
+        line = reader.line_num
+        if "field larger than field limit" in str(err):
+            limit = csv.field_size_limit() // 1024
+            raise LogReadError(
+                f"{path}, line {line}: a field longer than {limit} KiB (an unclosed quote?); refused"
+            ) from None
+        raise LogReadError(f"{path}, line {line}: not a readable CSV row ({err})") from None
     has_header = options.has_header if options.has_header is not None else _looks_like_header(records)
     if has_header:
         names = records[0][1]
@@ -207,7 +228,9 @@ def _select(path: Path, table: _Table, options: ImportOptions) -> _Selection:
     numeric = [n for j, n in enumerate(table.names) if j not in text_columns]
 
     time_column, time_is_index = _find_time_column(path, table, options)
-    candidates = [n for n in numeric if n != time_column]
+    # `--time-column none` says the time column is unusable as a clock; it is not a channel either.
+    unused_time = _find_time_column(path, table, dataclasses.replace(options, time_column=None))[0]
+    candidates = [n for n in numeric if n not in (time_column, unused_time)]
 
     if options.sensors is not None:
         sensors = _match(path, table.names, options.sensors, "--sensors")
@@ -328,7 +351,15 @@ def _time_axis(path: Path, table: _Table, selection: _Selection) -> np.ndarray:
             f"{path}, line {table.lines[i]}: time goes backwards in column {selection.time_column!r} "
             f"({values[i - 1]:g} -> {values[i]:g})"
         )
-    return values - values[0]
+    if len(values) > 1 and values[-1] == values[0]:
+        raise LogReadError(
+            f"{path}: column {selection.time_column!r} holds {values[0]:g} in every row, so it is no clock; "
+            "read the log with --time-column none --rate HZ"
+        )
+    relative = values - values[0]
+    if len(values) > 1 and not np.isfinite(relative[-1]):
+        raise LogReadError(f"{path}: column {selection.time_column!r} spans more seconds than a float holds")
+    return relative
 
 
 def default_side_sensors(sensor_names: Sequence[str]) -> tuple[str, ...]:
