@@ -26,15 +26,9 @@ RECOGNIZER_NAMES: Mapping[str, str] = registry.TITLES
 COMBINED = "combined"
 
 COMBINATION_WEIGHTS: Mapping[str, float] = dict.fromkeys(RECOGNIZERS, 1.0)
-"""How much each recognizer counts in the combination: equally. Measured with `bench/accuracy.py --tune
---tasks 30` (tuning seeds, calibrated activity, jointly with the segmentation defaults, side sensors
-included) and two further draws (`--draw 4242` and `--draw 9001`, 20 composites each). On the tuning
-tasks β 1, AANN 0.5, S 0.5 ranks first (97.7 % / F1 0.91 against 97.1 % / 0.90 for equal weights), but
-on the two further draws it is worse (F1 0.86 and 0.89 against 0.88 and 0.91). The difference is within
-the spread between draws, so the simplest weighting stays. For the weights, those two draws were thus
-a validation set. Context-Comparison's weight was measured on the 10 tuning composites with the quantile
-scaler (others 1): 0 → 92.3 % / F1 0.64, 1 → 93.6 % / 0.70, 1.5 → 93.4 % / 0.67, 2 → 90.6 % / 0.64,
-3 → 89.9 % / 0.62, 6 → 87.1 % / 0.60; it was not measured again with the min–max scaler."""
+"""How much each recognizer counts in the combination: equally. Chosen with `python -m bench.accuracy
+--tune` on tuning draws and checked on two further draws: no other weighting was better beyond the
+spread between draws (docs/experiments.md, "Combination and search settings")."""
 
 MIN_SPREAD = 0.05
 """The smallest on − off gap a column is divided by (a model that tells its skill apart by less than this

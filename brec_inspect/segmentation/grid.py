@@ -16,7 +16,8 @@ from brec_inspect.errors import BrecError
 from brec_inspect.segmentation.segmenter import SegmentationParams
 
 REFERENCE_SPAN_S = 30.0
-"""The median section of the tasks the defaults were chosen on (bench/accuracy.py, the dev set)."""
+"""The typical section length of the tasks the defaults were chosen on (our simulator's, bench/accuracy.py):
+the grid's seconds are for spans this long and scale with a labelled log's median span."""
 
 DEFAULT_GRID: Mapping[str, Sequence] = {
     "switch_cost_s": (0.5, 1.5, 3.0, 6.0),

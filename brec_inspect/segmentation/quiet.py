@@ -12,7 +12,7 @@ any skill follows it, so on a narrow track one is faintly in sight most of the t
 are is the robot's business (the library's `side_sensors`), not this module's: it takes a mask.
 
 This module computes from scaled demonstrations and streams; the skill library stores what it computed
-(`QuietStatistics`) without importing it (models never import segmentation).
+(`QuietStatistics`) without importing this module.
 """
 
 from __future__ import annotations
@@ -25,20 +25,18 @@ import numpy as np
 from brec_inspect.stream import EventStream
 
 DEFAULT_QUIET_TOLERANCE = 0.03
-"""How near its rest level (scaled units) every sensor must read for a frame to be quiet (measured with
-bench/accuracy.py --tune; `SegmentationParams.quiet_tolerance`)."""
+"""How near its rest level (scaled units) every sensor must read for a frame to be quiet
+(`SegmentationParams.quiet_tolerance`, chosen with `python -m bench.accuracy --tune`)."""
 
 DEFAULT_SIDE_QUIET_TOLERANCE = 0.06
-"""The same for the library's side sensors (measured with bench/accuracy.py --tune;
-`SegmentationParams.side_quiet_tolerance`). A simulated Khepera side sensor reads this much above its
-rest level from a wall about 4.6 cm away. A wall follower keeps the wall about 2 cm from it, where the
-sensor reads about 0.5."""
+"""The same for the library's side sensors (`SegmentationParams.side_quiet_tolerance`, chosen with
+`python -m bench.accuracy --tune`): a side sensor of the simulated robot reads this much above its rest
+level from a wall about 4.6 cm away, twice as far as a wall follower keeps the wall."""
 
 HOLD_QUANTILE = 90.0
 """The percentile of a skill's quiet-run lengths it may hold (90: as long as nine in ten of the stretches
-with nothing in sight in its demonstrations). Measured on the tuning tasks against 50, 75, 95 and 100.
-With the side sensors it was measured again on the 30 tuning tasks: F1 0.857 / 0.901 / 0.903 / 0.660 at
-75 / 90 / 95 / 100. A gain of 0.002 is within noise, and 95 is worse on the reporting draw (README)."""
+with nothing in sight in its demonstrations); 75, 95 and 100 were measured and not kept
+(docs/experiments.md, "Holds at the end of a segment")."""
 
 
 def quiet_runs(quiet: np.ndarray) -> list[tuple[int, int]]:

@@ -16,46 +16,30 @@ from brec_inspect.stream import DEFAULT_RATE_HZ
 
 @dataclass(frozen=True)
 class SegmentationParams:
-    """How readily the search opens a new segment.
+    """How readily the search opens a new segment. The defaults were chosen on tuning draws of our own
+    simulator only (`python -m bench.accuracy --tune`; findings in docs/experiments.md).
 
-    The defaults were chosen with `bench/accuracy.py --tune` on tuning seeds only (never the reported
-    tasks): the best pooled frame accuracy + boundary F1 over composite tasks among the settings that keep
-    the L-demonstration ≥ 95 % and both slalom readings in the top three (see the README).
-
-    switch_cost_s: activity·seconds a new segment must gain over staying in the current one; frame-rate
-        independent (the search uses switch_cost_s × rate per switch).
+    switch_cost_s: activity·seconds a new segment must gain over staying in the current one (the search
+        uses switch_cost_s × rate per switch, so it does not depend on the frame rate).
     min_duration_s: the shortest evidence of a skill's segment; shorter bursts are absorbed.
-    unknown_level: the activity a skill must beat for the span to be that skill rather than `unknown`.
+    unknown_level: the activity a skill must beat for a span to be that skill rather than `unknown`.
     unknown_min_duration_s: the shortest `unknown` segment (gaps between skills may be brief).
-    lead_in_s: how long a skill's segment may run before its evidence begins: the approach (crossing to
-        the other wall, lining up with a corridor) belongs to the skill that follows, as in the paper's
-        L-demonstration, but the skill's own demonstration never showed it (every recognizer reads open
-        floor as AVOID). A lead-in looks like one skill throughout (except on quiet frames, see
-        `quiet_tolerance`) and scores that skill's activity less
-        `lead_in_penalty` (so it fits a little worse than a segment of that skill, and pays only where it
-        saves a switch); see `search_terms`.
+    lead_in_s: how long a segment may run before its skill's evidence begins. The approach to a wall or a
+        corridor belongs to the skill that follows, but that skill's demonstration never shows it (every
+        recognizer reads open floor as AVOID). A lead-in looks like one skill throughout, except on quiet
+        frames, and scores that skill's activity less `lead_in_penalty` (see `search_terms`).
     lead_in_penalty: activity per frame a lead-in gives up against a real segment of the skill it looks like.
-    lead_in_min_evidence_s: the shortest evidence of a segment that begins with a lead-in (at least
-        min_duration_s): one approaches a skill one then shows for a while, so two short segments in a
-        row (the L-demonstration's 9-s CORRIDOR, then its 7.5-s FLW) stay two skills instead of the
-        first becoming the approach to the second.
-    quiet_tolerance: how near its rest level (the library's `sensor_rest`, scaled units) every sensor must
-        read for a frame to be *quiet* (nothing in sight). On quiet frames a lead-in scores the best
-        activity of any skill (less the penalty) whatever it looks like elsewhere: with nothing in sight
-        the approach is one manoeuvre however the models read its turns, and only there. This is what
-        lets a segment after AVOID begin where its approach does: the first turn towards the next wall
-        with nothing in sight reads as FRW or FLW, the crossing after it as AVOID, and no single look
-        covers both. 0 turns quiet frames off (they are off too for libraries without a rest level);
-        do so for a library whose demonstrations see something most of the time, where the median
-        reading is not "nothing in sight".
-    side_quiet_tolerance: the same for the library's side sensors (`SkillLibrary.side_sensors`, those
-        that look sideways): a wall beside the robot further off than any skill follows it still
-        counts as nothing in sight (brec_inspect.segmentation.quiet).
-    quiet_hold: let a segment hold the first seconds of a quiet run that follows it, as long as its
-        skill's demonstrations stay quiet (the library's `quiet_hold_s`, see
-        brec_inspect.segmentation.quiet): the slalom is not over when the last cone goes out of sight,
-        and open floor reads as AVOID better than as SLALOM, so without holds most SLALOM segments that
-        end on open floor ended 2.5–3.7 s early.
+    lead_in_min_evidence_s: the shortest evidence of a segment that begins with a lead-in (≥ min_duration_s),
+        so that two short segments in a row stay two skills instead of the first becoming an approach.
+    quiet_tolerance: how near its rest level (the library's `sensor_rest`, scaled) every sensor must read
+        for a frame to be quiet (nothing in sight). On quiet frames a lead-in scores the best activity of
+        any skill, so an approach can begin with a turn that reads as another skill. 0 turns quiet frames
+        off; do so for a library whose demonstrations see something most of the time.
+    side_quiet_tolerance: the same for the library's side sensors (`SkillLibrary.side_sensors`): a wall
+        beside the robot, further off than any skill follows it, is still nothing in sight.
+    quiet_hold: a segment may hold the first seconds of a quiet run after it, as long as its skill's own
+        demonstrations stay quiet that long (the library's `quiet_hold_s`): a skill such as a slalom is not
+        over when the last obstacle goes out of sight.
     """
 
     switch_cost_s: float = 1.5
