@@ -55,3 +55,14 @@ def real_logs() -> Path:
 def artifacts() -> Path:
     ARTIFACTS.mkdir(exist_ok=True)
     return ARTIFACTS
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernels() -> None:
+    """Compile the search and S-Comparison (numba) once, before any test starts a CLI process: every
+    process then loads them from numba's on-disk cache instead of compiling its own copy inside a test's
+    time limit, which on a fresh checkout would otherwise fall to whichever tests run first."""
+    if (SAMPLE_LOGS / "l_demonstration.csv").is_file():
+        from brec_inspect.api import analyse_log
+
+        analyse_log(SAMPLE_LOGS / "l_demonstration.csv")

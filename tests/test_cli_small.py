@@ -24,7 +24,7 @@ def test_method_help_lists_its_choices(command, capsys, monkeypatch) -> None:
     code, out, _ = _run([command, "--help"], capsys, monkeypatch)
     assert code == 0
     line = next(ln for ln in out.splitlines() if ln.lstrip(" │").startswith("--method"))
-    assert "[combined|beta|aann|s]" in line and "<str>" not in line
+    assert "[combined|beta|aann|s|context]" in line and "<str>" not in line
 
 
 @pytest.mark.parametrize("command", ["segment", "label"])

@@ -44,7 +44,8 @@ Method = Annotated[
         "--method",
         callback=_known_method,
         metavar="[" + "|".join(METHOD_CHOICES) + "]",
-        help="Activity the segments come from: combined (all three recognizers, the default), beta, aann, s.",
+        help="Activity the segments come from: combined (every recognizer, the default), beta, aann, s, "
+        "context.",
     ),
 ]
 

@@ -143,13 +143,13 @@ class RosbagSource:
             shown = normalize_type(types[0]) if self.ros1 else types[0]
             listed = [c.msgcount if isinstance(c.msgcount, int) else -1 for c in conns]  # YAML may hold text
             count: int | None = sum(max(n, 0) for n in listed)
-            if not self.ros1 and any(n <= 0 for n in listed):
+            if not self.ros1 and (any(n < 0 for n in listed) or sum(listed) == 0):
                 # metadata.yaml is text anyone can edit; the storage file says what is there.
                 self._notes.append(
                     f"{name}: metadata.yaml lists {', '.join(repr(c.msgcount) for c in conns)} messages; "
                     "counted from the storage file instead"
                 )
-                count = None
+                count = self._stored_count(conns)
             topics.append(TopicMeta(name, shown, count, "ros1" if self.ros1 else "cdr", error))
         count = sum(t.count or 0 for t in topics)
         # rosbags' end_time is one nanosecond after the last message; an empty bag has start INT64_MAX.
@@ -160,6 +160,14 @@ class RosbagSource:
     def _connections(self, topics: Iterable[str]) -> list[Connection]:
         wanted = set(topics)
         return [c for c in self.reader.connections if c.topic in wanted]
+
+    def _stored_count(self, conns: list[Connection]) -> int | None:
+        """How many messages the storage file holds for these connections; None where it cannot be read
+        (the read itself then says what is wrong)."""
+        try:
+            return sum(1 for _ in self.reader.messages(connections=conns))
+        except Exception:  # a damaged storage file: reported when the messages are read, not here
+            return None
 
     def first_messages(self, topics: Iterable[str]) -> tuple[dict[str, Any], dict[str, str]]:
         conns = [c for c in self._connections(topics) if c.msgcount != 0 or not self.ros1]
