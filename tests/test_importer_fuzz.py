@@ -55,26 +55,6 @@ def _target(path: Path) -> Path:
     return path
 
 
-def _damage(data: bytes, rng: np.random.Generator) -> tuple[str, bytes]:
-    kind = rng.choice(["cut", "flip", "overwrite", "zero", "cut+flip"])
-    b = bytearray(data)
-    if kind in ("cut", "cut+flip"):
-        b = b[: int(rng.integers(0, len(b)))]
-    if kind in ("flip", "cut+flip") and b:
-        for i in rng.integers(0, len(b), size=int(rng.integers(1, 9))):
-            b[i] ^= 1 << int(rng.integers(0, 8))
-    if kind in ("overwrite", "zero") and b:
-        start = int(rng.integers(0, len(b)))
-        length = int(rng.integers(1, 65))
-        span = (
-            rng.integers(0, 256, size=length, dtype=np.uint8).tobytes()
-            if kind == "overwrite"
-            else bytes(length)
-        )
-        b[start : start + length] = span[: len(b) - start]
-    return str(kind), bytes(b)
-
-
 def test_damaged_files_end_in_a_stream_or_a_clear_error(originals, tmp_path):
     rng = np.random.default_rng(SEED)
     outcomes = {"stream": 0, "error": 0}
@@ -94,7 +74,7 @@ def test_damaged_files_end_in_a_stream_or_a_clear_error(originals, tmp_path):
                 else:
                     case.mkdir()
                     damaged = case / original.name
-                kind, bad = _damage(data, rng)
+                kind, bad = damage.damage_bytes(data, rng)
                 damaged.write_bytes(bad)
                 log = case if original.is_dir() else damaged
                 t0 = time.perf_counter()
