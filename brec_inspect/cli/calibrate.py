@@ -69,7 +69,12 @@ def calibrate(
             raise BrecError(f"{where}: no labelled segments; label the log first: brec-inspect label {log}")
         spans.append(list(user.segments))
     check_labels(spans, library.skills)
-    segmenter = BehaviorSegmenter(library, max_gap_s=import_options.max_gap_s, device=device)
+    settings = {"max_gap_s": import_options.max_gap_s, "device": device}
+    segmenter = (  # from the library's own segmentation (e.g. scaled to its skills' demonstrations)
+        BehaviorSegmenter(library, **settings)
+        if library.calibration is None
+        else BehaviorSegmenter.from_calibration(library, library.calibration, **settings)
+    )
     from brec_inspect.cli.progress import training_bars
 
     with training_bars(not quiet) as progress:
@@ -92,7 +97,8 @@ def calibrate(
     calibration = segmenter.calibration_
     library.calibrated(calibration).save(output)
     console.print(held_out_table(calibration, segmenter.tolerance_))
-    kept = "" if segmenter.search_.chosen else " (kept the defaults: no setting helped the held-out logs)"
+    start = "the defaults" if library.calibration is None else "the library's segmentation"
+    kept = "" if segmenter.search_.chosen else f" (kept {start}: no setting helped the held-out logs)"
     console.print(f"wrote {output}: {calibration.describe()}{kept}; {_changes(calibration)}")
 
 

@@ -4,6 +4,10 @@ Without edit options it opens the interactive session. With them (`--rename 2=do
 it applies the edits in the order they are given, all or nothing, saves once, and exits. The log is only
 read (and the skill library only run) when suggestions are needed: when the log has no labels yet, or
 with `--suggest`; once a labels file exists, edits work on it alone and are instant.
+
+No skill library is needed to label a new robot: where the library's channels do not fit the log, the
+labels start from one unnamed span over the whole log, and `--propose` starts from spans cut at the
+change points of the log's own channels (`brec_inspect.labels.proposal`).
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from rich.console import Console
 from typer.core import TyperCommand
 
 from brec_inspect.cli import options as opt
-from brec_inspect.errors import LabelsError
+from brec_inspect.errors import BrecError, LabelsError
 from brec_inspect.importers.base import ImportOptions
 from brec_inspect.labels import edits
 from brec_inspect.labels.commands import apply_edit
@@ -43,6 +47,9 @@ EXAMPLES = """
   brec-inspect label run.csv --split 3@12.5 --merge 4-5 --move-boundary 2@14.2
 
   brec-inspect label run.csv --export-csv run_labels.csv       edit in a spreadsheet, then --import-csv
+
+  brec-inspect label arm.csv --sensors 'joint*' --actions 'torque*' --propose --list
+                                                               a new robot: spans at its change points
 
 Labels are kept in LOG.labels.json beside the log (or --labels PATH); the previous version is kept as .bak.
 Edits given together are applied in the order given; if one is refused, none is saved.
@@ -99,6 +106,16 @@ def label(
         typer.Option(
             "--suggest",
             help="First replace the unnamed segments with fresh suggestions from --skills (named ones stay).",
+            rich_help_panel=_EDITS,
+        ),
+    ] = False,
+    propose: Annotated[
+        bool,
+        typer.Option(
+            "--propose",
+            help="Start from unnamed spans cut where the log's own sensor and action channels change "
+            "(change points; no skill library needed, e.g. for a new robot); with labels already there, "
+            "they replace the unnamed segments (named ones stay). Then --rename N=NAME them.",
             rich_help_panel=_EDITS,
         ),
     ] = False,
@@ -187,7 +204,9 @@ def label(
         "note": list(note or []), "import_csv": [import_csv] if import_csv else [],
         "accept": [""] if accept else [], "undo": [""] * undo,
     }  # fmt: skip
-    scripted = any(values.values()) or suggest
+    if propose and (suggest or skills is not None):
+        raise BrecError("--propose needs no skill library: give it without --suggest and --skills")
+    scripted = any(values.values()) or suggest or propose
     interactive = not (scripted or export_csv_path is not None or list_table or relabel_log)
     rebound = labels_file.log_changed and (relabel_log or (interactive and _confirm_relabel(labels_file)))
     if rebound:
@@ -206,15 +225,29 @@ def label(
             "replace the unnamed ones with suggestions from --skills",
             markup=False,
         )
-    if options.sensors is not None or options.actions is not None:  # remembered for train and calibrate
-        labels_file = with_channels(labels_file, options.sensors, options.actions)
+    if options.sensors is not None or options.actions is not None or options.rate_hz is not None:
+        # remembered for train and calibrate (the clock too: the labels' seconds are counted on it)
+        labels_file = with_channels(labels_file, options.sensors, options.actions, options.rate_hz)
     options = labelled_import_options(log, options, labels)
     order = ctx.meta.get(_ORDER_KEY, [])
-    own_spans = not labels_file.exists and not suggest and order[:1] == ["import_csv"]
+    own_spans = not labels_file.exists and not (suggest or propose) and order[:1] == ["import_csv"]
     if own_spans:  # the user's own spans replace any suggestion: no skill library needed (a new robot)
         start = LabelSet()
+    elif propose:
+        proposed = _proposal(log, options, err_console)
+        start = (
+            edits.resuggest(start, proposed) if labels_file.exists else LabelSet.from_suggestions(proposed)
+        )
     elif not labels_file.exists or suggest:
-        suggestions = _suggestions(log, options, skills, method, err_console)
+        # Only the library shipped in the package may not fit: a library the user names must.
+        suggestions = _suggestions(
+            log,
+            options,
+            skills,
+            method,
+            err_console,
+            allow_unfit=skills is None and not labels_file.exists,
+        )
         start = (
             edits.resuggest(start, suggestions)
             if labels_file.exists
@@ -223,7 +256,7 @@ def label(
 
     edited = _apply_in_order(start, order, values)
     if not interactive:
-        _finish(labels_file, start, edited, scripted, export_csv_path, list_table, console, rebound)
+        _finish(labels_file, start, edited, scripted, export_csv_path, list_table, console, rebound, propose)
         return
 
     from brec_inspect.labels.interactive import run_session
@@ -270,16 +303,20 @@ def _finish(
     list_table: bool,
     console: Console,
     rebound: bool = False,
+    proposed: bool = False,
 ) -> None:
-    """Save what the edits changed (a new file only once something was edited; a rebound file, or one with
-    new channels to remember, always), then export and list."""
-    changed = rebound or (edited != labels_file.labels if labels_file.exists else edited is not start)
+    """Save what the edits changed (a new file only once something was edited or proposed; a rebound file,
+    or one with new channels to remember, always), then export and list."""
+    changed = rebound or (
+        edited != labels_file.labels if labels_file.exists else (edited is not start or proposed)
+    )
     stored = labels_file.stored_log
-    if stored is not None and (stored.sensors, stored.actions) != (
+    if stored is not None and (stored.sensors, stored.actions, stored.rate_hz) != (
         labels_file.log.sensors,
         labels_file.log.actions,
+        labels_file.log.rate_hz,
     ):
-        changed = True  # new channels to remember
+        changed = True  # new channels (or clock) to remember
     if changed:
         labels_file = save_labels(labels_file, edited)
         what = f"{plural(len(edited.labels), 'label')} ({plural(len(edited.spans), 'segment')})"
@@ -295,17 +332,51 @@ def _finish(
 
 
 def _suggestions(
-    log: Path, options: ImportOptions, skills: Path | None, method: str, err_console: Console
+    log: Path,
+    options: ImportOptions,
+    skills: Path | None,
+    method: str,
+    err_console: Console,
+    allow_unfit: bool = False,
 ) -> tuple:
-    """The analysis' suggested segments, the starting point of a log's labels."""
+    """The analysis' suggested segments, the starting point of a log's labels. With `allow_unfit`, a log
+    whose channels the skill library does not fit (a new robot) starts from one unnamed span over the
+    whole log instead, said in one line."""
     from brec_inspect.cli.progress import terminal_progress
+    from brec_inspect.labels.proposal import whole_log
     from brec_inspect.pipeline import analyse_log
 
-    analysis = analyse_log(
-        log, options, skills, method=method, read_labels=False, progress=terminal_progress().step
-    ).analysis
+    analysed = analyse_log(
+        log, options, skills, method=method, read_labels=False, allow_unfit=allow_unfit,
+        progress=terminal_progress().step,
+    )  # fmt: skip
+    analysis = analysed.analysis
+    if not analysis.skills:  # the library does not fit: no suggestions, the user's own spans
+        err_console.print(
+            f"brec-inspect: note: no suggestions, because the log's channels do not fit the skill library "
+            f"({len(analysed.stream.channel_names)} channels); starting from one unnamed span over the whole "
+            "log: --split and --rename it, or start from --propose",
+            markup=False,
+        )
+        return whole_log(analysed.stream).segments()
     for warning in analysis.warnings:
         err_console.print(f"brec-inspect: warning: {warning}", markup=False)
     if analysis.library.segmentation:
         err_console.print(f"suggestions: segmentation {analysis.library.segmentation}", markup=False)
     return analysis.segments
+
+
+def _proposal(log: Path, options: ImportOptions, err_console: Console) -> tuple:
+    """Unnamed spans at the change points of the log's own channels (`--propose`), said in one line."""
+    from brec_inspect.importers import load_log
+    from brec_inspect.labels.proposal import propose
+
+    stream = load_log(log, options)
+    proposal = propose(stream)
+    err_console.print(
+        f"proposed {plural(len(proposal.boundaries_s) + 1, 'span')} at change points of the log's "
+        f"{len(stream.channel_names)} channels ({stream.rate_hz:.3g} Hz, spans of at least "
+        f"{proposal.min_span_s:.2g} s); name them with --rename N=NAME",
+        markup=False,
+    )
+    return proposal.segments()

@@ -165,9 +165,15 @@ def train(
             library = extend_library(SkillLibrary.load(opt.existing_path(base)), demos, progress=progress)
         else:
             library = train_skill_library(demos, params, progress=progress, side_sensors=sides)
+            if from_labels:  # the segmentation of a robot whose skills are short scales with them
+                from brec_inspect.labels.training import with_demonstrated_segmentation
+
+                library = with_demonstrated_segmentation(library, demos)
     library.save(output)
     counts = ", ".join(f"{skill} ({len(streams)})" for skill, streams in demos.items())
-    console.print(f"wrote {output}: {len(demos)} skills: {counts}")
+    console.print(f"wrote {output}: {len(demos)} skills: {counts}; {library.params.rate_hz:g} Hz")
+    if library.calibration is not None and base is None:
+        console.print(f"segmentation: {library.calibration.describe()}")
 
 
 def own_rate(streams: list) -> float:

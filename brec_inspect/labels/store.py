@@ -34,6 +34,8 @@ SCHEMA_VERSION = 1
 SUFFIX = ".labels.json"
 MAX_FILE_BYTES = 64 << 20
 """A labels file larger than this is refused (a log with 100,000 labeled segments needs about 15 MB)."""
+MAX_RATE_HZ = 1e6
+"""The highest `--rate` a labels file may remember."""
 MAX_INTEGER_DIGITS = 20
 """Integers in a labels file have at most this many digits (version numbers, times in whole seconds)."""
 
@@ -43,12 +45,15 @@ class LogIdentity:
     """Which log a labels file belongs to. `path` is relative to the labels file's folder when it can be,
     so a folder of logs and labels can be moved or shared as a whole. `sensors` / `actions`: the channels
     the log was labelled with (`label --sensors/--actions`, as given), so that training and calibration
-    read it the same way without a skill library to say which channels a robot has (None: auto-detect)."""
+    read it the same way without a skill library to say which channels a robot has (None: auto-detect).
+    `rate_hz`: the `--rate` it was labelled with (the clock of a CSV without a time column, in which the
+    labels' seconds are counted; None: the log's own clock)."""
 
     path: str
     sha256: str
     sensors: tuple[str, ...] | None = None
     actions: tuple[str, ...] | None = None
+    rate_hz: float | None = None
 
 
 @dataclass(frozen=True)
@@ -126,18 +131,24 @@ def open_labels(log_path: str | Path, labels_path: str | Path | None = None) -> 
     except OSError as err:
         raise LabelsError(f"{path}: cannot read the labels file: {err.strerror}") from err
     stored_log, labels = parse_labels(data, str(path))
-    log = dataclasses.replace(log, sensors=stored_log.sensors, actions=stored_log.actions)
+    log = dataclasses.replace(
+        log, sensors=stored_log.sensors, actions=stored_log.actions, rate_hz=stored_log.rate_hz
+    )
     return LabelsFile(path, log_path, log, labels, stored_log, hashlib.sha256(data).hexdigest())
 
 
 def with_channels(
-    labels_file: LabelsFile, sensors: tuple[str, ...] | None, actions: tuple[str, ...] | None
+    labels_file: LabelsFile,
+    sensors: tuple[str, ...] | None,
+    actions: tuple[str, ...] | None,
+    rate_hz: float | None = None,
 ) -> LabelsFile:
-    """The labels file remembering the channels the user chose (None keeps what it remembers)."""
+    """The labels file remembering the channels (and clock) the user chose (None keeps what it remembers)."""
     log = labels_file.log
     return dataclasses.replace(labels_file, log=dataclasses.replace(
         log, sensors=log.sensors if sensors is None else tuple(sensors),
         actions=log.actions if actions is None else tuple(actions),
+        rate_hz=log.rate_hz if rate_hz is None else float(rate_hz),
     ))  # fmt: skip
 
 
@@ -218,6 +229,7 @@ def labels_to_text(log: LogIdentity, labels: LabelSet) -> str:
             "path": log.path,
             "sha256": log.sha256,
             **{k: list(v) for k, v in (("sensors", log.sensors), ("actions", log.actions)) if v},
+            **({"rate_hz": log.rate_hz} if log.rate_hz is not None else {}),
         },
         "segments": [s.to_dict() for s in labels.spans],
         "undo": [
@@ -276,6 +288,12 @@ def parse_labels(data: bytes | str, where: str) -> tuple[LogIdentity, LabelSet]:
         ):
             raise LabelsError(f'{where}: "log"."{role}" must be a list of channel names')
         channels[role] = tuple(names) if names else None
+    rate = log.get("rate_hz")
+    if rate is not None and not (
+        isinstance(rate, int | float) and not isinstance(rate, bool) and 0 < rate <= MAX_RATE_HZ
+    ):
+        raise LabelsError(f'{where}: "log"."rate_hz" must be in (0, {MAX_RATE_HZ:g}] Hz, got {rate!r}')
+    channels["rate_hz"] = None if rate is None else float(rate)
     return LogIdentity(log["path"], log["sha256"], **channels), LabelSet(spans, tuple(history))
 
 
@@ -348,14 +366,14 @@ def _writer_lock(folder: Path) -> Iterator[None]:
 def labelled_import_options(
     log_path: str | Path, options: ImportOptions | None, labels_path: str | Path | None = None
 ) -> ImportOptions:
-    """`options` with the channels the log's labels file remembers, where the options name none (what
-    the user gives on the command line wins).
+    """`options` with the channels (and `--rate`) the log's labels file remembers, where the options name
+    none (what the user gives on the command line wins).
 
     Raises:
         LabelsError: the labels file cannot be read.
     """
     options = options or ImportOptions()
-    if options.sensors is not None and options.actions is not None:
+    if options.sensors is not None and options.actions is not None and options.rate_hz is not None:
         return options
     stored = remembered_channels(log_path, labels_path)
     if stored is None:
@@ -364,4 +382,5 @@ def labelled_import_options(
         options,
         sensors=options.sensors if options.sensors is not None else stored.sensors,
         actions=options.actions if options.actions is not None else stored.actions,
+        rate_hz=options.rate_hz if options.rate_hz is not None else stored.rate_hz,
     )

@@ -1,7 +1,9 @@
 """Labeled spans as demonstrations: what a user has named becomes a new skill (the paper's future work).
 
 `train --from-labels LOG ...` learns one skill per label name from the labeled spans of all the logs;
-`--base LIB` adds those skills to an existing library.
+`--base LIB` adds those skills to an existing library. A new library's segmentation is scaled to the
+labelled spans (`with_demonstrated_segmentation`): a robot whose skills last seconds is not segmented
+with minimum durations tuned for a mobile robot's half-minute sections.
 """
 
 from __future__ import annotations
@@ -86,8 +88,21 @@ def train_from_labels(
 
     demos = demos_from_labels(log_paths, options)
     if base is None:
-        return train_skill_library(demos, params, progress=progress)
+        return with_demonstrated_segmentation(train_skill_library(demos, params, progress=progress), demos)
     return extend_library(base, demos, progress=progress)
+
+
+def with_demonstrated_segmentation(
+    library: SkillLibrary, demos: Mapping[str, Sequence[EventStream]]
+) -> SkillLibrary:
+    """The library with its segmentation scaled to the durations of its demonstrations
+    (`segmentation.calibration.scaled_to_demonstrations`), stored in it so that `segment` uses it; the
+    library as it is where the demonstrations are as long as the spans the defaults were tuned on."""
+    from brec_inspect.labels.proposal import log_end_s
+    from brec_inspect.segmentation.calibration import scaled_to_demonstrations
+
+    scaled = scaled_to_demonstrations([log_end_s(s) for streams in demos.values() for s in streams])
+    return library if scaled is None else library.calibrated(scaled)
 
 
 def extend_library(

@@ -3,7 +3,9 @@ logs, and the record of what they were fitted on (each log's path and sha256, an
 defaults and with the calibration, measured on that log while it was held out).
 
 It is stored as the optional `segmentation` section of a `.brec` file's manifest (`brec_format`); a library
-without it is "not calibrated" and segments with the defaults. The JSON contract:
+without it is "not calibrated" and segments with the defaults. A library trained from the labels of a
+robot whose skills are shorter than the defaults' (`scaled_to_demonstrations`) holds the defaults scaled
+to its demonstrations, with no logs, until `calibrate` fits them. The JSON contract:
 
     {"params": {SegmentationParams field: value, ...},      # every field, by name
      "weights": {"beta": w, "aann": w, "s": w},              # the combination's weights (≥ 0, one > 0)
@@ -16,12 +18,18 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+import statistics
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from brec_inspect.errors import BrecError
 from brec_inspect.segmentation.combine import COMBINATION_WEIGHTS, RECOGNIZERS
+from brec_inspect.segmentation.grid import REFERENCE_SPAN_S, TIMED
 from brec_inspect.segmentation.segmenter import SegmentationParams
+
+SHORTEST_SHARE = 0.25
+"""A library's minimum durations are at most this share of its shortest demonstration, so no skill is
+too short for the segmentation to find."""
 
 
 @dataclass(frozen=True)
@@ -84,6 +92,9 @@ class Calibration:
 
     def describe(self) -> str:
         """One line for the commands' summaries."""
+        if not self.logs:
+            shortest = self.params.min_duration_s
+            return f"scaled to the skills' demonstrations (minimum duration {shortest:.2g} s)"
         return f"calibrated on {len(self.logs)} labelled log{'s' if len(self.logs) != 1 else ''}"
 
     def to_dict(self) -> dict:
@@ -114,6 +125,27 @@ class Calibration:
         if not isinstance(logs, list):
             raise BrecError(f"{where}: segmentation logs must be a list")
         return cls(params, dict(weights), tuple(CalibrationLog.from_dict(e, where) for e in logs))
+
+
+def scaled_to_demonstrations(durations_s: Sequence[float]) -> Calibration | None:
+    """The default segmentation for skills demonstrated in spans of these durations (seconds): the
+    parameters in seconds (`grid.TIMED`) scaled by the median span over `REFERENCE_SPAN_S`, the spans the
+    defaults were tuned on, and the minimum durations kept within SHORTEST_SHARE of the shortest span.
+    None (the defaults as they are) where the median span is that long or longer.
+    """
+    durations = [float(d) for d in durations_s if d > 0]
+    if not durations:
+        return None
+    scale = statistics.median(durations) / REFERENCE_SPAN_S
+    if scale >= 1.0:
+        return None
+    defaults = SegmentationParams()
+    values = {name: getattr(defaults, name) * scale for name in TIMED}
+    shortest = SHORTEST_SHARE * min(durations)
+    for name in ("min_duration_s", "unknown_min_duration_s"):
+        values[name] = min(values[name], shortest)
+    values["lead_in_min_evidence_s"] = max(values["lead_in_min_evidence_s"], values["min_duration_s"])
+    return Calibration(dataclasses.replace(defaults, **values), default_weights())
 
 
 def check_weights(weights: Mapping[str, float]) -> None:

@@ -61,7 +61,9 @@ def param_candidates(
         changes = dict(zip(given, values, strict=True))
         if grid is None:
             changes = {k: v * scale if k in TIMED else v for k, v in changes.items()}
-            changes["lead_in_min_evidence_s"] = base.lead_in_min_evidence_s * scale
+            # From the defaults: a base already scaled to its skills (calibration.scaled_to_demonstrations)
+            # is not scaled twice.
+            changes["lead_in_min_evidence_s"] = SegmentationParams.lead_in_min_evidence_s * scale
             changes["unknown_min_duration_s"] = changes.get("min_duration_s", base.min_duration_s)
         out.append(dataclasses.replace(base, **changes))
     return list(dict.fromkeys(out))
