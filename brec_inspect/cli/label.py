@@ -48,8 +48,7 @@ EXAMPLES = """
 
   brec-inspect label run.csv --export-csv run_labels.csv       edit in a spreadsheet, then --import-csv
 
-  brec-inspect label arm.csv --sensors 'joint*' --actions 'torque*' --propose --list
-                                                               a new robot: spans at its change points
+  brec-inspect label arm.csv --propose --list                  a new robot: spans where its channels change
 
 Labels are kept in LOG.labels.json beside the log (or --labels PATH); the previous version is kept as .bak.
 Edits given together are applied in the order given; if one is refused, none is saved.
