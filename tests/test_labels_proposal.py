@@ -55,6 +55,7 @@ def test_a_stationary_log_stays_one_span(rate_hz, n, channels):
     rng = np.random.default_rng(7)
     x = rng.normal(0, 1, (n, channels))
     x[rng.integers(0, n, 20), 0] = 50.0  # glitches: robust scaling and clipping keep them from cutting
+    x[rng.integers(0, n, 5), 1] = np.nan  # and a reading that is not a number
     y = rng.standard_t(3, (n, 2))
     assert len(propose(stream_of(x, y, rate_hz)).boundaries_s) <= 1
 

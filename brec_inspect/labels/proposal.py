@@ -72,16 +72,17 @@ def whole_log(stream: EventStream) -> Proposal:
 
 def robust_standardised(values: np.ndarray) -> np.ndarray:
     """Each column minus its median, over its interquartile range (its standard deviation where the IQR
-    is zero), clipped to ±CLIP; constant columns are dropped."""
-    values = np.asarray(values, dtype=np.float64)
-    median = np.median(values, axis=0)
-    q1, q3 = np.percentile(values, [25, 75], axis=0)
-    spread = q3 - q1
-    std = values.std(axis=0)
-    spread = np.where(spread > 0, spread, std)
+    is zero), clipped to ±CLIP; a value that is not a number reads as the median, and constant columns
+    are dropped."""
+    values = np.where(np.isfinite(values), values, np.nan).astype(np.float64)
+    keep = ~np.all(np.isnan(values), axis=0)
+    values = values[:, keep]
+    median = np.nanmedian(values, axis=0)
+    q1, q3 = np.nanpercentile(values, [25, 75], axis=0)
+    spread = np.where(q3 - q1 > 0, q3 - q1, np.nanstd(values, axis=0))
     keep = spread > 1e-12
     scaled = (values[:, keep] - median[keep]) / spread[keep]
-    return np.clip(scaled, -CLIP, CLIP)
+    return np.clip(np.nan_to_num(scaled, nan=0.0), -CLIP, CLIP)
 
 
 def block_features(values: np.ndarray, block: int) -> np.ndarray:
