@@ -172,13 +172,14 @@ class Scored:
     rest_distance: np.ndarray | None  # (T, n_sensors): how far each scaled sensor is from its rest level
     side: np.ndarray  # (n_sensors,) bool: the library's side sensors
     hold_s: tuple[float, ...] | None  # how long each skill may hold a quiet run (the library's)
+    noise: np.ndarray | None = None  # (n_sensors,) the sensors' noise level (the library's)
 
 
 def quiet_at(s: Scored, params: SegmentationParams) -> np.ndarray | None:
     """The quiet frames of a scored task at `params`' quiet tolerances (what `analyse` would use)."""
     if s.rest_distance is None or params.quiet_tolerance <= 0:
         return None
-    limits = sensor_tolerances(s.side, params.quiet_tolerance, params.side_quiet_tolerance)
+    limits = sensor_tolerances(s.side, params.quiet_tolerance, params.side_quiet_tolerance, s.noise)
     return np.all(s.rest_distance <= limits, axis=1)
 
 
@@ -192,7 +193,7 @@ def score_tasks(tasks: Sequence[Task], library) -> list[Scored]:
             distance = np.abs(library.scale(a.stream)[0].x - library.sensor_rest)
         training = training_activity(library)
         scored = Scored(task, a.time_s, a.skills, activity, training, distance, library.side_mask,
-                        library.quiet_hold_s)  # fmt: skip
+                        library.quiet_hold_s, library.sensor_noise)  # fmt: skip
         assert distance is None or np.array_equal(quiet_at(scored, SegmentationParams()),
                                                   quiet_frames(a.stream, library))  # fmt: skip
         out.append(scored)

@@ -70,7 +70,7 @@ def quiet_frames(
     params = params or SegmentationParams()
     return scaled_quiet_frames(
         library.scale(stream)[0], library.sensor_rest, library.side_mask, params.quiet_tolerance,
-        params.side_quiet_tolerance,
+        params.side_quiet_tolerance, library.sensor_noise,
     )  # fmt: skip
 
 

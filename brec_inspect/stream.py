@@ -163,7 +163,9 @@ def resample(
     (median step within `SAME_RATE_TOLERANCE` of 1 / rate) is already on the clock, its steps jittering
     by a few ms (which add up to a drift against fixed ticks): there each step of the log advances the
     clock by its own length rounded to whole ticks, so an event is one tick, none is dropped or doubled by
-    the jitter, and only a missing step (two periods) is held.
+    the jitter, and only a missing step (two periods) is held. There each tick keeps its step's own time
+    (a held tick: its step's time plus whole periods), so times stay the log's: a log whose steps are 4 %
+    longer than the period does not drift 40 s from its own clock over 1000 s.
     """
     if rate_hz <= 0:
         raise BrecError(f"rate_hz must be positive, got {rate_hz}")
@@ -183,6 +185,8 @@ def resample(
         index = np.searchsorted(t, np.arange(n_out, dtype=np.float64) / rate_hz + 1e-9, side="right") - 1
     clock = np.arange(n_out, dtype=np.float64) / rate_hz
     index = np.clip(index, 0, stream.n_samples - 1)
+    if ticks is not None:  # the log's own times (see above), not the fixed ticks
+        clock = t[index] + (np.arange(n_out) - ticks[index]) / rate_hz
     return dataclasses.replace(
         stream,
         time_s=clock,

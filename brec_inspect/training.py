@@ -1,10 +1,10 @@
 """Training a skill library as brec-inspect uses it: the recognizers, the quiet-frame statistics the
 segmentation needs, and the robot's side sensors.
 
-Each part has its owner: `SkillLibrary.train` fits the recognizers (models), `quiet_statistics` describes
-the scaled demonstrations (segmentation), `default_side_sensors` knows the Khepera (its importer). Models
-never import segmentation, so the step that needs both lives here, above them; the CLI, the labels and
-the API call it.
+Each part has its owner: `SkillLibrary.train` fits the recognizers (models), `quiet_statistics` and
+`side_sensor_mask` describe the scaled demonstrations (segmentation). Models never import segmentation, so
+the step that needs both lives here, above them; the CLI, the labels and the API call it. Nothing here
+knows a robot: which sensors look sideways is learned from the demonstrations unless the user names them.
 """
 
 from __future__ import annotations
@@ -12,8 +12,9 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
-from brec_inspect.importers.csv_khepera import default_side_sensors
-from brec_inspect.segmentation.quiet import quiet_statistics
+import numpy as np
+
+from brec_inspect.segmentation.quiet import noise_level, quiet_statistics, rest_level, side_sensor_mask
 from brec_inspect.stream import ChannelScaler, EventStream
 
 if TYPE_CHECKING:
@@ -34,20 +35,22 @@ def train_skill_library(
 
     `params`, `progress`, `scaler`, `methods`: as `SkillLibrary.train`; `quantile_scaling` too (None: its
     default, min–max). `side_sensors`: the sensors that look
-    sideways; None: `default_side_sensors` of the demonstrations' sensors (the Khepera's ir0 and ir5, none
-    for other robots).
+    sideways; None: learned from the scaled demonstrations (`side_sensor_mask`).
 
     Raises:
         LibraryError: as `SkillLibrary.train`.
     """
     from brec_inspect.models.library import SkillLibrary  # torch: only when a library is trained
 
-    if side_sensors is None:
-        first = next(iter(demos.values()), ())
-        side_sensors = default_side_sensors(first[0].sensor_names) if first else ()
     options = {} if quantile_scaling is None else {"quantile_scaling": quantile_scaling}
-    library = SkillLibrary.train(demos, params, progress, scaler, side_sensors, methods=methods, **options)
+    named = () if side_sensors is None else side_sensors
+    library = SkillLibrary.train(demos, params, progress, scaler, named, methods=methods, **options)
     scaled = {skill: [library.prepared(stream) for stream in demos[skill]] for skill in library.skills}
+    if side_sensors is None:
+        rest = rest_level(stream for streams in scaled.values() for stream in streams)
+        learned = side_sensor_mask(scaled, rest, noise_level(scaled, rest))
+        library.side_sensors = tuple(np.asarray(library.sensor_names, dtype=object)[learned])
     statistics = quiet_statistics(scaled, library.side_mask, library.params.rate_hz)
     library.sensor_rest, library.quiet_hold_s = statistics.rest, statistics.hold_s
+    library.sensor_noise = statistics.noise
     return library

@@ -250,7 +250,9 @@ def test_train_command_writes_a_library(logs, tmp_path, capsys):
     assert library.skills == ("LEFT", "RIGHT")
     assert len(library.training_files) == 3
     assert library.params.epochs == 2 and library.params.seed == 3 and library.params.error_tolerance == 0.25
-    assert library.side_sensors == ("ir0", "ir5")
+    # Without --side-sensors they are learned from the demonstrations, as train_skill_library learns them.
+    demos = {"LEFT": [load_log(logs["left1"]), load_log(logs["left2"])], "RIGHT": [load_log(logs["right"])]}
+    assert library.side_sensors == train_skill_library(demos, FAST).side_sensors
     assert "wrote" in capsys.readouterr().err
     for given, expected in (("none", ()), ("ir5, ir0", ("ir0", "ir5")), ("ir7", ("ir7",))):
         with pytest.raises(SystemExit) as done:
@@ -295,7 +297,10 @@ def test_the_default_library_loads_and_matches_the_sample_demonstrations():
 
 # Extending a library ---------------------------------------------------------------------------------------
 def test_a_library_extended_with_new_skills_scores_the_old_ones_unchanged(library, logs):
-    extra = train_skill_library({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
+    extra = train_skill_library(
+        {"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler,
+        side_sensors=library.side_sensors,
+    )  # fmt: skip
     np.testing.assert_array_equal(extra.scaler.low, library.scaler.low)
     both = library.merged(extra)
     assert both.skills == ("LEFT", "RIGHT", "RIGHT2")
@@ -314,7 +319,10 @@ def test_a_library_extended_with_new_skills_scores_the_old_ones_unchanged(librar
 
 def test_only_optional_recognizers_may_be_left_out_of_training(library, logs):
     demos = {"RIGHT2": [load_log(logs["right"])]}
-    paper = train_skill_library(demos, library.params, scaler=library.scaler, methods=("beta", "aann", "s"))
+    paper = train_skill_library(
+        demos, library.params, scaler=library.scaler, side_sensors=library.side_sensors,
+        methods=("beta", "aann", "s"),
+    )  # fmt: skip
     assert paper.methods == ("beta", "aann", "s")
     assert library.merged(paper).methods == ("beta", "aann", "s")
     with pytest.raises(BrecError, match="every skill library holds aann; only optional recognizers"):
@@ -370,7 +378,10 @@ def test_training_activity_is_each_models_mean_on_each_skills_demos(library, log
 
 
 def test_merged_training_activity_leaves_the_unmeasured_cross_terms_nan(library, logs):
-    extra = train_skill_library({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
+    extra = train_skill_library(
+        {"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler,
+        side_sensors=library.side_sensors,
+    )  # fmt: skip
     matrix = library.merged(extra).training_activity["aann"]
     np.testing.assert_array_equal(matrix[:2, :2], library.training_activity["aann"])
     assert matrix[2, 2] == extra.training_activity["aann"][0, 0]
@@ -424,7 +435,10 @@ def test_a_bad_rest_level_is_refused(library, tmp_path):
 
 
 def test_merged_libraries_keep_a_rest_level(library, logs):
-    extra = train_skill_library({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
+    extra = train_skill_library(
+        {"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler,
+        side_sensors=library.side_sensors,
+    )  # fmt: skip
     both = library.merged(extra)
     assert both.sensor_rest is not None
     low = np.minimum(library.sensor_rest, extra.sensor_rest)
@@ -435,10 +449,11 @@ def test_merged_libraries_keep_a_rest_level(library, logs):
 def test_each_skill_holds_quiet_runs_as_long_as_its_demonstrations_do(library, logs, tmp_path):
     from brec_inspect.segmentation.quiet import DEFAULT_QUIET_TOLERANCE as TOL
     from brec_inspect.segmentation.quiet import DEFAULT_SIDE_QUIET_TOLERANCE as SIDE_TOL
-    from brec_inspect.segmentation.quiet import hold_seconds
+    from brec_inspect.segmentation.quiet import NOISE_WIDTH, hold_seconds
 
     demos = {"LEFT": ("left1", "left2"), "RIGHT": ("right",)}
-    limits = np.array([SIDE_TOL, TOL, TOL, TOL, TOL, SIDE_TOL, TOL, TOL])  # ir0 and ir5 look sideways
+    # The side sensors' tolerance, the others', widened to each sensor's own noise band.
+    limits = np.maximum(np.where(library.side_mask, SIDE_TOL, TOL), NOISE_WIDTH * library.sensor_noise)
     for skill, hold in zip(library.skills, library.quiet_hold_s, strict=True):
         masks = [
             np.all(
@@ -450,7 +465,10 @@ def test_each_skill_holds_quiet_runs_as_long_as_its_demonstrations_do(library, l
         assert hold == pytest.approx(hold_seconds(masks, 10.0))
     loaded = SkillLibrary.load(_save(library, tmp_path / "hold.brec"))
     assert loaded.quiet_hold_s == library.quiet_hold_s
-    extra = train_skill_library({"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler)
+    extra = train_skill_library(
+        {"RIGHT2": [load_log(logs["right"])]}, library.params, scaler=library.scaler,
+        side_sensors=library.side_sensors,
+    )  # fmt: skip
     assert library.merged(extra).quiet_hold_s == library.quiet_hold_s + extra.quiet_hold_s
 
 
@@ -464,10 +482,13 @@ def _at_rest_but(library: SkillLibrary, logs, bumps: dict[int, float]) -> EventS
     return dataclasses.replace(probe, x=library.scaler.raw_values(levels))
 
 
-def test_side_sensors_may_see_a_faint_wall_on_quiet_frames(library, logs, tmp_path):
+def test_side_sensors_may_see_a_faint_wall_on_quiet_frames(logs, tmp_path):
     """The Khepera's ir0 and ir5 look sideways: a faint wall beside the robot (0.05 above rest) leaves a
     frame quiet at the default side tolerance (0.06); the same reading on a front sensor does not."""
-    assert library.side_sensors == ("ir0", "ir5")  # the default for the Khepera's eight IR channels
+    demos = {"LEFT": [load_log(logs["left1"]), load_log(logs["left2"])], "RIGHT": [load_log(logs["right"])]}
+    library = train_skill_library(demos, FAST, side_sensors=("ir5", "ir0"))
+    assert library.side_sensors == ("ir0", "ir5")  # in channel order
+    library.sensor_noise = np.zeros(len(library.sensor_names))  # the tolerances alone, no noise band
     side_wall = _at_rest_but(library, logs, {5: 0.05})
     assert _quiet_frames(library, side_wall, 0.03).all()
     assert not _quiet_frames(library, side_wall, 0.03, side_tolerance=0.03)[::2].any()
@@ -482,6 +503,7 @@ def test_side_sensors_may_see_a_faint_wall_on_quiet_frames(library, logs, tmp_pa
     assert loaded.side_sensors == ("ir0", "ir5")
     demos = {"LEFT": [load_log(logs["left1"])], "RIGHT": [load_log(logs["right"])]}
     none = train_skill_library(demos, FAST, side_sensors=())
+    none.sensor_noise = None
     assert none.side_sensors == () and "rest/side" not in none.state_arrays() | dict.fromkeys(
         json.loads(_members(none)["manifest.json"])["arrays"]
     )
@@ -497,14 +519,6 @@ def test_side_sensors_may_see_a_faint_wall_on_quiet_frames(library, logs, tmp_pa
     )
     with pytest.raises(LibraryError, match="different side sensors"):
         library.merged(extra)
-
-
-def test_other_robots_have_no_side_sensors_unless_named():
-    from brec_inspect.importers.csv_khepera import default_side_sensors
-
-    assert default_side_sensors([f"ir{i}" for i in (7, 6, 5, 4, 3, 2, 1, 0)]) == ("ir0", "ir5")
-    assert default_side_sensors([f"ir{i}" for i in range(6)]) == ()
-    assert default_side_sensors(["range_left", "range_front", "range_right"]) == ()
 
 
 def test_a_bad_side_sensor_array_is_refused(library, tmp_path):

@@ -10,7 +10,18 @@ import pytest
 from brec_inspect.errors import BrecError
 from brec_inspect.interpretations import interpret
 from brec_inspect.segmentation import SegmentationParams, segment_activity
-from brec_inspect.segmentation.quiet import HOLD_QUANTILE, hold_quiet, hold_seconds, quiet_runs
+from brec_inspect.segmentation.quiet import (
+    HOLD_QUANTILE,
+    NOISE_WIDTH,
+    hold_quiet,
+    hold_seconds,
+    noise_level,
+    quiet_mask,
+    quiet_runs,
+    rest_level,
+    side_sensor_mask,
+)
+from brec_inspect.stream import EventStream, StreamSource
 
 SKILLS = ("FLW", "FRW", "AVOID", "CORRIDOR", "SLALOM")
 RATE = 10.0
@@ -27,6 +38,66 @@ def test_hold_seconds_is_a_percentile_of_the_quiet_run_lengths() -> None:
     expected = np.percentile([2, 4, 6, 8, 10], HOLD_QUANTILE) / RATE
     assert hold_seconds(runs, RATE) == pytest.approx(expected)
     assert hold_seconds([np.zeros(5, dtype=bool)], RATE) == 0.0
+
+
+def _scaled(x: np.ndarray) -> EventStream:
+    n = len(x)
+    names = tuple(f"s{j}" for j in range(x.shape[1]))
+    return EventStream(
+        time_s=np.arange(n) / RATE, x=x, y=np.zeros((n, 2)), sensor_names=names,
+        action_names=("left", "right"), source=StreamSource("test", "hand-made"),
+    )  # fmt: skip
+
+
+def _demonstrations(seed: int = 0, noise: tuple[float, ...] = (0.005,) * 4) -> dict[str, list[EventStream]]:
+    """Four sensors: 0 beside the robot on the left, 1 ahead, 2 beside on the right, 3 ahead at an angle
+    (IR-like: nothing in sight reads 0.1, a wall more). FOLLOW_LEFT keeps a wall beside sensor 0 for its
+    whole demonstration; TURNS sees walls ahead now and then, for two seconds at a time; FOLLOW_RIGHT is
+    sensor 2's. Each sensor has its own noise."""
+    rng = np.random.default_rng(seed)
+    n = 600
+
+    def floor() -> np.ndarray:
+        return 0.1 + rng.normal(0, noise, (n, 4))
+
+    left, turns, right = floor(), floor(), floor()
+    left[:, 0] += 0.5 + 0.05 * np.sin(np.arange(n) / 9)
+    right[:, 2] += 0.4
+    for start in range(40, n - 40, 90):
+        turns[start : start + 20, 1] += 0.6
+        turns[start + 5 : start + 25, 3] += 0.3
+    return {"FOLLOW_LEFT": [_scaled(left)], "TURNS": [_scaled(turns)], "FOLLOW_RIGHT": [_scaled(right)]}
+
+
+def test_side_sensors_are_the_ones_a_skill_keeps_in_sight_for_long() -> None:
+    demos = _demonstrations()
+    rest = rest_level(s for streams in demos.values() for s in streams)
+    side = side_sensor_mask(demos, rest, noise_level(demos, rest))
+    np.testing.assert_array_equal(side, [True, False, True, False])
+    # A range sensor reads less, not more, when a wall is near: the same sensors, mirrored.
+    mirrored = {k: [dataclasses.replace(s, x=1.0 - s.x) for s in v] for k, v in demos.items()}
+    rest_m = rest_level(s for streams in mirrored.values() for s in streams)
+    np.testing.assert_array_equal(side_sensor_mask(mirrored, rest_m, noise_level(mirrored, rest_m)), side)
+    # A sensor that sees only its own wide noise crosses its rest level all the time: never a side sensor.
+    noisy = _demonstrations(noise=(0.005, 0.005, 0.005, 0.2))
+    rest_n = rest_level(s for streams in noisy.values() for s in streams)
+    assert not side_sensor_mask(noisy, rest_n, noise_level(noisy, rest_n))[3]
+
+
+def test_the_noise_band_is_each_sensors_own_spread_where_it_sees_nothing() -> None:
+    demos = _demonstrations(noise=(0.005, 0.01, 0.02, 0.08))
+    rest = rest_level(s for streams in demos.values() for s in streams)
+    noise = noise_level(demos, rest)
+    # The spread where the sensor sees nothing (the wall follower's own sensor is ignored: in another
+    # skill it rests), within sampling error.
+    np.testing.assert_allclose(noise, [0.005, 0.01, 0.02, 0.08], rtol=0.25)
+    # A frame at rest on every sensor but 1.5 σ off on the noisiest one is quiet with the noise band,
+    # not at the fixed tolerance alone.
+    frame = rest + np.array([0, 0, 0, 1.5 * 0.08])
+    side = np.zeros(4, dtype=bool)
+    assert not quiet_mask(frame[None, :], rest, side, 0.03, 0.06)[0]
+    assert quiet_mask(frame[None, :], rest, side, 0.03, 0.06, noise)[0]
+    assert NOISE_WIDTH > 1.5  # what the frame above relies on
 
 
 def test_only_the_segment_in_progress_holds_and_only_for_its_time() -> None:

@@ -38,7 +38,7 @@ def register(app: typer.Typer) -> None:
 
 
 def parse_side_sensors(value: str | None) -> tuple[str, ...] | None:
-    """--side-sensors: None (the default for the log's robot), "none" (no side sensors) or NAME,NAME."""
+    """--side-sensors: None (learned from the demonstrations), "none" (no side sensors) or NAME,NAME."""
     if value is None:
         return None
     if value.strip().lower() == "none":
@@ -108,8 +108,8 @@ def train(
         typer.Option(
             "--side-sensors",
             help="Sensors that look sideways, comma-separated: on frames with nothing in sight they may "
-            "read a faint wall beside the robot. Default: ir0,ir5 for the Khepera's eight IR channels, "
-            "none for other robots; 'none' for none.",
+            "read a faint wall beside the robot. Default: learned from the demonstrations (the sensors "
+            "some skill keeps in sight for a long unbroken stretch); 'none' for none.",
             rich_help_panel=_MODEL,
         ),
     ] = None,

@@ -25,9 +25,6 @@ from brec_inspect.stream import DEFAULT_RATE_HZ, EventStream, StreamSource
 
 CANONICAL_SENSORS = tuple(f"ir{i}" for i in range(8))
 CANONICAL_ACTIONS = ("left", "right")
-KHEPERA_SIDE_SENSORS: tuple[str, ...] = ("ir0", "ir5")
-"""Of the Khepera's eight IR channels (`CANONICAL_SENSORS`: 0 left … 5 right, 6–7 rear), the two that
-point straight left and straight right (±90°)."""
 TIME_NAMES = ("time", "time_s", "t", "timestamp", "stamp", "seconds")
 """Columns holding seconds."""
 INDEX_NAMES = ("step", "index", "frame", "sample", "idx")
@@ -360,10 +357,3 @@ def _time_axis(path: Path, table: _Table, selection: _Selection) -> np.ndarray:
     if len(values) > 1 and not np.isfinite(relative[-1]):
         raise LogReadError(f"{path}: column {selection.time_column!r} spans more seconds than a float holds")
     return relative
-
-
-def default_side_sensors(sensor_names: Sequence[str]) -> tuple[str, ...]:
-    """The side sensors a library gets unless told otherwise: the Khepera's ir0 and ir5 for a log with
-    exactly the Khepera's eight IR channels, none for any other robot (which sensors look sideways is
-    not something the data says; `brec-inspect train --side-sensors` names them)."""
-    return KHEPERA_SIDE_SENSORS if sorted(sensor_names) == sorted(CANONICAL_SENSORS) else ()

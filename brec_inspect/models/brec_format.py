@@ -27,7 +27,7 @@ What reading a `.brec` from anyone guarantees (`read_library`; the limits are in
   arrays finite and within ±10^12, of the shapes the skills and channels imply; the AANN error scale
   positive (so activity stays in [0, 1]); each skill's pattern tree at most 200,000 patterns, parents
   before children, patterns at most 2,000 events (recognition time grows with that depth); calibration
-  in [0, 1], rest levels in [0, 1], holds ≥ 0 s.
+  in [0, 1], rest and noise levels in [0, 1], holds ≥ 0 s.
 Anything else is a LibraryError of one line naming the file and what is wrong.
 """
 
@@ -77,6 +77,8 @@ SEGMENTATION = "segmentation"
 a library without it is not calibrated). The recognizers' arrays do not change with it."""
 SCALER_KNOTS = "scaler/knots"
 """Array: the quantile scaler's knots (n_channels × knots); libraries without it scale min–max."""
+SENSOR_NOISE = "rest/noise"
+"""Array: the sensors' noise level round their rest, `SkillLibrary.sensor_noise` (optional)."""
 SIDE_SENSORS = "rest/side"
 """Array: 1 for each side sensor, 0 for the others, `SkillLibrary.side_sensors` (optional; written when
 there are any)."""
@@ -100,6 +102,7 @@ class LibraryContents:
     quiet_hold_s: tuple[float, ...] | None
     side_sensors: tuple[str, ...]
     calibration: Calibration | None = None
+    sensor_noise: np.ndarray | None = None
 
     def as_arguments(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -147,6 +150,8 @@ def library_bytes(library: SkillLibrary) -> bytes:
         arrays[QUIET_HOLD] = np.asarray(library.quiet_hold_s, dtype=np.float64)
     if library.side_sensors:
         arrays[SIDE_SENSORS] = library.side_mask.astype(np.uint8)
+    if library.sensor_noise is not None:
+        arrays[SENSOR_NOISE] = library.sensor_noise
     if library.scaler.knots is not None:
         arrays[SCALER_KNOTS] = library.scaler.knots
     manifest["arrays"] = sorted(arrays)
@@ -303,6 +308,7 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
     sensor_rest = _read_sensor_rest(arrays, len(sensors), where)
     quiet_hold = _read_quiet_hold(arrays, len(skills), where)
     side = _read_side_sensors(arrays, sensors, where)
+    noise = _read_sensor_rest(arrays, len(sensors), where, SENSOR_NOISE)
     calibration = None
     if SEGMENTATION in manifest:
         try:
@@ -316,7 +322,7 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
     return LibraryContents(
         skills, sensors, actions, scaler, params, files, recognizers,
         manifest.get("brec_inspect_version", ""), samples if len(samples) == len(files) else (),
-        training_activity, sensor_rest, quiet_hold, side, calibration,
+        training_activity, sensor_rest, quiet_hold, side, calibration, noise,
     )  # fmt: skip
 
 
@@ -343,14 +349,17 @@ def _read_scaler(
         raise LibraryError(f"{where}: {err}") from err
 
 
-def _read_sensor_rest(arrays: Mapping[str, np.ndarray], n_sensors: int, where: str) -> np.ndarray | None:
-    rest = arrays.get(SENSOR_REST)
+def _read_sensor_rest(
+    arrays: Mapping[str, np.ndarray], n_sensors: int, where: str, name: str = SENSOR_REST
+) -> np.ndarray | None:
+    """A per-sensor level in scaled units (the rest level, the noise level), or None where absent."""
+    rest = arrays.get(name)
     if rest is None:
         return None
     if rest.shape != (n_sensors,):
-        raise LibraryError(f"{where}: array {SENSOR_REST!r} has shape {rest.shape}, expected ({n_sensors},)")
+        raise LibraryError(f"{where}: array {name!r} has shape {rest.shape}, expected ({n_sensors},)")
     if not np.all(np.isfinite(rest)) or np.any((rest < 0) | (rest > 1)):
-        raise LibraryError(f"{where}: array {SENSOR_REST!r} holds values outside [0, 1]")
+        raise LibraryError(f"{where}: array {name!r} holds values outside [0, 1]")
     return rest.astype(np.float64)
 
 

@@ -61,8 +61,11 @@ class ContextComparison:
         stride: int = 2,
         augmentation: Augmentation | None = None,
         batch_size: int = 512,
+        rate_hz: float | None = None,
     ) -> None:
         self.scales_s = tuple(float(s) for s in scales_s)
+        self.rate_hz = rate_hz
+        """The clock the demonstrations are on (the library's); None: their median rate."""
         self.hidden = hidden
         self.epochs = epochs
         self.copies = copies
@@ -74,9 +77,9 @@ class ContextComparison:
 
     @classmethod
     def from_params(cls, params: TrainingParams) -> ContextComparison:
-        """Untrained, seeded from the library's seed; its other settings are its own (epochs, copies,
-        scales: the defaults above), stored with its state."""
-        return cls(seed=params.seed)
+        """Untrained, seeded from the library's seed, on the library's clock; its other settings are its
+        own (epochs, copies, scales: the defaults above), stored with its state."""
+        return cls(seed=params.seed, rate_hz=params.rate_hz)
 
     @classmethod
     def fit_group(
@@ -98,7 +101,9 @@ class ContextComparison:
             raise BrecError("Context-Comparison needs at least one demonstration of every skill")
         self.skills_ = tuple(demonstrations)
         streams = [(s, k) for k, items in enumerate(demonstrations.values()) for s in items]
-        rate = streams[0][0].rate_hz or DEFAULT_RATE_HZ
+        # The library's clock, not a rate estimated from the times: those are the log's own, a step's
+        # jitter and all (brec_inspect.stream.resample).
+        rate = self.rate_hz or streams[0][0].rate_hz or DEFAULT_RATE_HZ
         self.rate_hz_ = rate
         self.turn_median_ = np.median(turn_signals(np.vstack([s.y for s, _ in streams])), axis=0)
         rng = np.random.default_rng(self.seed)

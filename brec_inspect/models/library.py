@@ -81,6 +81,7 @@ class SkillLibrary:
         quiet_hold_s: Sequence[float] | None = None,
         side_sensors: Sequence[str] = (),
         calibration: Calibration | None = None,
+        sensor_noise: np.ndarray | None = None,
     ) -> None:
         self.skills: tuple[str, ...] = tuple(skills)
         self.sensor_names: tuple[str, ...] = tuple(sensor_names)
@@ -113,6 +114,11 @@ class SkillLibrary:
         """The sensors that look sideways: on quiet frames they may read up to the segmentation's
         `side_quiet_tolerance` from rest (brec_inspect.segmentation.quiet). Empty for other robots and
         for libraries written before it was stored."""
+        self.sensor_noise: np.ndarray | None = (
+            None if sensor_noise is None else np.asarray(sensor_noise, float)
+        )
+        """(n_sensors,) each scaled sensor's noise round its rest level (segmentation.quiet.noise_level):
+        on quiet frames a sensor may read anywhere in its noise band. None like `sensor_rest`."""
         self.calibration: Calibration | None = calibration
         """The segmentation fitted to the user's labelled logs (`brec-inspect calibrate`); None: not
         calibrated, the defaults apply."""
@@ -244,7 +250,7 @@ class SkillLibrary:
         if self.side_sensors != other.side_sensors:
             raise LibraryError(
                 f"cannot merge skill libraries with different side sensors: {list(self.side_sensors)} vs "
-                f"{list(other.side_sensors)}"
+                f"{list(other.side_sensors)} (train the new skills with side_sensors=base.side_sensors)"
             )
         both = sorted(set(self.skills) & set(other.skills))
         if both:
@@ -268,6 +274,7 @@ class SkillLibrary:
             None if self.quiet_hold_s is None or other.quiet_hold_s is None
             else self.quiet_hold_s + other.quiet_hold_s,
             self.side_sensors,
+            sensor_noise=_merged_noise(self, other),
         )  # fmt: skip
 
     def calibrated(self, calibration: Calibration | None) -> SkillLibrary:
@@ -353,7 +360,7 @@ class SkillLibrary:
 
 _ARGUMENTS = (
     "skills", "sensor_names", "action_names", "scaler", "params", "training_files", "recognizers", "version",
-    "training_samples", "training_activity", "sensor_rest", "quiet_hold_s", "side_sensors",
+    "training_samples", "training_activity", "sensor_rest", "quiet_hold_s", "side_sensors", "sensor_noise",
 )  # fmt: skip
 """SkillLibrary's constructor arguments, each kept as an attribute of the same name."""
 
@@ -392,6 +399,14 @@ def _merged_rest(mine: SkillLibrary, theirs: SkillLibrary) -> np.ndarray | None:
     if min(weights) <= 0:
         weights = [1.0, 1.0]
     return np.average(np.vstack([mine.sensor_rest, theirs.sensor_rest]), axis=0, weights=weights)
+
+
+def _merged_noise(mine: SkillLibrary, theirs: SkillLibrary) -> np.ndarray | None:
+    """The noise level of two libraries together: each is the spread in its quietest skill, so the
+    smaller of the two is exactly that of all their skills (None where either lacks it)."""
+    if mine.sensor_noise is None or theirs.sensor_noise is None:
+        return None
+    return np.minimum(mine.sensor_noise, theirs.sensor_noise)
 
 
 def _merged_activity(

@@ -99,7 +99,9 @@ def segment_prepared(
     combined = combine(log.activity, held, training=library.training_activity)
     quiet = None
     if log.rest_distance is not None and params.quiet_tolerance > 0:
-        limits = sensor_tolerances(library.side_mask, params.quiet_tolerance, params.side_quiet_tolerance)
+        limits = sensor_tolerances(
+            library.side_mask, params.quiet_tolerance, params.side_quiet_tolerance, library.sensor_noise
+        )
         quiet = np.all(log.rest_distance <= limits, axis=1)
     found = segment_activity(
         combined, library.skills, log.time_s, params, quiet=quiet, hold_s=library.quiet_hold_s

@@ -1,15 +1,20 @@
 """Quiet frames (nothing in sight) and how long a skill goes on into them.
 
 A frame is quiet when every scaled sensor reads near its rest level (`rest_level`: the median over the
-training demonstrations). With nothing in sight the recognizers can tell the skills apart only by how the
-robot moves, while a demonstrator keeps a skill for a while after its geometry is out of sight (a slalom
-goes on past the last cone). Each skill's demonstrations show how long: `hold_seconds` is the
-`HOLD_QUANTILE` percentile of their quiet runs' lengths, and a segment of that skill may *hold* that many
-seconds of a quiet run that follows it (`hold_quiet`).
+training demonstrations): within the segmentation's tolerance, or within its own noise band where that is
+wider (`noise_level`, learned from the demonstrations: a range sensor in metres spreads its "nothing in
+sight" over a quarter of its scale, an IR count over a few hundredths). With nothing in sight the
+recognizers can tell the skills apart only by how the robot moves, while a demonstrator keeps a skill for
+a while after its geometry is out of sight (a slalom goes on past the last cone). Each skill's
+demonstrations show how long: `hold_seconds` is the `HOLD_QUANTILE` percentile of their quiet runs'
+lengths, and a segment of that skill may *hold* that many seconds of a quiet run that follows it
+(`hold_quiet`).
 
 Sensors that look sideways get a wider tolerance: they see a wall beside the robot from further off than
 any skill follows it, so on a narrow track one is faintly in sight most of the time. Which sensors those
-are is the robot's business (the library's `side_sensors`), not this module's: it takes a mask.
+are is learned from the demonstrations (`side_sensor_mask`: a sensor that some skill keeps in sight
+without a break for a long stretch follows something beside the robot), so no robot's layout is written
+here; the library stores the result (`side_sensors`) and the user may name them instead.
 
 This module computes from scaled demonstrations and streams; the skill library stores what it computed
 (`QuietStatistics`) without importing this module.
@@ -32,6 +37,18 @@ DEFAULT_SIDE_QUIET_TOLERANCE = 0.06
 """The same for the library's side sensors (`SegmentationParams.side_quiet_tolerance`, chosen with
 `python -m bench.accuracy --tune`): a side sensor of the simulated robot reads this much above its rest
 level from a wall about 4.6 cm away, twice as far as a wall follower keeps the wall."""
+
+SIDE_RUN_SHARE = 0.1
+"""A sensor looks sideways when some skill's demonstrations keep it in sight (off its rest level by more
+than the quiet tolerance) without a break for at least this share of that skill's demonstration frames.
+A wall follower keeps the wall beside it in sight for minutes; a sensor that looks ahead or at an angle
+sees a wall for the seconds of a turn. Measured on the demonstrations of the default library and of an
+independent simulator: the side sensors' longest runs are 0.11–1.0 of a skill's demonstrations, every
+other sensor's at most 0.07 (docs/experiments.md, "Side sensors learned from the demonstrations")."""
+
+NOISE_WIDTH = 3.0
+"""A sensor's noise band on quiet frames: this many robust standard deviations (`noise_level`) round its
+rest level; below the segmentation's tolerance it changes nothing."""
 
 HOLD_QUANTILE = 90.0
 """The percentile of a skill's quiet-run lengths it may hold (90: as long as nine in ten of the stretches
@@ -76,10 +93,16 @@ def hold_quiet(
     return held
 
 
-def sensor_tolerances(side: np.ndarray, tolerance: float, side_tolerance: float) -> np.ndarray:
+def sensor_tolerances(
+    side: np.ndarray, tolerance: float, side_tolerance: float, noise: np.ndarray | None = None
+) -> np.ndarray:
     """Per sensor, how far from its rest level it may read on a quiet frame: `side_tolerance` where
-    `side` (a boolean mask over the sensors) is set, `tolerance` elsewhere."""
-    return np.where(np.asarray(side, dtype=bool), float(side_tolerance), float(tolerance))
+    `side` (a boolean mask over the sensors) is set, `tolerance` elsewhere, and at least NOISE_WIDTH
+    times its `noise` level (None: no noise band, as in libraries written before it was stored)."""
+    limits = np.where(np.asarray(side, dtype=bool), float(side_tolerance), float(tolerance))
+    if noise is None:
+        return limits
+    return np.maximum(limits, NOISE_WIDTH * np.asarray(noise, dtype=np.float64))
 
 
 def quiet_mask(
@@ -88,21 +111,55 @@ def quiet_mask(
     side: np.ndarray,
     tolerance: float = DEFAULT_QUIET_TOLERANCE,
     side_tolerance: float = DEFAULT_SIDE_QUIET_TOLERANCE,
+    noise: np.ndarray | None = None,
 ) -> np.ndarray:
     """(T,) bool: the frames of scaled sensors `scaled_x` (T × n_sensors) where every sensor reads within
-    `tolerance` of its `rest` level, the `side` sensors (a boolean mask) within `side_tolerance`."""
-    limits = sensor_tolerances(side, tolerance, side_tolerance)
+    `tolerance` of its `rest` level, the `side` sensors (a boolean mask) within `side_tolerance`, and any
+    sensor within its noise band where that is wider (`sensor_tolerances`)."""
+    limits = sensor_tolerances(side, tolerance, side_tolerance, noise)
     return np.all(np.abs(np.asarray(scaled_x, dtype=np.float64) - rest) <= limits, axis=1)
 
 
 def quiet_frames(
-    scaled: EventStream, rest: np.ndarray | None, side: np.ndarray, tolerance: float, side_tolerance: float
+    scaled: EventStream,
+    rest: np.ndarray | None,
+    side: np.ndarray,
+    tolerance: float,
+    side_tolerance: float,
+    noise: np.ndarray | None = None,
 ) -> np.ndarray | None:
     """`quiet_mask` of a scaled stream, or None when there is no rest level (a library file without one)
     or the tolerance is 0 (the segmentation then treats no frame as quiet)."""
     if rest is None or tolerance <= 0:
         return None
-    return quiet_mask(scaled.x, rest, side, tolerance, side_tolerance)
+    return quiet_mask(scaled.x, rest, side, tolerance, side_tolerance, noise)
+
+
+def side_sensor_mask(
+    scaled: Mapping[str, Sequence[EventStream]],
+    rest: np.ndarray,
+    noise: np.ndarray | None = None,
+    tolerance: float = DEFAULT_QUIET_TOLERANCE,
+    share: float = SIDE_RUN_SHARE,
+) -> np.ndarray:
+    """(n_sensors,) bool: the sensors that look sideways, learned from the scaled demonstrations ({skill:
+    [stream, ...]}) and the sensors' `rest` and `noise` levels: those that some skill keeps in sight
+    without a break for at least `share` of its demonstrations' frames (see SIDE_RUN_SHARE). In sight
+    means off the rest level by more than `tolerance` (or the sensor's noise band, where wider) on one
+    side (above for an IR reading, below for a range): a sensor that sees nothing but its own noise
+    crosses its rest level all the time and is never in sight long."""
+    limits = sensor_tolerances(np.zeros(len(rest), dtype=bool), tolerance, tolerance, noise)
+    side = np.zeros(len(rest), dtype=bool)
+    for streams in scaled.values():
+        frames = sum(stream.n_samples for stream in streams)
+        for stream in streams:
+            offset = np.asarray(stream.x, dtype=np.float64) - rest
+            for j in np.flatnonzero(~side):
+                for in_sight in (offset[:, j] > limits[j], offset[:, j] < -limits[j]):
+                    runs = quiet_runs(in_sight)
+                    if runs and max(b - a for a, b in runs) >= share * frames:
+                        side[j] = True
+    return side
 
 
 def rest_level(scaled_demonstrations: Iterable[EventStream]) -> np.ndarray:
@@ -112,13 +169,30 @@ def rest_level(scaled_demonstrations: Iterable[EventStream]) -> np.ndarray:
     return np.median(np.vstack([stream.x for stream in scaled_demonstrations]), axis=0)
 
 
+def noise_level(scaled: Mapping[str, Sequence[EventStream]], rest: np.ndarray) -> np.ndarray:
+    """(n_sensors,) each scaled sensor's noise round its `rest` level: a robust standard deviation
+    (1.4826 × the median distance from rest) in the skill whose demonstrations keep that sensor quietest.
+    Over all demonstrations a sensor beside a followed wall is off rest a third of the time or more; in
+    one skill or another every sensor sees nothing most of the time, and there its spread is its noise."""
+    spreads = [
+        np.median(np.abs(np.vstack([stream.x for stream in streams]) - rest), axis=0)
+        for streams in scaled.values()
+        if any(stream.n_samples for stream in streams)
+    ]
+    if not spreads:
+        return np.zeros(len(rest))
+    return 1.4826 * np.min(np.vstack(spreads), axis=0)
+
+
 @dataclass(frozen=True)
 class QuietStatistics:
-    """What a skill library keeps for the quiet frames: the sensors' `rest` level and, per skill in
-    order, how long (s) its segments may hold a quiet run that follows them (`hold_seconds`)."""
+    """What a skill library keeps for the quiet frames: the sensors' `rest` level and `noise` level and,
+    per skill in order, how long (s) its segments may hold a quiet run that follows them
+    (`hold_seconds`)."""
 
     rest: np.ndarray
     hold_s: tuple[float, ...]
+    noise: np.ndarray
 
 
 def quiet_statistics(
@@ -127,8 +201,9 @@ def quiet_statistics(
     """The quiet statistics of a library's scaled training demonstrations ({skill: [stream, ...]}, on the
     library clock), at the default quiet tolerances; `side`: the side sensors' mask."""
     rest = rest_level(stream for streams in scaled.values() for stream in streams)
+    noise = noise_level(scaled, rest)
     hold = tuple(
-        hold_seconds([quiet_mask(stream.x, rest, side) for stream in streams], rate_hz)
+        hold_seconds([quiet_mask(stream.x, rest, side, noise=noise) for stream in streams], rate_hz)
         for streams in scaled.values()
     )
-    return QuietStatistics(rest, hold)
+    return QuietStatistics(rest, hold, noise)
