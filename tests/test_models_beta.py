@@ -107,3 +107,38 @@ def test_actions_without_wheels_use_the_fallback_distance():
     assert model.wheels_ is None
     activity = model.activity(renamed["TOWARD"][0])
     assert np.all((activity >= 0) & (activity <= 1))
+
+
+def test_the_default_distance_does_not_hang_on_the_action_channels_names():
+    """The same demonstrations with wheels named left/right and as an unnamed pair (a bag's array) give
+    the same activity with the default distance; eq. 8 ("turning") sees the names."""
+    demos = _reactive_demos(1)
+    unnamed = {
+        k: [_stream(s.x, s.y, ("wheel_speeds0", "wheel_speeds1")) for s in v] for k, v in demos.items()
+    }
+    named_model = BetaComparison(epochs=3, seed=1).fit(demos)
+    unnamed_model = BetaComparison(epochs=3, seed=1).fit(unnamed)
+    assert named_model.distance == "actions" and named_model.wheels_ is None
+    probe = _reactive_demos(2)["TOWARD"][0]
+    np.testing.assert_array_equal(
+        named_model.activity(probe),
+        unnamed_model.activity(_stream(probe.x, probe.y, unnamed["AWAY"][0].action_names)),
+    )
+    paper = BetaComparison(epochs=3, seed=1, distance="turning").fit(demos)
+    assert paper.wheels_ == (0, 1)
+    assert BetaComparison(epochs=3, seed=1, distance="turning").fit(unnamed).wheels_ is None
+    assert not np.allclose(paper.activity(probe), named_model.activity(probe))
+
+
+def test_libraries_record_their_distance_and_older_ones_keep_eq_8():
+    from brec_inspect.errors import BrecError
+    from brec_inspect.models.training_params import TrainingParams
+
+    params = TrainingParams()
+    assert params.beta_distance == "actions"
+    stored = params.to_dict()
+    assert TrainingParams.from_dict(stored, "x.brec") == params
+    older = {k: v for k, v in stored.items() if k != "beta_distance"}
+    assert TrainingParams.from_dict(older, "x.brec").beta_distance == "turning"
+    with pytest.raises(BrecError, match="beta_distance must be one of actions, turning, got 'l1'"):
+        TrainingParams(beta_distance="l1")

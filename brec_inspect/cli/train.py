@@ -103,6 +103,15 @@ def train(
             "--device", help="Where the networks train: cpu, cuda, cuda:1, mps.", rich_help_panel=_MODEL
         ),
     ] = "cpu",
+    beta_distance: Annotated[
+        str,
+        typer.Option(
+            "--beta-distance",
+            help="How β-Comparison compares actions: 'actions' (mean absolute difference, any robot) or "
+            "'turning' (the paper's eq. 8: turning rate, where the actions are named left/right wheels).",
+            rich_help_panel=_MODEL,
+        ),
+    ] = defaults.BETA_DISTANCE,
     side_sensors: Annotated[
         str | None,
         typer.Option(
@@ -154,6 +163,7 @@ def train(
         device=device,
         creation_threshold=creation_threshold,
         error_tolerance=error_tolerance,
+        beta_distance=beta_distance,
     )
     from brec_inspect.cli.progress import training_bars
     from brec_inspect.training import train_skill_library

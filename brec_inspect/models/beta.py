@@ -13,13 +13,19 @@ wheels leaves d unchanged, so only the pair has to be found, not which is which.
 Robots whose actions are not a left/right wheel pair (e.g. a Twist, an arm) have no turning rate; there
 d falls back to the mean absolute difference over all scaled action channels, d = mean_j |β(x_t)_j − y_t,j|,
 which is also in [0, 1] and 0 only for identical actions.
+
+Which of the two applies is the library's `beta_distance`: "turning" is the paper's eq. 8 wherever the
+action channels are named as a wheel pair; "actions", the default, is the mean absolute difference for
+every robot. Eq. 8 hangs on channel names, so the same log as a CSV (columns left, right) and as a bag (an
+unnamed two-element array) would be scored differently, and on our own random domains it measured lower
+(`defaults.BETA_DISTANCE`). Libraries written before the choice keep eq. 8.
 """
 
 from __future__ import annotations
 
 import re
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -65,6 +71,18 @@ class BetaComparison(NetworkRecognizer):
     name = "beta"
     stage_name = "β controllers"
 
+    def __init__(self, *args: Any, distance: str = "actions", **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.distance = distance
+        """"actions" or "turning" (eq. 8): see the module docstring."""
+
+    @classmethod
+    def from_params(cls, params: TrainingParams) -> BetaComparison:
+        return cls(
+            hidden=params.hidden, epochs=params.epochs, seed=params.seed, device=params.device,
+            distance=params.beta_distance,
+        )  # fmt: skip
+
     def net_data(self, stream: EventStream) -> tuple[np.ndarray, np.ndarray]:
         return stream.x, stream.y  # the controller β: x → y
 
@@ -75,7 +93,11 @@ class BetaComparison(NetworkRecognizer):
         self.controllers_ = list(weights)
         first = next(iter(demonstrations.values()))[0]
         self.action_names_ = first.action_names
-        self.wheels_ = wheel_pair(first.action_names)
+        self.wheels_ = self._wheels(first.action_names)
+
+    def _wheels(self, action_names: Sequence[str]) -> tuple[int, int] | None:
+        """The wheel pair eq. 8 compares, or None: the mean absolute difference of all actions."""
+        return wheel_pair(action_names) if self.distance == "turning" else None
 
     def controller(self, skill: str, x: np.ndarray, device: str | None = None) -> np.ndarray:
         """β(x) of one skill: the scaled actions its controller proposes for scaled sensors x (T, n_x)."""
@@ -99,7 +121,7 @@ class BetaComparison(NetworkRecognizer):
 
     def manifest_entry(self) -> dict:
         wheels = None if self.wheels_ is None else [self.action_names_[i] for i in self.wheels_]
-        return {**self.hyper_parameters(), "turning_rate_wheels": wheels}
+        return {**self.hyper_parameters(), "distance": self.distance, "turning_rate_wheels": wheels}
 
     @classmethod
     def array_shapes(
@@ -117,7 +139,8 @@ class BetaComparison(NetworkRecognizer):
         cls, skills: Sequence[str], action_names: Sequence[str], arrays: Mapping[str, np.ndarray],
         params: TrainingParams,
     ) -> BetaComparison:  # fmt: skip
-        return cls.from_state(skills, action_names, arrays, **cls._restore_hyper(params))
+        hyper = {**cls._restore_hyper(params), "distance": params.beta_distance}
+        return cls.from_state(skills, action_names, arrays, **hyper)
 
     @classmethod
     def from_state(
@@ -128,5 +151,5 @@ class BetaComparison(NetworkRecognizer):
         model.skills_ = tuple(skills)
         model.controllers_ = [NetWeights.from_arrays(dict(arrays), f"beta/{s}") for s in skills]
         model.action_names_ = tuple(action_names)
-        model.wheels_ = wheel_pair(action_names)
+        model.wheels_ = model._wheels(action_names)
         return model

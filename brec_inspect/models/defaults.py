@@ -39,3 +39,17 @@ perfect one-event match (d/2 for the Khepera's d = 10 channels). Measured above.
 
 ERROR_TOLERANCE = 0.025
 """S-Comparison's σ, in scaled units ([0, 1] per channel). Measured above."""
+
+BETA_DISTANCES = ("actions", "turning")
+"""How β-Comparison measures d(β(x_t), y_t): "actions", the mean absolute difference of all scaled action
+channels, for any robot; "turning", the paper's eq. 8 (the difference in turning rate, right − left) where
+the actions are a wheel pair named left/right, else the same as "actions"."""
+
+BETA_DISTANCE = "actions"
+"""The default. Eq. 8 depends on the action channels' names: the same log as a CSV with left/right columns
+and as a bag with an unnamed two-element array would be scored by two different distances. Measured on
+never-seen random domains of our simulator (`python -m bench.accuracy --randomized SEED --tasks 10`):
+draw 9001 70.7 % / F1 0.49 with eq. 8, 73.8 % / 0.51 with "actions"; draw 4242 50.0 % / 0.48 and
+53.6 % / 0.48. On the one nominal robot of `python -m bench.accuracy` eq. 8 is ahead (98.7 % / 0.87
+against 97.7 % / 0.80): it was that robot's choice, and the default is chosen on the family
+(docs/experiments.md, "β's distance")."""

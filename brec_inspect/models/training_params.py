@@ -21,6 +21,8 @@ class TrainingParams:
     creation_threshold (H) / error_tolerance (σ): S-Comparison's Algorithm 1.
     rate_hz: the library clock; demonstrations and every scored log are resampled to it.
     seed: all random initialisation and shuffling. device: where the networks train ("cpu", "cuda").
+    beta_distance: how β-Comparison compares actions ("actions" or the paper's eq. 8, "turning"; see
+    `defaults.BETA_DISTANCE`).
 
     Raises:
         BrecError: a value out of range, naming the parameter.
@@ -33,8 +35,12 @@ class TrainingParams:
     rate_hz: float = DEFAULT_RATE_HZ
     seed: int = 0
     device: str = "cpu"
+    beta_distance: str = defaults.BETA_DISTANCE
 
     def __post_init__(self) -> None:
+        if self.beta_distance not in defaults.BETA_DISTANCES:
+            choices = ", ".join(defaults.BETA_DISTANCES)
+            raise BrecError(f"beta_distance must be one of {choices}, got {self.beta_distance!r}")
         if not (isinstance(self.hidden, int) and self.hidden >= 1):
             raise BrecError(f"hidden must be a whole number >= 1, got {self.hidden!r}")
         if not (isinstance(self.epochs, int) and self.epochs >= 1):
@@ -60,9 +66,12 @@ class TrainingParams:
         unknown = sorted(set(data) - set(fields))
         if unknown:
             raise LibraryError(f"{where}: bad manifest: unknown training parameters {unknown}")
-        kinds = {"hidden": int, "epochs": int, "seed": int, "device": str}
+        kinds = {"hidden": int, "epochs": int, "seed": int, "device": str, "beta_distance": str}
         values = {}
         for name in fields:
+            if name == "beta_distance" and name not in data:
+                values[name] = "turning"  # files written before the choice: eq. 8 where wheels are named
+                continue
             if name not in data:
                 raise LibraryError(f"{where}: bad manifest: training parameter {name!r} is missing")
             v = data[name]
