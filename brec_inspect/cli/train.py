@@ -38,7 +38,7 @@ def register(app: typer.Typer) -> None:
 
 
 def parse_side_sensors(value: str | None) -> tuple[str, ...] | None:
-    """--side-sensors: None (the default for the log's robot), "none" (no side sensors) or NAME,NAME."""
+    """--side-sensors: None (learned from the demonstrations), "none" (no side sensors) or NAME,NAME."""
     if value is None:
         return None
     if value.strip().lower() == "none":
@@ -103,13 +103,22 @@ def train(
             "--device", help="Where the networks train: cpu, cuda, cuda:1, mps.", rich_help_panel=_MODEL
         ),
     ] = "cpu",
+    beta_distance: Annotated[
+        str,
+        typer.Option(
+            "--beta-distance",
+            help="How β-Comparison compares actions: 'actions' (mean absolute difference, any robot) or "
+            "'turning' (the paper's eq. 8: turning rate, where the actions are named left/right wheels).",
+            rich_help_panel=_MODEL,
+        ),
+    ] = defaults.BETA_DISTANCE,
     side_sensors: Annotated[
         str | None,
         typer.Option(
             "--side-sensors",
             help="Sensors that look sideways, comma-separated: on frames with nothing in sight they may "
-            "read a faint wall beside the robot. Default: ir0,ir5 for the Khepera's eight IR channels, "
-            "none for other robots; 'none' for none.",
+            "read a faint wall beside the robot. Default: learned from the demonstrations (the sensors "
+            "some skill keeps in sight for a long unbroken stretch); 'none' for none.",
             rich_help_panel=_MODEL,
         ),
     ] = None,
@@ -154,6 +163,7 @@ def train(
         device=device,
         creation_threshold=creation_threshold,
         error_tolerance=error_tolerance,
+        beta_distance=beta_distance,
     )
     from brec_inspect.cli.progress import training_bars
     from brec_inspect.training import train_skill_library
