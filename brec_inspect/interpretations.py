@@ -23,6 +23,7 @@ from brec_inspect.results import UNKNOWN_SKILL, Interpretation
 from brec_inspect.segmentation import Segmentation, SegmentationParams, make_segmentation
 from brec_inspect.segmentation.search import best_path
 from brec_inspect.segmentation.segmenter import held_activity, rate_of, search_terms, state_scores
+from brec_inspect.segmentation.shared import SharedInputs
 
 
 @dataclass(frozen=True)
@@ -76,22 +77,23 @@ def interpret(
     activity = held_activity(activity, skills, time_s, params, quiet, hold_s)
 
     rate = rate_of(time_s)
-    scores = state_scores(activity, params.unknown_level)  # the same for every search of `activity`
+    shared = SharedInputs()  # what the searches and scores below have in common, computed once
 
     def segment(levels, parameters, allowed=None) -> np.ndarray:
         """The states of the best segmentation of `levels` under `parameters`: the search alone, as the
         candidate is scored once, with the default parameters, by `add`."""
         usable = np.array([allowed is None or s in allowed for s in skills], dtype=bool)
-        same_scores = levels is activity and parameters.unknown_level == params.unknown_level
         levels = np.asarray(levels, dtype=np.float64)
-        state_levels = scores if same_scores else state_scores(levels, parameters.unknown_level)
-        terms = search_terms(levels, rate, parameters, usable, quiet)
-        return best_path(state_levels, allowed=[*usable, True], **terms).states
+        state_levels = state_scores(levels, parameters.unknown_level, shared)
+        terms = search_terms(levels, rate, parameters, usable, quiet, shared)
+        found = best_path(state_levels, allowed=[*usable, True], prefix_sums=shared.prefix_sums, **terms)
+        return found.states
 
     candidates: list[tuple[str, Segmentation]] = []
 
     def add(name: str, states: np.ndarray) -> None:
-        candidates.append((name, make_segmentation(states, activity, skills, time_s, params, quiet)))
+        found = make_segmentation(states, activity, skills, time_s, params, quiet, shared)
+        candidates.append((name, found))
 
     add("best", segment(activity, params))
     best = candidates[0][1]

@@ -33,11 +33,15 @@ import torch
 from brec_inspect.errors import BrecError
 from brec_inspect.models.augment import Augmentation, augmented, spliced
 from brec_inspect.models.base import ProgressFn, TrainingProgress, stage
-from brec_inspect.models.window_features import turn_signals, window_features
+from brec_inspect.models.window_features import WindowFeatures, turn_signals, window_features
 from brec_inspect.stream import DEFAULT_RATE_HZ, EventStream
 
 if TYPE_CHECKING:
     from brec_inspect.models.training_params import TrainingParams
+
+SCORING_BLOCK = 16384
+"""Frames scored at once: every step is row by row, so the block size changes no value; it bounds the
+features held at a time to a block's (a few MB) instead of a whole log's (600 MB for a million frames)."""
 
 DEFAULT_SCALES_S = (1.0, 4.0, 12.0)
 """Window lengths: one turn (1 s), a manoeuvre (4 s), and long enough to hold a slalom's alternation
@@ -161,7 +165,15 @@ class ContextComparison:
         `device` says)."""
         if stream.n_samples == 0:
             return np.zeros((0, len(self.skills_)))
-        z = window_features(stream.x, stream.y, self.rate_hz_, self.scales_s, self.turn_median_)
+        features = WindowFeatures(stream.x, stream.y, self.rate_hz_, self.scales_s, self.turn_median_)
+        out = np.empty((stream.n_samples, len(self.skills_)))
+        for start in range(0, stream.n_samples, SCORING_BLOCK):
+            stop = min(start + SCORING_BLOCK, stream.n_samples)
+            out[start:stop] = self._classify(features.rows(start, stop))
+        return out
+
+    def _classify(self, z: np.ndarray) -> np.ndarray:
+        """The softmax of the classifier for window features z (n, n_features), row by row."""
         h = (z - self.feature_mean_) / self.feature_scale_
         for i, (w, b) in enumerate(self.weights_):
             h = h @ w + b

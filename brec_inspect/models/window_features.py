@@ -35,17 +35,99 @@ def turn_signals(y: np.ndarray) -> np.ndarray:
     return np.column_stack(columns) if columns else np.zeros((len(y), 0))
 
 
-def window_bounds(n: int, frames: int) -> tuple[np.ndarray, np.ndarray]:
-    """[lo, hi) of the centred window of `frames` frames around every frame, clipped to the stream."""
+def window_bounds(n: int, frames: int, index: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """[lo, hi) of the centred window of `frames` frames around every frame (or the frames `index`),
+    clipped to the stream of `n` frames."""
     half = frames // 2
-    index = np.arange(n)
+    index = np.arange(n) if index is None else index
     return np.maximum(index - half, 0), np.minimum(index + half + 1, n)
 
 
 def window_means(values: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """The mean of every column of `values` (T, k) over each frame's window [lo, hi)."""
-    sums = np.vstack([np.zeros((1, values.shape[1])), np.cumsum(values, axis=0)])
+    return window_means_of(cumulative(values), lo, hi)
+
+
+def cumulative(values: np.ndarray) -> np.ndarray:
+    """(T + 1, k) running sums of the columns of `values`, a row of zeros first."""
+    return np.vstack([np.zeros((1, values.shape[1])), np.cumsum(values, axis=0)])
+
+
+def window_means_of(sums: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The mean over each window [lo, hi) of the columns whose running sums are `sums` (`cumulative`)."""
     return (sums[hi] - sums[lo]) / (hi - lo)[:, None]
+
+
+class WindowFeatures:
+    """The features of one stream (see `window_features`), for any rows: the running sums every feature
+    is a difference of are computed once for all scales, the features of a block of rows when asked,
+    so a long log is scored block by block instead of holding every feature of every frame."""
+
+    def __init__(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        rate_hz: float,
+        scales_s: Sequence[float],
+        turn_median: np.ndarray,
+    ) -> None:
+        x = np.asarray(x, dtype=np.float64)
+        y = np.asarray(y, dtype=np.float64)
+        channels = np.hstack([x, y])
+        turns = turn_signals(y) - np.asarray(turn_median, dtype=np.float64)
+        sign = np.where(np.abs(turns) > TURN_DEAD_ZONE, np.sign(turns), 0.0)
+        del turns
+        # a change is counted at the frame where the sign differs from the last non-zero sign before it
+        flips = np.zeros_like(sign)
+        for j in range(sign.shape[1]):
+            nonzero = np.flatnonzero(sign[:, j])
+            if len(nonzero) > 1:
+                changed = sign[nonzero[1:], j] != sign[nonzero[:-1], j]
+                flips[nonzero[1:][changed], j] = 1.0
+        self.n_frames = len(channels)
+        self.rate_hz = rate_hz
+        self.frames = [max(1, round(scale * rate_hz)) for scale in scales_s]
+        self._sums = cumulative(channels)
+        self._squares = cumulative(channels**2)
+        self._flips = cumulative(flips)
+        self._signs = cumulative(sign)
+
+    @property
+    def n_features(self) -> int:
+        return len(self.frames) * (2 * self._sums.shape[1] + 2 * self._signs.shape[1])
+
+    def rows(self, start: int, stop: int) -> np.ndarray:
+        """(stop − start, n_features): the features of frames [start, stop)."""
+        out = np.empty((stop - start, self.n_features))
+        column = 0
+
+        def put(values: np.ndarray) -> None:
+            nonlocal column
+            out[:, column : column + values.shape[1]] = values
+            column += values.shape[1]
+
+        index = np.arange(start, stop)
+        for frames in self.frames:
+            first, after = window_bounds(self.n_frames, frames, index)
+            count = (after - first)[:, None]
+            half = frames // 2  # the same bounds as slices where they are not clipped
+            lo = clipped_rows(self.n_frames + 1, start - half, stop - half)
+            hi = clipped_rows(self.n_frames + 1, start + half + 1, stop + half + 1)
+            mean = (self._sums[hi] - self._sums[lo]) / count
+            square = (self._squares[hi] - self._squares[lo]) / count
+            put(mean)
+            put(np.sqrt(np.maximum(square - mean**2, 0.0)))
+            put((self._flips[hi] - self._flips[lo]) / count * self.rate_hz)
+            put((self._signs[hi] - self._signs[lo]) / count)
+        return out
+
+
+def clipped_rows(n_rows: int, first: int, stop: int) -> slice | np.ndarray:
+    """The row indices first, ..., stop − 1 clipped to [0, n_rows − 1]: a slice where none is clipped
+    (rows are then read without a gather), else the index array."""
+    if first >= 0 and stop <= n_rows:
+        return slice(first, stop)
+    return np.clip(np.arange(first, stop), 0, n_rows - 1)
 
 
 def window_features(
@@ -58,26 +140,5 @@ def window_features(
     """(T, n_features): for every scale, means and spreads of all channels, sign-change rate and mean
     sign of every turn signal (see the module docstring). `turn_median`: the training median of each
     turn signal (`turn_signals`)."""
-    x = np.asarray(x, dtype=np.float64)
-    y = np.asarray(y, dtype=np.float64)
-    channels = np.hstack([x, y])
-    turns = turn_signals(y) - np.asarray(turn_median, dtype=np.float64)
-    sign = np.where(np.abs(turns) > TURN_DEAD_ZONE, np.sign(turns), 0.0)
-    # a change is counted at the frame where the sign differs from the last non-zero sign before it
-    flips = np.zeros_like(sign)
-    for j in range(sign.shape[1]):
-        nonzero = np.flatnonzero(sign[:, j])
-        if len(nonzero) > 1:
-            changed = sign[nonzero[1:], j] != sign[nonzero[:-1], j]
-            flips[nonzero[1:][changed], j] = 1.0
-    n = len(channels)
-    blocks = []
-    for scale in scales_s:
-        lo, hi = window_bounds(n, max(1, round(scale * rate_hz)))
-        mean = window_means(channels, lo, hi)
-        square = window_means(channels**2, lo, hi)
-        spread = np.sqrt(np.maximum(square - mean**2, 0.0))
-        flip_rate = window_means(flips, lo, hi) * rate_hz
-        balance = window_means(sign, lo, hi)
-        blocks += [mean, spread, flip_rate, balance]
-    return np.hstack(blocks)
+    features = WindowFeatures(x, y, rate_hz, scales_s, turn_median)
+    return features.rows(0, features.n_frames)

@@ -3,12 +3,13 @@ minimum duration per state and an optional lead-in at the start of each run (a s
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from brec_inspect.errors import BrecError
+from brec_inspect.segmentation.shared import prefix_sums as _prefix
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,7 @@ def best_path(
     leading: Sequence[bool] | None = None,
     lead_looks: bool = False,
     min_led_frames: int | Sequence[int] | None = None,
+    prefix_sums: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> Path:
     """The state sequence maximising Σ_t score_t − switch_cost · (number of state changes).
 
@@ -84,6 +86,8 @@ def best_path(
         lead_looks: score a lead-in by one column of `lead_scores` throughout (see above).
         min_led_frames: with `lead_looks`, the shortest evidence of a run that has a lead-in, per state
             or for all (at least `min_frames`; default `min_frames`).
+        prefix_sums: where the prefix sums of the scores and of the lead scores come from (default:
+            computed here); `shared.SharedInputs.prefix_sums` computes them once for many searches.
     Returns:
         The best Path. Ties go to the lower state index, the earlier switch and the shorter lead-in.
     """
@@ -97,8 +101,9 @@ def best_path(
     led_code = n_frames + 1  # evidence_from ≥ this: the run's evidence starts at code − led_code, led in
     from brec_inspect.segmentation.viterbi import forward  # numba: imported (and loaded) on first search
 
+    prefix = prefix_sums or _prefix
     final, evidence_from, window_from, lead_start, window_led_from, led_start = forward(
-        _prefix(scores), _prefix(lead), float(switch_cost), durations, led_durations, usable,
+        prefix(scores), prefix(lead), float(switch_cost), durations, led_durations, usable,
         lead_len > 0, int(lead_len.max()), bool(lead_looks),
     )  # fmt: skip
     return trace_back(final, evidence_from, window_from, lead_start, window_led_from, led_start, led_code)
@@ -177,12 +182,6 @@ def _led_durations(durations: np.ndarray, min_led_frames, n_frames: int) -> np.n
         return durations
     led = np.broadcast_to(np.asarray(min_led_frames, dtype=np.int64), durations.shape)
     return np.maximum(durations, np.minimum(led, max(n_frames, 1)))
-
-
-def _prefix(values: np.ndarray) -> np.ndarray:
-    out = np.zeros((values.shape[0] + 1, values.shape[1]))
-    np.cumsum(values, axis=0, out=out[1:])
-    return out
 
 
 def _checked(

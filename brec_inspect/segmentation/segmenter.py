@@ -11,6 +11,7 @@ from brec_inspect.errors import BrecError
 from brec_inspect.results import UNKNOWN_SKILL, Segment
 from brec_inspect.segmentation.quiet import DEFAULT_QUIET_TOLERANCE, DEFAULT_SIDE_QUIET_TOLERANCE, hold_quiet
 from brec_inspect.segmentation.search import best_path, path_objective, runs_of
+from brec_inspect.segmentation.shared import SharedInputs
 from brec_inspect.stream import DEFAULT_RATE_HZ
 
 
@@ -82,9 +83,16 @@ class Segmentation:
     score: float
 
 
-def state_scores(activity: np.ndarray, unknown_level: float) -> np.ndarray:
-    """The per-frame score of every state: a skill's activity, and a constant level for `unknown`."""
+def state_scores(
+    activity: np.ndarray, unknown_level: float, shared: SharedInputs | None = None
+) -> np.ndarray:
+    """The per-frame score of every state: a skill's activity, and a constant level for `unknown`
+    (computed once per activity and level with `shared`)."""
     activity = np.asarray(activity, dtype=np.float64)
+    if shared is not None:
+        return shared.get(
+            "states", (activity,), (unknown_level,), lambda: state_scores(activity, unknown_level)
+        )
     unknown = np.full((activity.shape[0], 1), unknown_level)
     return np.hstack([activity, unknown])
 
@@ -193,8 +201,10 @@ def search_terms(
     params: SegmentationParams,
     usable: np.ndarray | None = None,
     quiet: np.ndarray | None = None,
+    shared: SharedInputs | None = None,
 ) -> dict:
-    """The switching cost, minimum durations and lead-in of the search, in frames at `rate`.
+    """The switching cost, minimum durations and lead-in of the search, in frames at `rate` (the lead-in
+    scores computed once per activity, usable skills and penalty with `shared`).
 
     A lead-in looks like one usable skill throughout (`best_path`'s `lead_looks`) and scores that skill's
     activity less the penalty: the approach (crossing open floor, lining up with a corridor) is one
@@ -219,10 +229,20 @@ def search_terms(
     lead_frames = round(params.lead_in_s * rate)
     if lead_frames == 0 or not usable.any():
         return terms
-    lead = activity[:, usable] - params.lead_in_penalty
-    if quiet is not None and params.quiet_tolerance > 0:
-        best = lead.max(axis=1, keepdims=True)
-        lead = np.where(np.asarray(quiet, dtype=bool)[:, None], best, lead)
+    on_quiet = quiet is not None and params.quiet_tolerance > 0
+
+    def looks() -> np.ndarray:
+        lead = activity[:, usable] - params.lead_in_penalty
+        if on_quiet:
+            best = lead.max(axis=1, keepdims=True)
+            lead = np.where(np.asarray(quiet, dtype=bool)[:, None], best, lead)
+        return lead
+
+    if shared is None:
+        lead = looks()
+    else:
+        sources = (activity, quiet if on_quiet else None)
+        lead = shared.get("looks", sources, (*usable.tolist(), params.lead_in_penalty), looks)
     terms.update(
         lead_scores=lead, max_lead_frames=lead_frames, leading=[True] * n_skills + [False], lead_looks=True,
         min_led_frames=frames_for(params.lead_in_min_evidence_s, rate),
@@ -237,12 +257,15 @@ def make_segmentation(
     time_s: np.ndarray,
     params: SegmentationParams,
     quiet: np.ndarray | None = None,
+    shared: SharedInputs | None = None,
 ) -> Segmentation:
     """Segments and score of a given state sequence, scored with `params` and the `quiet` frames (so
-    any segmentation, however it was found, can be ranked against the others)."""
+    any segmentation, however it was found, can be ranked against the others); `shared`: the scores and
+    lead-in scores of earlier calls with the same activity, parameters and quiet frames."""
     quiet = _checked_quiet(quiet, len(states))
-    terms = search_terms(np.asarray(activity, dtype=np.float64), rate_of(time_s), params, quiet=quiet)
-    objective = path_objective(state_scores(activity, params.unknown_level), states, **terms)
+    levels = np.asarray(activity, dtype=np.float64)
+    terms = search_terms(levels, rate_of(time_s), params, quiet=quiet, shared=shared)
+    objective = path_objective(state_scores(levels, params.unknown_level, shared), states, **terms)
     score = objective / max(len(states), 1)
     return Segmentation(np.asarray(states), segments_of(states, activity, skills, time_s), score)
 
