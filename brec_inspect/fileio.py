@@ -7,6 +7,7 @@ import hashlib
 import os
 import shutil
 import tempfile
+from collections.abc import Iterable
 from pathlib import Path
 
 
@@ -16,12 +17,19 @@ def atomic_write_bytes(path: str | Path, data: bytes, keep_backup: bool = False)
     A crash at any moment leaves either the old file or the new one, whole. With `keep_backup`, the
     previous version is kept as `path.bak` (hard-linked or copied before the rename).
     """
+    atomic_write_chunks(path, [data], keep_backup)
+
+
+def atomic_write_chunks(path: str | Path, chunks: Iterable[bytes], keep_backup: bool = False) -> None:
+    """`atomic_write_bytes` of the chunks one after another, made while they are written (a long file
+    is never whole in memory). An error while making them leaves the old file as it was."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as f:
-            f.write(data)
+            for chunk in chunks:
+                f.write(chunk)
             f.flush()
             # mkstemp makes the file 0600; give it the mode the old file had, or the user's default.
             os.fchmod(f.fileno(), _mode_for(path))

@@ -14,7 +14,9 @@ than a fifth of the frames are the same reading and are dropped.
 from __future__ import annotations
 
 import dataclasses
+import os
 from collections.abc import Mapping, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,6 +26,9 @@ from brec_inspect.segmentation import Segmentation, SegmentationParams, make_seg
 from brec_inspect.segmentation.search import best_path
 from brec_inspect.segmentation.segmenter import held_activity, rate_of, search_terms, state_scores
 from brec_inspect.segmentation.shared import SharedInputs
+
+SEARCH_THREADS = max(1, min(4, os.cpu_count() or 1))
+"""Searches run at once: they are independent, and the compiled search runs without the GIL."""
 
 
 @dataclass(frozen=True)
@@ -78,49 +83,65 @@ def interpret(
 
     rate = rate_of(time_s)
     shared = SharedInputs()  # what the searches and scores below have in common, computed once
+    with ThreadPoolExecutor(max_workers=SEARCH_THREADS) as pool:
 
-    def segment(levels, parameters, allowed=None) -> np.ndarray:
-        """The states of the best segmentation of `levels` under `parameters`: the search alone, as the
-        candidate is scored once, with the default parameters, by `add`."""
-        usable = np.array([allowed is None or s in allowed for s in skills], dtype=bool)
-        levels = np.asarray(levels, dtype=np.float64)
-        state_levels = state_scores(levels, parameters.unknown_level, shared)
-        terms = search_terms(levels, rate, parameters, usable, quiet, shared)
-        found = best_path(state_levels, allowed=[*usable, True], prefix_sums=shared.prefix_sums, **terms)
-        return found.states
+        def segment(levels, parameters, allowed=None) -> Future[np.ndarray]:
+            """The states of the best segmentation of `levels` under `parameters`: the search alone, as
+            the candidate is scored once, with the default parameters, by `add`. Its inputs are made
+            here, the search runs in the pool (the compiled search releases the GIL)."""
+            usable = np.array([allowed is None or s in allowed for s in skills], dtype=bool)
+            levels = np.asarray(levels, dtype=np.float64)
+            state_levels = state_scores(levels, parameters.unknown_level, shared)
+            terms = search_terms(levels, rate, parameters, usable, quiet, shared)
+            for values in (state_levels, terms.get("lead_scores")):
+                if values is not None:
+                    shared.prefix_sums(values)
 
-    candidates: list[tuple[str, Segmentation]] = []
+            def run() -> np.ndarray:
+                path = best_path(
+                    state_levels, allowed=[*usable, True], prefix_sums=shared.prefix_sums, **terms
+                )
+                return path.states
 
-    def add(name: str, states: np.ndarray) -> None:
-        found = make_segmentation(states, activity, skills, time_s, params, quiet, shared)
-        candidates.append((name, found))
+            return pool.submit(run)
 
-    add("best", segment(activity, params))
-    best = candidates[0][1]
-    for factor in search.granularity:
-        alt = dataclasses.replace(params, switch_cost_s=params.switch_cost_s * factor)
-        add(f"{'coarser' if factor > 1 else 'finer'} (switching cost ×{factor:g})",
-            segment(activity, alt))  # fmt: skip
-    # A long lead-in can swallow a short segment whole; the literal reading (each segment starts where
-    # its evidence does) is searched too, alone and with every exclusion. When the parameters have none,
-    # the reading where approaches belong to the skill that follows is an alternative of its own.
-    literal = dataclasses.replace(params, lead_in_s=0.0) if params.lead_in_s > 0 else None
-    if literal is not None:
-        add("without lead-ins", segment(activity, literal))
-    elif search.lead_in_s > 0:
-        led = dataclasses.replace(params, lead_in_s=search.lead_in_s, lead_in_penalty=search.lead_in_penalty)
-        add(f"with {search.lead_in_s:g}-s lead-ins", segment(activity, led))
-    for method, levels in (other_activity or {}).items():
-        add(f"as {method} reads it", segment(levels, params))
-    if search.exclude_skills:
-        for excluded in exclusions(best, search.minor_share):
-            allowed = [s for s in skills if s not in excluded]
-            if not allowed:
-                continue  # the best reading uses every skill: nothing else to read it as
-            add(f"without {', '.join(excluded)}", segment(activity, params, allowed))
-            if literal is not None:
-                add(f"without {', '.join(excluded)} and lead-ins",
-                    segment(activity, literal, allowed))  # fmt: skip
+        pending: list[tuple[str, Future[np.ndarray]]] = []
+
+        def add(name: str, states: Future[np.ndarray]) -> None:
+            pending.append((name, states))
+
+        add("best", segment(activity, params))
+        for factor in search.granularity:
+            alt = dataclasses.replace(params, switch_cost_s=params.switch_cost_s * factor)
+            add(f"{'coarser' if factor > 1 else 'finer'} (switching cost ×{factor:g})",
+                segment(activity, alt))  # fmt: skip
+        # A long lead-in can swallow a short segment whole; the literal reading (each segment starts
+        # where its evidence does) is searched too, alone and with every exclusion. When the parameters
+        # have none, the reading where approaches belong to the skill that follows is an alternative.
+        literal = dataclasses.replace(params, lead_in_s=0.0) if params.lead_in_s > 0 else None
+        if literal is not None:
+            add("without lead-ins", segment(activity, literal))
+        elif search.lead_in_s > 0:
+            led = dataclasses.replace(
+                params, lead_in_s=search.lead_in_s, lead_in_penalty=search.lead_in_penalty
+            )
+            add(f"with {search.lead_in_s:g}-s lead-ins", segment(activity, led))
+        for method, levels in (other_activity or {}).items():
+            add(f"as {method} reads it", segment(levels, params))
+        best = make_segmentation(pending[0][1].result(), activity, skills, time_s, params, quiet, shared)
+        if search.exclude_skills:
+            for excluded in exclusions(best, search.minor_share):
+                allowed = [s for s in skills if s not in excluded]
+                if not allowed:
+                    continue  # the best reading uses every skill: nothing else to read it as
+                add(f"without {', '.join(excluded)}", segment(activity, params, allowed))
+                if literal is not None:
+                    add(f"without {', '.join(excluded)} and lead-ins",
+                        segment(activity, literal, allowed))  # fmt: skip
+        candidates = [("best", best)] + [
+            (name, make_segmentation(states.result(), activity, skills, time_s, params, quiet, shared))
+            for name, states in pending[1:]
+        ]
     return rank(candidates, search)
 
 

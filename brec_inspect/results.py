@@ -6,7 +6,10 @@ file formats or of how the recognizers work. `Analysis.to_json` is the `segment`
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import json
+import re
+import secrets
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -155,15 +158,38 @@ class Analysis:
     def to_json(self) -> dict:
         """The `segment -o OUT.json` contract (see the README); times and the rate rounded to TIME_DECIMALS,
         activity levels and scores as computed."""
+        return self._json_document(_float_list)
+
+    def json_chunks(self) -> Iterator[str]:
+        """`json.dumps(self.to_json())` in pieces, one array at a time: the same text without holding
+        every value of a long log as a Python float at once (a million frames: 26 million of them)."""
+        token = f"@array-{secrets.token_hex(8)}-"
+        arrays: list[np.ndarray] = []
+
+        def placeholder(values: np.ndarray) -> str:
+            arrays.append(values)
+            return f"{token}{len(arrays) - 1}@"
+
+        text = json.dumps(self._json_document(placeholder))
+        for i, piece in enumerate(re.split(f'"{re.escape(token)}([0-9]+)@"', text)):
+            yield json.dumps(_float_list(arrays[int(piece)])) if i % 2 else piece
+
+    def _json_document(self, array: Callable[[np.ndarray], object]) -> dict:
+        """The JSON document, each long array as `array(values)` makes it."""
         return {
             "log": self.log,
             "skills": list(self.skills),
             "rate_hz": json_time(self.rate_hz),
-            "time_s": np.round(np.asarray(self.time_s, dtype=np.float64), TIME_DECIMALS).tolist(),
+            "time_s": array(np.round(np.asarray(self.time_s, dtype=np.float64), TIME_DECIMALS)),
             "activity": {
-                method: {skill: [float(v) for v in levels[:, j]] for j, skill in enumerate(self.skills)}
+                method: {skill: array(levels[:, j]) for j, skill in enumerate(self.skills)}
                 for method, levels in self.activity.items()
             },
             "segments": [s.to_dict() for s in self.segments],
             "interpretations": [i.to_dict() for i in self.interpretations],
         }
+
+
+def _float_list(values: np.ndarray) -> list[float]:
+    """The values as Python floats (what `float(v)` gives for each)."""
+    return np.asarray(values, dtype=np.float64).tolist()

@@ -76,9 +76,9 @@ def test_every_search_of_a_sample_log_matches_the_reference(log: str, library, m
     implementations on the same inputs; the analysis then goes on with the reference's answer."""
     calls: list[int] = []
 
-    def both(*args, **terms):
-        ours = best_path(*args, **terms)
-        theirs = reference_search.best_path(*args, **terms)
+    def both(*args, prefix_sums=None, **terms):
+        ours = best_path(*args, prefix_sums=prefix_sums, **terms)
+        theirs = reference_search.best_path(*args, **terms)  # its own prefix sums
         assert np.array_equal(ours.states, theirs.states)
         assert abs(ours.objective - theirs.objective) <= 1e-9
         calls.append(len(ours.states))

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import json
+import itertools
 from pathlib import Path
 from typing import Annotated
 
@@ -53,7 +53,7 @@ def segment(
     *,
     import_options: ImportOptions,
 ) -> None:
-    from brec_inspect.fileio import atomic_write_text
+    from brec_inspect.fileio import atomic_write_chunks
     from brec_inspect.pipeline import analyse_log
 
     if labels is not None:
@@ -70,7 +70,8 @@ def segment(
         console.print(f"[yellow]warning:[/yellow] {note}")
     analysis = result.analysis
     if output is not None:
-        atomic_write_text(output, json.dumps(analysis.to_json()) + "\n")
+        text = itertools.chain(analysis.json_chunks(), ["\n"])  # json.dumps(to_json()) + "\n", in pieces
+        atomic_write_chunks(output, (piece.encode("utf-8") for piece in text))
         console.print(f"wrote {output} ({len(analysis.segments)} segments, "
                       f"{len(analysis.interpretations)} interpretations)")  # fmt: skip
         return

@@ -11,6 +11,9 @@ import numpy as np
 from brec_inspect.errors import BrecError
 from brec_inspect.segmentation.shared import prefix_sums as _prefix
 
+MAX_FRAMES = 1_000_000_000
+"""The longest search (the compiled pass keeps its back-pointers as 32-bit frame numbers up to 2 T + 2)."""
+
 
 @dataclass(frozen=True)
 class Path:
@@ -97,6 +100,8 @@ def best_path(
     n_frames = scores.shape[0]
     if n_frames == 0:
         return Path(np.zeros(0, dtype=np.int64), 0.0)
+    if n_frames > MAX_FRAMES:
+        raise BrecError(f"the search takes at most {MAX_FRAMES:,} frames, got {n_frames:,}")
     led_durations = _led_durations(durations, min_led_frames, n_frames)
     led_code = n_frames + 1  # evidence_from ≥ this: the run's evidence starts at code − led_code, led in
     from brec_inspect.segmentation.viterbi import forward  # numba: imported (and loaded) on first search

@@ -10,6 +10,7 @@ changes no result.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Hashable, Sequence
 
 import numpy as np
@@ -25,6 +26,7 @@ class SharedInputs:
 
     def __init__(self) -> None:
         self._entries: dict[tuple, tuple[tuple[object, ...], np.ndarray]] = {}
+        self._lock = threading.Lock()  # searches in other threads ask for prefix sums too
 
     def get(
         self,
@@ -35,10 +37,11 @@ class SharedInputs:
     ) -> np.ndarray:
         """The value `make()` computes from `sources` with `parameters`, computed on the first call only."""
         key = (what, *(None if s is None else id(s) for s in sources), *parameters)
-        entry = self._entries.get(key)
-        if entry is None:
-            entry = (tuple(sources), make())
-            self._entries[key] = entry
+        with self._lock:
+            entry = self._entries.get(key)
+            if entry is None:
+                entry = (tuple(sources), make())
+                self._entries[key] = entry
         return entry[1]
 
     def prefix_sums(self, values: np.ndarray) -> np.ndarray:

@@ -17,6 +17,10 @@ from numba import njit
 
 _FORBIDDEN = -np.inf
 
+_POINTER = np.int32
+"""The back-pointers' type: frame numbers up to 2 T + 2 (a look-led evidence start is coded past T + 1),
+so a log of up to a billion frames; half the memory of int64 (six arrays of T × states)."""
+
 
 @njit(cache=True, inline="always")
 def _top_two(source):
@@ -33,7 +37,7 @@ def _top_two(source):
     return first, second
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def forward(prefix, lead_prefix, switch_cost, durations, led_durations, usable, leads, n_lead, looks):
     """The forward pass of `best_path` (see its docstring for E, V, W and B).
 
@@ -54,14 +58,16 @@ def forward(prefix, lead_prefix, switch_cost, durations, led_durations, usable, 
     led_code = n_frames + 1
     has_lead = n_lead > 0
     looks = looks and has_lead
-    window = np.full((n_frames + 1, n_states), _FORBIDDEN)
-    window_from = np.zeros((n_frames + 1, n_states), dtype=np.int64)
-    lead_start = np.zeros((n_frames + 1, n_states), dtype=np.int64)
+    # per frame and state: W and its back-pointers are written for every (b, k); the look-led windows
+    # only for the states a lead-in may precede. Back-pointers are frame or state numbers (< 2 T + 2).
+    window = np.empty((n_frames + 1, n_states))
+    window_from = np.empty((n_frames + 1, n_states), dtype=_POINTER)
+    lead_start = np.empty((n_frames + 1, n_states), dtype=_POINTER)
     window_led = np.full((n_frames + 1 if looks else 1, n_states), _FORBIDDEN)
-    window_led_from = np.zeros((n_frames + 1 if looks else 1, n_states), dtype=np.int64)
-    led_start = np.zeros((n_frames + 1 if looks else 1, n_states), dtype=np.int64)
-    other_from = np.zeros((n_frames + 1 if looks else 1, n_states), dtype=np.int64)
-    evidence_from = np.zeros((n_frames + 1, n_states), dtype=np.int64)
+    window_led_from = np.zeros((n_frames + 1 if looks else 1, n_states), dtype=_POINTER)
+    led_start = np.zeros((n_frames + 1 if looks else 1, n_states), dtype=_POINTER)
+    other_from = np.zeros((n_frames + 1 if looks else 1, n_states), dtype=_POINTER)
+    evidence_from = np.zeros((n_frames + 1, n_states), dtype=_POINTER)
     leaving = np.full(n_states + 1, _FORBIDDEN)  # E[m, ·] of the current frame
     leaving[start_col] = 0.0
     final = np.full(n_states, _FORBIDDEN)
