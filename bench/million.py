@@ -23,6 +23,12 @@ from pathlib import Path
 from bench.view import concatenated_log
 
 REPO = Path(__file__).resolve().parents[1]
+TARGET_S, TARGET_GB = 45.0, 2.0
+
+
+def load_average() -> str:
+    one, five, fifteen = os.getloadavg()
+    return f"load {one:.1f} {five:.1f} {fifteen:.1f}"
 
 
 def measured(command: list[str]) -> tuple[float, float, float]:
@@ -58,9 +64,16 @@ def main() -> None:
                 ("LOG --save out.rrd ", [str(log), "--save", str(folder / f"view{n}.rrd")]),
             ):
                 wall, cpu, peak = measured([*py, *args_])
+                verdict = ""
+                if name.startswith("segment") and rows >= 1_000_000:
+                    met = wall <= TARGET_S and peak <= TARGET_GB
+                    verdict = f"  [{'meets' if met else 'misses'} <= {TARGET_S:g} s, <= {TARGET_GB:g} GB]"
                 print(f"  {name}: {wall:7.2f} s wall, {cpu:7.2f} s CPU, peak {peak:5.2f} GB  "
-                      f"({wall / rows * 1e6:5.1f} us/sample wall)")  # fmt: skip
-        print("targets: segment of 1,000,000 samples <= 45 s with peak memory <= 2 GB")
+                      f"({wall / rows * 1e6:5.1f} us/sample wall; {load_average()}){verdict}")  # fmt: skip
+        print(
+            f"targets: segment of 1,000,000 samples <= {TARGET_S:g} s with peak memory <= {TARGET_GB:g} GB "
+            "(wall-clock times count the wait for a core: see the load average and the CPU time)"
+        )
 
 
 if __name__ == "__main__":

@@ -109,16 +109,19 @@ def search_side_by_side(stream: EventStream, library: SkillLibrary) -> bool:
 
     captured: list[tuple[np.ndarray, dict]] = []
     compiled = interpretations.best_path
+    threads = interpretations.SEARCH_THREADS
 
-    def capture(scores, **terms):
+    def capture(scores, prefix_sums=None, **terms):  # the reference computes its own prefix sums
         captured.append((scores, terms))
-        return compiled(scores, **terms)
+        return compiled(scores, prefix_sums=prefix_sums, **terms)
 
     interpretations.best_path = capture
+    interpretations.SEARCH_THREADS = 1  # the searches in their order: the default one first
     try:
         analyse(stream, library)
     finally:
         interpretations.best_path = compiled
+        interpretations.SEARCH_THREADS = threads
     scores, terms = captured[0]  # the default search; the others are the alternative readings
     ours = [timed(compiled, scores, **terms) for _ in range(3)]
     theirs = [timed(reference_search.best_path, scores, **terms) for _ in range(3)]
@@ -144,11 +147,19 @@ def search_side_by_side(stream: EventStream, library: SkillLibrary) -> bool:
     return same and gap <= 1e-9
 
 
+def load_average() -> str:
+    """The machine's load (1, 5, 15 min) and cores, printed beside the figures: on a shared machine every
+    wall-clock time is inflated by the other processes."""
+    one, five, fifteen = os.getloadavg()
+    return f"load average {one:.2f} {five:.2f} {fifteen:.2f} on {os.cpu_count()} cores"
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description="brec-inspect speed benchmark")
     parser.add_argument("--reference-samples", type=int, default=REFERENCE_SAMPLES)
     args = parser.parse_args()
     sample_skill_paths()  # a clear error if the sample logs are missing
+    print(f"({load_average()})")
 
     print("== training the whole five-skill library on sample_logs/skills/*.csv")
     trained, train_s = timed(build)
@@ -197,7 +208,8 @@ def main() -> int:
             done = subprocess.run(command, capture_output=True, text=True, cwd=ROOT)
             wall = time.perf_counter() - start
             status = "ok" if done.returncode == 0 else f"FAILED ({done.stderr.strip()[-200:]})"
-            print(f"  `brec-inspect segment {log.name} -o out.json` end to end: {wall:.2f} s {status}")
+            print(f"  `brec-inspect segment {log.name} -o out.json` end to end: {wall:.2f} s {status} "
+                  f"({load_average()})")  # fmt: skip
     print("  (target <= 5 s for the 100k stream end to end)")
     return 0 if diff < 1e-6 and search_ok else 1
 

@@ -86,21 +86,19 @@ def interpret(
     with ThreadPoolExecutor(max_workers=SEARCH_THREADS) as pool:
 
         def segment(levels, parameters, allowed=None) -> Future[np.ndarray]:
-            """The states of the best segmentation of `levels` under `parameters`: the search alone, as
-            the candidate is scored once, with the default parameters, by `add`. Its inputs are made
-            here, the search runs in the pool (the compiled search releases the GIL)."""
-            usable = np.array([allowed is None or s in allowed for s in skills], dtype=bool)
-            levels = np.asarray(levels, dtype=np.float64)
-            state_levels = state_scores(levels, parameters.unknown_level, shared)
-            terms = search_terms(levels, rate, parameters, usable, quiet, shared)
-            for values in (state_levels, terms.get("lead_scores")):
-                if values is not None:
-                    shared.prefix_sums(values)
+            """The states of the best segmentation of `levels` under `parameters`, searched in the pool
+            (the compiled search releases the GIL): the search alone, as the candidate is scored once,
+            with the default parameters, by `add`. The inputs of searches of `activity` are shared;
+            those of another recognizer's activity or of fewer skills serve one search and are made and
+            dropped in it, so that no more of them are held at a time than there are searches running."""
 
             def run() -> np.ndarray:
-                path = best_path(
-                    state_levels, allowed=[*usable, True], prefix_sums=shared.prefix_sums, **terms
-                )
+                usable = np.array([allowed is None or s in allowed for s in skills], dtype=bool)
+                own = np.asarray(levels, dtype=np.float64)
+                scores = state_scores(own, parameters.unknown_level, shared if levels is activity else None)
+                common = shared if levels is activity and allowed is None else None
+                terms = search_terms(own, rate, parameters, usable, quiet, common)
+                path = best_path(scores, allowed=[*usable, True], prefix_sums=shared.prefix_sums, **terms)
                 return path.states
 
             return pool.submit(run)

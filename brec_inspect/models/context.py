@@ -40,8 +40,12 @@ if TYPE_CHECKING:
     from brec_inspect.models.training_params import TrainingParams
 
 SCORING_BLOCK = 16384
-"""Frames scored at once: every step is row by row, so the block size changes no value; it bounds the
-features held at a time to a block's (a few MB) instead of a whole log's (600 MB for a million frames)."""
+"""Frames scored at once: it bounds the features held at a time to a block's (10 MB) instead of a whole
+log's (600 MB for a million frames). Every step is row by row; only the matrix products may differ from
+products over the whole log, in the last bits (1e-16) of some rows: the BLAS splits a product's rows among
+its threads and computes each thread's rows in groups, so a row's bits depend on where the split falls,
+in a product over the whole log as in a block (the sample logs and logs of 100,000 and 1,000,000 frames
+get the same bits either way)."""
 
 DEFAULT_SCALES_S = (1.0, 4.0, 12.0)
 """Window lengths: one turn (1 s), a manoeuvre (4 s), and long enough to hold a slalom's alternation

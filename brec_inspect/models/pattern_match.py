@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def similarity_rows(elements_by_dim, parent, events, scale, dims, previous, best):
     """δ_max(t) into best[t] for each row t of `events`, carrying δ(t − 1) of every pattern in `previous`.
 

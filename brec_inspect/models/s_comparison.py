@@ -27,7 +27,9 @@ brec_inspect.models.defaults (`bench/tune_recognizers.py` reproduces them).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -43,6 +45,9 @@ if TYPE_CHECKING:
 
 DEFAULT_CREATION_THRESHOLD = defaults.CREATION_THRESHOLD
 DEFAULT_ERROR_TOLERANCE = defaults.ERROR_TOLERANCE
+
+RECOGNITION_THREADS = max(1, min(4, os.cpu_count() or 1))
+"""Skills matched at once (each skill's library is matched on its own; the compiled pass releases the GIL)."""
 
 RECOGNITION_CHUNK = 2048
 """Samples scored at once; bounds memory to (patterns of one level) × chunk floats (measured: 2048 is a
@@ -247,18 +252,14 @@ class SComparison:
         """α_t per skill (T, K) for a scaled stream on the library clock (pattern matching runs on the
         CPU, whatever `device` says)."""
         events = events_of(stream)
-        return (
-            np.column_stack(
-                [
-                    activity_from_similarity(
-                        similarity_max(lib, events, self.error_tolerance), events.shape[1]
-                    )
-                    for lib in self.libraries_
-                ]
+        if not self.libraries_:
+            return np.zeros((len(events), 0))
+        threads = min(RECOGNITION_THREADS, len(self.libraries_))
+        with ThreadPoolExecutor(max_workers=threads) as pool:  # one skill per thread, without the GIL
+            deltas = list(
+                pool.map(lambda lib: similarity_max(lib, events, self.error_tolerance), self.libraries_)
             )
-            if self.libraries_
-            else np.zeros((len(events), 0))
-        )
+        return np.column_stack([activity_from_similarity(delta, events.shape[1]) for delta in deltas])
 
     def state_arrays(self) -> dict[str, np.ndarray]:
         arrays: dict[str, np.ndarray] = {}

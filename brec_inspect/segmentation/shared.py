@@ -26,6 +26,7 @@ class SharedInputs:
 
     def __init__(self) -> None:
         self._entries: dict[tuple, tuple[tuple[object, ...], np.ndarray]] = {}
+        self._made: set[int] = set()  # the values held here (never freed while this object lives)
         self._lock = threading.Lock()  # searches in other threads ask for prefix sums too
 
     def get(
@@ -42,10 +43,16 @@ class SharedInputs:
             if entry is None:
                 entry = (tuple(sources), make())
                 self._entries[key] = entry
+                self._made.add(id(entry[1]))
         return entry[1]
 
     def prefix_sums(self, values: np.ndarray) -> np.ndarray:
-        """(T + 1, C) prefix sums of a (T, C) matrix, row 0 zero (the search's P and L)."""
+        """(T + 1, C) prefix sums of a (T, C) matrix, row 0 zero (the search's P and L): kept for a
+        matrix this object holds (one that other searches get from here too), made afresh for others."""
+        with self._lock:
+            kept = id(values) in self._made
+        if not kept:
+            return prefix_sums(values)
         return self.get("prefix", (values,), (), lambda: prefix_sums(values))
 
 

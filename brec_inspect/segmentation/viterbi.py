@@ -37,6 +37,15 @@ def _top_two(source):
     return first, second
 
 
+@njit(cache=True, inline="always")
+def _ring_mask(reach):
+    """The index mask of a ring that holds the last `reach` + 1 frames (a power of two rows)."""
+    size = 1
+    while size < reach + 1:
+        size *= 2
+    return size - 1
+
+
 @njit(cache=True, nogil=True)
 def forward(prefix, lead_prefix, switch_cost, durations, led_durations, usable, leads, n_lead, looks):
     """The forward pass of `best_path` (see its docstring for E, V, W and B).
@@ -58,16 +67,20 @@ def forward(prefix, lead_prefix, switch_cost, durations, led_durations, usable, 
     led_code = n_frames + 1
     has_lead = n_lead > 0
     looks = looks and has_lead
-    # per frame and state: W and its back-pointers are written for every (b, k); the look-led windows
-    # only for the states a lead-in may precede. Back-pointers are frame or state numbers (< 2 T + 2).
-    window = np.empty((n_frames + 1, n_states))
+    # Back-pointers (frame or state numbers < 2 T + 2) for every frame and state, for the trace back.
+    # W and the look-led windows are read only a minimum duration back, and the state before a look-led
+    # window a lead-in back: those live in rings of the last frames (row b of frame b: ring[b & mask]).
     window_from = np.empty((n_frames + 1, n_states), dtype=_POINTER)
     lead_start = np.empty((n_frames + 1, n_states), dtype=_POINTER)
-    window_led = np.full((n_frames + 1 if looks else 1, n_states), _FORBIDDEN)
     window_led_from = np.zeros((n_frames + 1 if looks else 1, n_states), dtype=_POINTER)
     led_start = np.zeros((n_frames + 1 if looks else 1, n_states), dtype=_POINTER)
-    other_from = np.zeros((n_frames + 1 if looks else 1, n_states), dtype=_POINTER)
     evidence_from = np.zeros((n_frames + 1, n_states), dtype=_POINTER)
+    w_mask = _ring_mask(durations.max())
+    window = np.empty((w_mask + 1, n_states))
+    l_mask = _ring_mask(led_durations.max() if looks else 0)
+    window_led = np.full((l_mask + 1, n_states), _FORBIDDEN)
+    o_mask = _ring_mask(n_lead if looks else 0)
+    other_from = np.zeros((o_mask + 1, n_states), dtype=_POINTER)
     leaving = np.full(n_states + 1, _FORBIDDEN)  # E[m, ·] of the current frame
     leaving[start_col] = 0.0
     final = np.full(n_states, _FORBIDDEN)
@@ -96,11 +109,12 @@ def forward(prefix, lead_prefix, switch_cost, durations, led_durations, usable, 
                 candidate, code = _FORBIDDEN, 0
                 m = b - durations[k]
                 if m >= 0:
-                    candidate, code = window[m, k], m
+                    candidate, code = window[m & w_mask, k], m
                 if looks:
                     m_led = b - led_durations[k]
-                    if m_led >= 0 and window_led[m_led, k] > candidate:  # ties: the run without a lead-in
-                        candidate, code = window_led[m_led, k], m_led + led_code
+                    led_window = window_led[m_led & l_mask, k] if m_led >= 0 else _FORBIDDEN
+                    if led_window > candidate:  # ties: the run without a lead-in
+                        candidate, code = led_window, m_led + led_code
                 if candidate > running[k]:  # ties: the earlier switch
                     running[k], running_at[k] = candidate, code
                 evidence_from[b, k] = running_at[k]
@@ -114,11 +128,12 @@ def forward(prefix, lead_prefix, switch_cost, durations, led_durations, usable, 
             for k in range(n_states):
                 at = second if k == first else first
                 other[k] = leaving[at]
-                other_from[b, k] = at
+                other_from[b & o_mask, k] = at
                 plain = other[k] - prefix[b, k]
-                window[b, k] = plain if usable[k] and np.isfinite(plain) else _FORBIDDEN
+                window[b & w_mask, k] = plain if usable[k] and np.isfinite(plain) else _FORBIDDEN
                 window_from[b, k] = at
                 lead_start[b, k] = b
+                window_led[b & l_mask, k] = _FORBIDDEN
                 if not queued[k]:
                     continue
                 best, best_s = _FORBIDDEN, b - 1
@@ -133,8 +148,8 @@ def forward(prefix, lead_prefix, switch_cost, durations, led_durations, usable, 
                         if c == 0 or peak > best:  # ties: the lower look
                             best, best_s = peak, q_s[q, head & mask]
                 led_value = best - prefix[b, k]
-                window_led[b, k] = led_value if np.isfinite(led_value) else _FORBIDDEN
-                window_led_from[b, k] = other_from[best_s, k] if best_s >= 0 else 0
+                window_led[b & l_mask, k] = led_value if np.isfinite(led_value) else _FORBIDDEN
+                window_led_from[b, k] = other_from[best_s & o_mask, k] if best_s >= 0 else 0
                 led_start[b, k] = best_s
             for k in range(n_states):
                 if not (queued[k] and np.isfinite(other[k])):
@@ -174,6 +189,6 @@ def forward(prefix, lead_prefix, switch_cost, durations, led_durations, usable, 
                 at = second if k == first else first
                 plain = source[at] - prefix[b, k]
                 lead_start[b, k] = b
-            window[b, k] = plain if usable[k] and np.isfinite(plain) else _FORBIDDEN
+            window[b & w_mask, k] = plain if usable[k] and np.isfinite(plain) else _FORBIDDEN
             window_from[b, k] = at
     return final, evidence_from, window_from, lead_start, window_led_from, led_start
