@@ -1,11 +1,12 @@
 """Tampered skill libraries and hostile labels files, one of every class an attacker or a broken tool makes.
 
 A `.brec` is a zip of `manifest.json` and `arrays.npz` (itself a zip of `.npy` files). The tampered copies
-start from the shipped default library and break one thing each: the zip containers (bombs, encrypted or
-unknown-compression members, a flipped byte, traversal names), the arrays (a pickle where an `.npy`
-belongs, an `.npy` header holding code, a truncated array, one declaring 16 GB), the manifest (nesting
-200,000 deep, a 5000-digit integer, NaN) and the numbers (pattern trees 300,000 deep, rates of 10 kHz,
-a negative AANN error scale). None of them may run code, exhaust the machine, or end in anything but a
+start from the shipped default library and break one thing each: the zip containers (bombs per member
+and in total, encrypted or unknown-compression members, a flipped byte, traversal names), the arrays (a
+pickle where an `.npy` belongs, an `.npy` header holding code, a truncated array, one declaring 16 GB),
+the manifest (nesting 200,000 deep, a 5000-digit integer, NaN) and the numbers (pattern trees 300,000
+deep, rates of 10 kHz, a negative AANN error scale, every recognizer setting and every settings array out
+of its range). None of them may run code, exhaust the machine, or end in anything but a
 one-line error.
 
 The pickle payloads are written as bytes here and never loaded: if one ran, it would create the file
@@ -163,13 +164,14 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
         rest = {k: v for k, v in arrays.items() if k != name}
         return library_bytes(manifest, npz_bytes(rest, {f"{name}.npy": data}))
 
-    def chain(n: int) -> bytes:
+    def chain(n: int, declared: int | None = None) -> bytes:
+        """One skill's patterns as a single chain n deep; the manifest declares `declared` (default n)."""
         skill = manifest["skills"][0]
         width = arrays[f"s/{skill}/element"].shape[1]
         parent = np.arange(-1, n - 1, dtype=np.int64)
         element = np.zeros((n, width)) + np.linspace(0, 1, n)[:, None]
         m = json.loads(json.dumps(manifest))
-        m["recognizers"]["s"]["patterns"][skill] = n
+        m["recognizers"]["s"]["patterns"][skill] = n if declared is None else declared
         return library_bytes(m, arrays | {f"s/{skill}/parent": parent, f"s/{skill}/element": element})
 
     first = manifest["skills"][0]
@@ -179,6 +181,13 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
         "zip bomb: 3 listed arrays of 900 MB",
         lambda: library_bytes(
             manifest, bomb_npz(bombed, rest={k: v for k, v in arrays.items() if k not in bombed})
+        ),
+    )
+    yield (
+        "zip bomb: 3 listed arrays of 100 MB, over the total",
+        lambda: library_bytes(
+            manifest,
+            bomb_npz(bombed, 100 << 20, rest={k: v for k, v in arrays.items() if k not in bombed}),
         ),
     )
     yield (
@@ -242,6 +251,7 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
     yield "manifest not a zip member of JSON", lambda: library_bytes(b"\xff\xfe not json", arrays)
     yield "rate_hz 10000", lambda: with_manifest(params__rate_hz=10_000.0, rate_hz=10_000.0)
     yield "rate_hz 0.0001", lambda: with_manifest(params__rate_hz=0.0001, rate_hz=0.0001)
+    yield "seed -1", lambda: with_manifest(params__seed=-1)
     yield "hidden 10^9", lambda: with_manifest(params__hidden=10**9)
     yield "epochs 10^12", lambda: with_manifest(params__epochs=10**12)
     yield "error_tolerance 1e-300", lambda: with_manifest(params__error_tolerance=1e-300)
@@ -263,7 +273,34 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
         "weights 1e300",
         lambda: with_array(f"beta/{first}/w1", np.full(arrays[f"beta/{first}/w1"].shape, 1e300)),
     )
+    yield "recognizers.beta.hidden 10^6", lambda: with_manifest(recognizers__beta__hidden=10**6)
+    yield "recognizers.beta.learning_rate -1", lambda: with_manifest(recognizers__beta__learning_rate=-1.0)
+    yield "recognizers.beta.batch_size 0", lambda: with_manifest(recognizers__beta__batch_size=0)
+    yield (
+        "recognizers.aann.error_scale_quantile 5",
+        lambda: with_manifest(recognizers__aann__error_scale_quantile=5.0),
+    )
+    yield (
+        "recognizers.s.patterns 10^9",
+        lambda: with_manifest(**{f"recognizers__s__patterns__{first}": 10**9}),
+    )
+    yield "recognizers.context.scales_s 1e9", lambda: with_manifest(recognizers__context__scales_s=[1e9])
+    yield "recognizers.context.copies 10^6", lambda: with_manifest(recognizers__context__copies=10**6)
+    yield "recognizers.context.stride 0", lambda: with_manifest(recognizers__context__stride=0)
+    yield "context/rate_hz 10^6", lambda: with_array("context/rate_hz", np.full(1, 1e6))
+    yield (
+        "context/scales_s 1e9",
+        lambda: with_array("context/scales_s", np.full_like(arrays["context/scales_s"], 1e9)),
+    )
+    yield "context/settings copies 10^6", lambda: with_array("context/settings", np.array([30, 1e6, 0, 2.0]))
+    yield "context/settings stride 0.5", lambda: with_array("context/settings", np.array([30, 4, 0, 0.5]))
+    yield (
+        "context/feature_scale 0",
+        lambda: with_array("context/feature_scale", np.zeros_like(arrays["context/feature_scale"])),
+    )
+    yield "quiet hold 10^9 s", lambda: with_array("rest/hold_s", np.full_like(arrays["rest/hold_s"], 1e9))
     yield "pattern chain 300,000 deep", lambda: chain(300_000)
+    yield "pattern chain 300,000 deep, declared 800", lambda: chain(300_000, declared=800)
     yield "pattern chain 5,000 deep", lambda: chain(5_000)
     yield (
         "pattern parent out of range",

@@ -1,5 +1,6 @@
 """Tampered skill libraries (lab/tamper.py, one of every class): through the real `segment` command, each
-is refused with one line and exit 2, within a memory cap and a time limit, and none runs code."""
+is refused with one line naming its damage and exit 2, within a memory cap and a time limit, and none runs
+code."""
 
 from __future__ import annotations
 
@@ -17,6 +18,74 @@ MEMORY_CAP_BYTES = 1 << 30
 """What one run may add to its address space: a library that needs more fails there (exit 1, not 2)."""
 LIMIT_S = 60.0
 NAMES = tamper.tampered_names()
+REASONS = {
+    "zip bomb: npz of 3 x 900 MB members": "'bomb0.npy' in arrays.npz is not an array the manifest lists",
+    "zip bomb: 3 listed arrays of 900 MB": "would unpack to 943718400 bytes (at most 268435456 for it)",
+    "zip bomb: 3 listed arrays of 100 MB, over the total": "past the library budget of 256 MiB",
+    "zip bomb: a 900 MB manifest": "'manifest.json' would unpack to 943718400 bytes (at most 4194304",
+    "pickled npz member": "'beta/FLW/w1' is not a NumPy .npy array (no .npy magic: pickled",
+    "pickled object array": "'beta/FLW/b1' has dtype object; only numbers",
+    "npy header with code": ".npy header is not a plain literal (it holds code",
+    "npy declaring 16 GB": "declares (2147483648, 1) of float64 (17179869184 bytes), the member holds 64",
+    "truncated npy": "declares (10, 5) of float32 (200 bytes), the member holds 193; truncated",
+    "npy with a bad magic": "'aann/FLW/b1' is not a NumPy .npy array",
+    "npy of strings": "has dtype <U1; only numbers",
+    "npy of complex numbers": "has dtype complex128; only numbers",
+    "flipped byte in arrays.npz": "member 'arrays.npz' cannot be unpacked (Bad CRC-32",
+    "flipped byte in manifest.json": "member 'manifest.json' cannot be unpacked (Bad CRC-32",
+    "encrypted flag": "member 'arrays.npz' is encrypted",
+    "unknown compression method": "uses compression method 99",
+    "bzip2 member": "uses compression method 12",
+    "manifest nested 200k deep": "nested deeper than 16 levels",
+    "5000-digit integer": "an integer of 5000 digits",
+    "NaN in the manifest": "NaN is not a number a library may hold",
+    "manifest not a zip member of JSON": "manifest.json is not JSON",
+    "rate_hz 10000": "'rate_hz' is 10000, outside 0.1 … 1000",
+    "rate_hz 0.0001": "'rate_hz' is 0.0001, outside 0.1 … 1000",
+    "seed -1": "seed -1 is outside",
+    "hidden 10^9": "'hidden' is 1e+09, outside 1 … 1024",
+    "epochs 10^12": "'epochs' is 1e+12, outside",
+    "error_tolerance 1e-300": "'error_tolerance' is 1e-300, outside",
+    "creation_threshold 1e300": "the number 1e+300 is outside ±1e+12",
+    "scaler low above high": "scaler channel 0 has low 1023 above high 1",
+    "scaler 1e308": "the number 1e+308 is outside ±1e+12",
+    "negative aann/error_scale": "'aann/error_scale' must hold positive numbers",
+    "zero aann/error_scale": "'aann/error_scale' must hold positive numbers",
+    "weights 1e300": "'beta/FLW/w1' holds values outside ±1e+12",
+    "recognizers.beta.hidden 10^6": "'recognizers.beta.hidden' is 1e+06, outside 1 … 1024",
+    "recognizers.beta.learning_rate -1": "'recognizers.beta.learning_rate' is -1, outside",
+    "recognizers.beta.batch_size 0": "'recognizers.beta.batch_size' is 0, outside",
+    "recognizers.aann.error_scale_quantile 5": "'recognizers.aann.error_scale_quantile' is 5, outside 0 … 1",
+    "recognizers.s.patterns 10^9": "'recognizers.s.patterns.FLW' is 1e+09, outside 0 … 200000",
+    "recognizers.context.scales_s 1e9": "'recognizers.context.scales_s' is 1e+09, outside 0.01 … 3600",
+    "recognizers.context.copies 10^6": "'recognizers.context.copies' is 1e+06, outside 1 … 1024",
+    "recognizers.context.stride 0": "'recognizers.context.stride' is 0, outside 1 … 1024",
+    "context/rate_hz 10^6": "'context/rate_hz' holds 1e+06, outside 0.1 … 1000",
+    "context/scales_s 1e9": "'context/scales_s' holds 1e+09, outside 0.01 … 3600",
+    "context/settings copies 10^6": "'context/settings' gives copies 1e+06, not a whole number in 1 … 1024",
+    "context/settings stride 0.5": "'context/settings' gives stride 0.5, not a whole number",
+    "context/feature_scale 0": "'context/feature_scale' must hold positive numbers",
+    "quiet hold 10^9 s": "'rest/hold_s' holds 1e+09, outside 0 … 3600",
+    "pattern chain 300,000 deep": "'recognizers.s.patterns.FLW' is 300000, outside 0 … 200000",
+    "pattern chain 300,000 deep, declared 800": "'FLW' has 300000 patterns; a library holds at most",
+    "pattern chain 5,000 deep": "a pattern 2001 or more events long",
+    "pattern parent out of range": "pattern tree of 'FLW' is inconsistent",
+    "pattern parent cycle": "pattern tree of 'FLW' is inconsistent",
+    "2,000,000 patterns": "got (800,) and (2000000, 10)",
+    "calibration 1e6 long": "'calibration/s' has shape (5, 1000000), expected (5, 5)",
+    "quiet hold -1 s": "'rest/hold_s' holds -1, outside 0 … 3600",
+    "50,000 npz members": "in arrays.npz: a zip directory of 50068 entries",
+    "member name ../escape": "unexpected member '../escape'",
+    "member twice": "a member appears twice",
+    "10,000 skills": "10000 skills; a library holds at most 256",
+    "truncated zip": "not a brec-inspect skill library (not a zip file)",
+    "empty file": "not a brec-inspect skill library (not a zip file)",
+}
+"""What each tampered library's one line says: the class of damage, not a generic refusal."""
+
+
+def test_every_tampered_class_has_its_reason():
+    assert sorted(REASONS) == sorted(NAMES)
 
 
 @pytest.fixture(scope="module")
@@ -43,6 +112,7 @@ def test_a_tampered_library_is_refused_in_one_line(name, log, libraries, monkeyp
     assert outcome.exit_code == 2, (outcome.exit_code, outcome.stderr[-500:])
     assert len(outcome.stderr_lines) == 1 and "Traceback" not in outcome.stderr, outcome.stderr
     assert str(path) in outcome.stderr_lines[0]
+    assert REASONS[name] in outcome.stderr_lines[0], outcome.stderr_lines[0]
     assert not marker.exists(), "a pickle or an .npy header ran code"
 
 

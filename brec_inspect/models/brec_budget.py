@@ -41,6 +41,30 @@ HIDDEN_RANGE = (1, 1024)
 EPOCHS_RANGE = (1, 1_000_000)
 ERROR_TOLERANCE_RANGE = (1e-9, 1e6)
 CREATION_THRESHOLD_RANGE = (-1e6, 1e6)
+BATCH_SIZE_RANGE = (1, 1_000_000)
+LEARNING_RATE_RANGE = (1e-12, 10.0)
+QUANTILE_RANGE = (0.0, 1.0)
+COPIES_RANGE = (1, 1024)
+STRIDE_RANGE = (1, 1024)
+SEED_RANGE = (0, 2**64 - 1)
+SCALE_S_RANGE = (0.01, 3600.0)
+"""Context-Comparison's window lengths (s): the feature windows are scale × rate samples long."""
+HOLD_S_RANGE = (0.0, 3600.0)
+"""A skill's quiet hold (s)."""
+RECOGNIZER_RANGES: dict[str, tuple[float, float]] = {
+    "hidden": HIDDEN_RANGE, "epochs": EPOCHS_RANGE, "seed": SEED_RANGE, "batch_size": BATCH_SIZE_RANGE,
+    "learning_rate": LEARNING_RATE_RANGE, "error_scale_quantile": QUANTILE_RANGE,
+    "creation_threshold": CREATION_THRESHOLD_RANGE, "error_tolerance": ERROR_TOLERANCE_RANGE,
+    "copies": COPIES_RANGE, "stride": STRIDE_RANGE, "scales_s": SCALE_S_RANGE,
+}  # fmt: skip
+"""The numbers of each recognizer's manifest entry (`recognizers.<name>.<key>`, lists element-wise)."""
+STATE_RANGES: dict[str, tuple[float, float]] = {
+    "context/rate_hz": RATE_HZ_RANGE, "context/scales_s": SCALE_S_RANGE, "rest/hold_s": HOLD_S_RANGE,
+}  # fmt: skip
+"""Arrays whose every value is a setting with a range of its own (beyond ±MAX_ABS_VALUE)."""
+CONTEXT_SETTINGS = (("epochs", EPOCHS_RANGE), ("copies", COPIES_RANGE), ("seed", SEED_RANGE),
+                    ("stride", STRIDE_RANGE))  # fmt: skip
+"""`context/settings`, in its order: whole numbers."""
 MAX_PATTERNS = 200_000
 """Patterns of one skill's S-Comparison tree (the shipped library has at most about 1,000)."""
 MAX_PATTERN_DEPTH = 2_000
@@ -190,6 +214,16 @@ def check_manifest_ranges(manifest: Mapping, where: str) -> None:
                               ("channels", len(manifest.get("channels", ())), MAX_CHANNELS)):  # fmt: skip
         if count > limit:
             raise LibraryError(f"{where}: bad manifest: {count} {key}; a library holds at most {limit}")
+    recognizers = manifest.get("recognizers", {})
+    for method, entry in recognizers.items() if isinstance(recognizers, dict) else ():
+        for key, value in entry.items() if isinstance(entry, dict) else ():
+            bounds = RECOGNIZER_RANGES.get(key)
+            for v in value if isinstance(value, list) else [value]:
+                if bounds is not None:
+                    _in_range(v, bounds, f"recognizers.{method}.{key}", where, "setting")
+            if key == "patterns" and isinstance(value, dict):
+                for skill, n in value.items():
+                    _in_range(n, (0, MAX_PATTERNS), f"recognizers.{method}.patterns.{skill}", where, "count")
     scaler = manifest.get("scaler", {})
     low, high = scaler.get("low"), scaler.get("high")
     if isinstance(low, list) and isinstance(high, list) and len(low) == len(high):
@@ -200,13 +234,37 @@ def check_manifest_ranges(manifest: Mapping, where: str) -> None:
                 )
 
 
-def _in_range(value: object, bounds: tuple[float, float], name: str, where: str) -> None:
+def _in_range(
+    value: object, bounds: tuple[float, float], name: str, where: str, what: str = "training parameter"
+) -> None:
     if isinstance(value, int | float) and not isinstance(value, bool):
         low, high = bounds
         if not (math.isfinite(value) and low <= value <= high):
             raise LibraryError(
-                f"{where}: bad manifest: training parameter {name!r} is {value:g}, outside {low:g} … {high:g}"
+                f"{where}: bad manifest: {what} {name!r} is {value:g}, outside {low:g} … {high:g}"
             )
+
+
+def check_state_ranges(arrays: Mapping[str, np.ndarray], where: str) -> None:
+    """The arrays that hold settings (rates, window lengths, holds, Context-Comparison's epochs, copies,
+    seed and stride) within their ranges, and feature scales positive: each bounds the work or the value
+    range of scoring."""
+    for name, (low, high) in STATE_RANGES.items():
+        values = arrays.get(name)
+        if values is not None and values.size and not (values.min() >= low and values.max() <= high):
+            bad = float(values.max() if values.max() > high else values.min())
+            raise LibraryError(f"{where}: array {name!r} holds {bad:g}, outside {low:g} … {high:g}")
+    settings = arrays.get("context/settings")
+    if settings is not None and settings.size == len(CONTEXT_SETTINGS):
+        for value, (key, (low, high)) in zip(settings.reshape(-1).tolist(), CONTEXT_SETTINGS, strict=True):
+            if not (value == int(value) and low <= value <= high):
+                raise LibraryError(
+                    f"{where}: array 'context/settings' gives {key} {value:g}, not a whole number in "
+                    f"{low:g} … {high:g}"
+                )
+    scale = arrays.get("context/feature_scale")
+    if scale is not None and scale.size and not np.all(scale > 0):
+        raise LibraryError(f"{where}: array 'context/feature_scale' must hold positive numbers")
 
 
 def read_arrays(data: bytes, listed: Iterable[str], where: str, budget: Budget) -> dict[str, np.ndarray]:

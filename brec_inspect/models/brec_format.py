@@ -291,6 +291,7 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
             raise LibraryError(f"{where}: array {name!r} holds NaN or infinite values")
     if "aann/error_scale" in arrays:
         budget_of.check_error_scale(arrays["aann/error_scale"], where)
+    budget_of.check_state_ranges(arrays, where)
     for s in skills:
         if f"s/{s}/parent" in arrays:
             budget_of.check_pattern_tree(arrays[f"s/{s}/parent"], s, where)
