@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from conftest import assert_clean_error, run_cli
+from conftest import CliResult, assert_clean_error
 
 from brec_inspect.errors import BrecError
-from brec_inspect.importers import describe_log, load_log
+from brec_inspect.importers import ImportOptions, describe_log, load_log
 from lab import damage, forked_cli, write_ros
 from lab.simulator import simulate_l_demonstration
 
@@ -33,6 +33,23 @@ SEED = 20240101
 
 class _Hang(Exception):
     pass
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _pipeline_loaded() -> None:
+    """torch, the recognizers and the pipeline imported once, so every forked `segment` starts warm."""
+    import brec_inspect.pipeline  # noqa: F401
+
+
+def run_cli(*args: str | Path) -> CliResult:
+    """`brec-inspect ARGS` through the real entry point (its error mapping and exit codes), forked from
+    this process (lab/forked_cli) instead of a new interpreter, which would start torch again each time."""
+    outcome = forked_cli.run_cli([str(a) for a in args], limit_s=120)
+    return CliResult(outcome.exit_code, "", outcome.stderr)
+
+
+def _notes(result: CliResult) -> list[str]:
+    return [line for line in result.stderr.splitlines() if line.startswith("brec-inspect: note:")]
 
 
 def _alarm(signum, frame):
@@ -110,7 +127,7 @@ def test_damaged_files_end_in_a_stream_or_a_clear_error(originals, tmp_path):
 # ------------------------------------------------------------------ format-aware damage (lab/damage.py)
 # CI runs a fixed subset of the seeded set (the same indices every run); `python -m bench.fuzz` runs 500
 # and more per format through the command line and reports counts, time and memory.
-FORMAT_AWARE_PER_FORMAT = 120
+FORMAT_AWARE_PER_FORMAT = 500
 CLI_INFO_PER_FORMAT = 16
 CLI_SEGMENT_PER_FORMAT = 4
 
@@ -234,6 +251,121 @@ def test_metadata_message_count_zero_or_negative_does_not_drop_the_topic(all_ori
         assert note in result.stderr
 
 
+def _bag_whose_metadata_says(original: Path, folder: Path, change) -> Path:
+    bag = folder / "bag"
+    shutil.copytree(original, bag)
+    meta = bag / "metadata.yaml"
+    doc = yaml.safe_load(meta.read_text())
+    change(doc["rosbag2_bagfile_information"])
+    meta.write_text(yaml.safe_dump(doc))
+    return bag
+
+
+def _set_count(topic: str, count: int):
+    def change(info: dict) -> None:
+        for entry in info["topics_with_message_count"]:
+            if entry["topic_metadata"]["name"] == topic:
+                entry["message_count"] = count
+
+    return change
+
+
+METADATA_LIES = {
+    "message_count 0": lambda info: info.update(message_count=0),
+    "duration 0": lambda info: info.update(duration={"nanoseconds": 0}),
+    "start 1 s late": lambda info: info["starting_time"].update(
+        nanoseconds_since_epoch=info["starting_time"]["nanoseconds_since_epoch"] + 10**9
+    ),
+    "a topic's count 5 too high": _set_count("/cmd_vel", 45),
+}
+
+
+@pytest.mark.parametrize("fmt", ["ros2-mcap", "ros2-db3"])
+@pytest.mark.parametrize("lie", sorted(METADATA_LIES))
+def test_metadata_yaml_is_not_trusted_for_the_time_range_or_counts(all_originals, tmp_path, fmt, lie):
+    """Every sample is kept (on the --rate clock too, which starts at the first message), the counts are
+    the storage's, and a note says which figure of metadata.yaml was not used."""
+    original = all_originals[fmt]
+    bag = _bag_whose_metadata_says(original, tmp_path, METADATA_LIES[lie])
+    for options in (ImportOptions(), ImportOptions(rate_hz=10.0)):
+        stream, expected = load_log(bag, options), load_log(original, options)
+        assert stream.n_samples == expected.n_samples
+        assert stream.start_time_ns == expected.start_time_ns
+        np.testing.assert_array_equal(stream.events, expected.events)
+    description = describe_log(bag)
+    assert [t.count for t in description.topics] == [t.count for t in describe_log(original).topics]
+    note = (
+        "/cmd_vel: metadata.yaml lists 45 messages; counted from the storage file instead (40)"
+        if lie.startswith("a topic")
+        else "the storage's time range is used"
+    )
+    assert any(note in n for n in stream.source.notes), stream.source.notes
+    assert not any(note in n for n in load_log(original).source.notes)
+
+
+@pytest.mark.parametrize("fmt", ["ros2-mcap", "ros2-db3"])
+def test_info_and_segment_print_the_same_notes_for_distrusted_metadata(all_originals, tmp_path, fmt):
+    bag = _bag_whose_metadata_says(all_originals[fmt], tmp_path, METADATA_LIES["message_count 0"])
+    info, segment = run_cli("info", bag), run_cli("segment", bag)
+    assert info.returncode == segment.returncode == 0, (info.stderr, segment.stderr)
+    assert any("metadata.yaml gives 0 messages" in n for n in _notes(info)), info.stderr
+    assert _notes(info) == _notes(segment)
+
+
+def test_counts_of_topics_not_read_are_said_to_be_unchecked(all_originals):
+    """An MCAP summary or a bag index promises counts; those of topics nobody reads are shown as listed and
+    said to be unchecked. A .db3 counts its rows: nothing to say there."""
+    note = "brec-inspect: note: message counts of /wheel_base are what the log's index lists, not checked"
+    for fmt in ("mcap-json", "ros1", "ros2-mcap"):
+        info, segment = run_cli("info", all_originals[fmt]), run_cli("segment", all_originals[fmt])
+        assert info.returncode == segment.returncode == 0, (info.stderr, segment.stderr)
+        assert any(n.startswith(note) for n in _notes(info)), (fmt, info.stderr)
+        assert _notes(info) == _notes(segment)
+    assert not any("not checked" in n for n in _notes(run_cli("info", all_originals["ros2-db3"])))
+
+
+def test_a_count_the_damaged_storage_cannot_give_is_said_to_be_unknown(all_originals, tmp_path):
+    """metadata.yaml's count of /cmd_vel is 0, so it is counted in the storage, whose last chunk is
+    damaged: the topic's count is unknown and a note says why (not a blank); reading then fails in one
+    line."""
+    from mcap.reader import make_reader
+
+    bag = _bag_whose_metadata_says(all_originals["ros2-mcap"], tmp_path, _set_count("/cmd_vel", 0))
+    storage = damage.storage_file(bag)
+    damage._write_mcap(storage, damage._read_mcap(storage), profile="ros2")  # small chunks
+    with storage.open("rb") as f:
+        last = make_reader(f).get_summary().chunk_indexes[-1]
+    data = bytearray(storage.read_bytes())
+    records = last.chunk_start_offset + last.chunk_length - last.compressed_size
+    data[records : records + last.compressed_size] = b"\xff" * last.compressed_size
+    storage.write_bytes(bytes(data))
+    description = describe_log(bag)
+    assert {t.name: t.count for t in description.topics}["/cmd_vel"] == -1
+    assert "/cmd_vel: metadata.yaml lists 0 messages; the storage file cannot be read to count them" in (
+        " ".join(description.notes)
+    )
+    assert_clean_error(run_cli("info", bag), "cannot read the ROS2 bag", "Chunk checksum mismatch")
+
+
+def test_metadata_yaml_nested_too_deep_is_refused_before_parsing(all_originals, tmp_path):
+    bag = tmp_path / "bag"
+    shutil.copytree(all_originals["ros2-db3"], bag)
+    (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: " + "[" * 50_000 + "]" * 50_000 + "\n")
+    assert_clean_error(run_cli("info", bag), "metadata.yaml", "nested more than 64 levels deep")
+
+
+def test_info_and_segment_print_the_same_notes_for_skipped_csv_rows(tmp_path):
+    log = _csv_log(tmp_path, np.arange(100) / 10)
+    lines = log.read_text().splitlines()
+    lines[10:10] = [""]
+    lines[40:40] = [",,,,,,,,,,"]
+    log.write_text("\n".join(lines) + "\n")
+    info, segment = run_cli("info", log), run_cli("segment", log)
+    assert info.returncode == segment.returncode == 0, (info.stderr, segment.stderr)
+    assert _notes(info) == ["brec-inspect: note: 2 empty row(s) skipped (line 11, 41)"]
+    assert _notes(segment) == _notes(info)
+
+
 def test_info_and_segment_print_the_same_notes_on_stderr(tmp_path):
     log = _csv_log(tmp_path, np.arange(100) / 10)
     lines = log.read_text().splitlines()
@@ -241,9 +373,8 @@ def test_info_and_segment_print_the_same_notes_on_stderr(tmp_path):
     log.write_text("\n".join(lines) + "\n")
     info, segment = run_cli("info", log), run_cli("segment", log)
     assert info.returncode == segment.returncode == 0, (info.stderr, segment.stderr)
-    notes = [line for line in info.stderr.splitlines() if line.startswith("brec-inspect: note:")]
-    assert notes == [
+    assert _notes(info) == [
         "brec-inspect: note: text column 'comment' is not read",
         "brec-inspect: note: column(s) 'extra' not used as sensors or actions",
     ]
-    assert [line for line in segment.stderr.splitlines() if line.startswith("brec-inspect: note:")] == notes
+    assert _notes(segment) == _notes(info)

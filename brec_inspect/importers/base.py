@@ -45,6 +45,9 @@ class TopicMeta:
     encoding: str = ""
     error: str | None = None
     """Why its messages cannot be decoded (schema, encoding), or None."""
+    counted: bool = False
+    """True where `count` was counted over the stored messages (sqlite rows, a scan of the file); False
+    where it is what an index promises (an MCAP summary, a bag's chunk index), unchecked until read."""
 
 
 @dataclass(frozen=True)

@@ -49,6 +49,7 @@ class _Table:
     lines: list[int]  # file line number of each row (1-based)
     has_header: bool
     delimiter: str
+    empty_lines: tuple[int, ...] = ()  # empty rows between the first and the last row, skipped
 
 
 class KheperaCsvImporter:
@@ -105,13 +106,16 @@ class KheperaCsvImporter:
 
 
 def _left_out(table: _Table, selection: _Selection) -> tuple[str, ...]:
-    """What the stream leaves out: text columns and numeric columns that are no channel."""
+    """What the stream leaves out: text columns, numeric columns that are no channel, empty rows."""
     used = {*selection.sensors, *selection.actions, selection.time_column}
     text = [table.names[j] for j in sorted(selection.text_columns) if table.names[j] not in used]
     unused = [n for j, n in enumerate(table.names) if n not in used and j not in selection.text_columns]
     notes = [f"text column {n!r} is not read" for n in text]
     if unused:
         notes.append(f"column(s) {', '.join(map(repr, unused))} not used as sensors or actions")
+    if table.empty_lines:
+        lines = ", ".join(map(str, table.empty_lines[:5])) + (", ..." if len(table.empty_lines) > 5 else "")
+        notes.append(f"{len(table.empty_lines)} empty row(s) skipped (line {lines})")
     return tuple(notes)
 
 
@@ -131,10 +135,13 @@ def _read_table(path: Path, options: ImportOptions) -> _Table:
     delimiter = options.delimiter or _sniff_delimiter(text)
     reader = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter, skipinitialspace=True)
     records: list[tuple[int, list[str]]] = []
+    empty: list[int] = []
     try:
         for row in reader:
             if row and any(cell.strip() for cell in row):
                 records.append((reader.line_num, [cell.strip() for cell in row]))
+            else:
+                empty.append(reader.line_num)
     except csv.Error as err:
         line = reader.line_num
         if "field larger than field limit" in str(err):
@@ -165,6 +172,7 @@ def _read_table(path: Path, options: ImportOptions) -> _Table:
     return _Table(
         names=tuple(names), rows=[r for _, r in body], lines=[ln for ln, _ in body],
         has_header=has_header, delimiter=delimiter,
+        empty_lines=tuple(n for n in empty if records[0][0] < n < records[-1][0]),
     )  # fmt: skip
 
 

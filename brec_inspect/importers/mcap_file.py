@@ -212,7 +212,8 @@ class McapSource:
                 counts = dict(stats.channel_message_counts)
                 if stats.message_count:
                     start, end = stats.message_start_time, stats.message_end_time
-        if self._summary is None or self._summary.statistics is None:
+        scanned = self._summary is None or self._summary.statistics is None
+        if scanned:
             for schema, channel, message in self._messages(None, ordered=False):
                 self._channels.setdefault(channel.id, channel)
                 if schema is not None:
@@ -236,6 +237,7 @@ class McapSource:
                     sum(counts.get(c.id, 0) for c in channels),
                     "/".join(encodings),
                     error,
+                    counted=scanned,
                 )
             )
         self._info = SourceInfo(topics, start, end, list(self._notes))

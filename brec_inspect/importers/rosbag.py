@@ -11,6 +11,7 @@ definitions use the typestore of `--ros-distro`. Databases are opened read-only 
 from __future__ import annotations
 
 import contextlib
+import functools
 from collections.abc import Callable, Collection, Iterable, Mapping
 from functools import partial
 from pathlib import Path
@@ -22,6 +23,13 @@ from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_
 from brec_inspect.errors import BrecError, LogReadError
 from brec_inspect.importers.base import ImportOptions, TopicMeta
 from brec_inspect.importers.fields import normalize_type
+from brec_inspect.importers.ros2_metadata import (
+    StorageFigures,
+    check_metadata_text,
+    span_text,
+    storage_figures,
+    unmatched_connections,
+)
 from brec_inspect.importers.topic_log import (
     Sink,
     SourceInfo,
@@ -49,12 +57,36 @@ def _head(path: Path, n: int = 16) -> bytes:
         return b""
 
 
+@functools.lru_cache(maxsize=16)
 def typestore_for(distro: str):
-    """The rosbags typestore of a ROS distribution named by `--ros-distro`."""
+    """The rosbags typestore of a ROS distribution named by `--ros-distro` (one per process: a typestore
+    compiles each message type's deserializer on first use, which costs more than reading a small bag)."""
     key = distro.strip().lower()
     if key not in DISTROS:
         raise BrecError(f"--ros-distro {distro!r} is not known; choose one of {', '.join(sorted(DISTROS))}")
     return get_typestore(DISTROS[key])
+
+
+@functools.lru_cache(maxsize=256)
+def _definition_store(msgtype: str, idl: bool, data: str) -> Any:
+    """A typestore of one message definition as the log stores it, shared by every log that stores the
+    same text (the key is the whole text, so a changed definition gets its own store); Undecodable if the
+    text does not define `msgtype`."""
+    fmt = "ros2idl" if idl else "msg"
+    try:
+        types = _idl_types(data) if idl else get_types_from_msg(data, msgtype)
+        store = get_typestore(Stores.EMPTY)
+        store.register(types)
+    except Exception as err:  # rosbags' parsers raise several types on bad text
+        if "\n---" in data:
+            raise Undecodable(
+                f"its schema {msgtype!r} is a service definition (request --- response), not a message"
+            ) from None
+        text = " ".join(str(err).split())[:160] or type(err).__name__
+        raise Undecodable(f"its {fmt} schema {msgtype!r} does not parse: {text}") from None
+    if msgtype not in store.fielddefs:
+        raise Undecodable(f"its {fmt} schema does not define {msgtype!r}")
+    return store
 
 
 class RosbagSource:
@@ -79,7 +111,6 @@ class RosbagSource:
             typestore_for(self.distro)  # raises the error that lists the known names
         self._notes = notes or []
         self._decoders: dict[tuple, Callable[[bytes], Any] | str] = {}
-        self._default_store: Any = None
         self._info: SourceInfo | None = None
 
     # ------------------------------------------------------------------------------------------- decoding
@@ -92,9 +123,7 @@ class RosbagSource:
     def _build_decoder(self, conn: Connection) -> Callable[[bytes], Any]:
         msgtype = conn.msgtype
         if conn.msgdef.format == MessageDefinitionFormat.NONE or not conn.msgdef.data.strip():
-            if self._default_store is None:
-                self._default_store = typestore_for(self.distro)
-            store = self._default_store
+            store = typestore_for(self.distro)
             if msgtype not in store.fielddefs:
                 raise Undecodable(
                     f"the bag has no definition of {msgtype} and the ROS {self.distro} typestore "
@@ -102,24 +131,8 @@ class RosbagSource:
                     "(--ros-distro picks another)"
                 )
         else:
-            fmt = "ros2idl" if conn.msgdef.format == MessageDefinitionFormat.IDL else "msg"
-            try:
-                if conn.msgdef.format == MessageDefinitionFormat.IDL:
-                    types = _idl_types(conn.msgdef.data)
-                else:
-                    types = get_types_from_msg(conn.msgdef.data, msgtype)
-                store = get_typestore(Stores.EMPTY)
-                store.register(types)
-            except Exception as err:  # rosbags' parsers raise several types on bad text
-                if "\n---" in conn.msgdef.data:
-                    raise Undecodable(
-                        f"its schema {msgtype!r} is a service definition (request --- response), "
-                        "not a message"
-                    ) from None
-                text = " ".join(str(err).split())[:160] or type(err).__name__
-                raise Undecodable(f"its {fmt} schema {msgtype!r} does not parse: {text}") from None
-            if msgtype not in store.fielddefs:
-                raise Undecodable(f"its {fmt} schema does not define {msgtype!r}")
+            idl = conn.msgdef.format == MessageDefinitionFormat.IDL
+            store = _definition_store(msgtype, idl, conn.msgdef.data)
         deserialize = store.deserialize_ros1 if self.ros1 else store.deserialize_cdr
 
         def decode(raw: bytes, deserialize: Callable = deserialize, msgtype: str = msgtype) -> Any:
@@ -135,38 +148,63 @@ class RosbagSource:
         by_topic: dict[str, list[Connection]] = {}
         for conn in self.reader.connections:
             by_topic.setdefault(conn.topic, []).append(conn)
+        stored = None if self.ros1 else storage_figures(self.reader)
         topics = []
         for name, conns in by_topic.items():
             types = sorted({c.msgtype for c in conns})
             error = topic_problem(types, partial(self._decoder, conns[0]))
             # rosbags writes ROS1 types as 'pkg/msg/Name'; show them as the bag has them ('pkg/Name').
             shown = normalize_type(types[0]) if self.ros1 else types[0]
-            listed = [c.msgcount if isinstance(c.msgcount, int) else -1 for c in conns]  # YAML may hold text
-            count: int | None = sum(max(n, 0) for n in listed)
-            if not self.ros1 and (any(n < 0 for n in listed) or sum(listed) == 0):
-                # metadata.yaml is text anyone can edit; the storage file says what is there.
-                self._notes.append(
-                    f"{name}: metadata.yaml lists {', '.join(repr(c.msgcount) for c in conns)} messages; "
-                    "counted from the storage file instead"
-                )
-                count = self._stored_count(conns)
-            topics.append(TopicMeta(name, shown, count, "ros1" if self.ros1 else "cdr", error))
+            count, counted = self._topic_count(name, conns, stored)
+            topics.append(TopicMeta(name, shown, count, "ros1" if self.ros1 else "cdr", error, counted))
         count = sum(t.count or 0 for t in topics)
         # rosbags' end_time is one nanosecond after the last message; an empty bag has start INT64_MAX.
         start, end = self.reader.start_time, self.reader.end_time - 1
+        if stored is not None and stored.span is not None and (start, end) != stored.span:
+            # metadata.yaml's starting_time, duration and message_count are text anyone can edit.
+            self._notes.append(
+                f"metadata.yaml gives {self.reader.message_count!r} messages over "
+                f"{span_text(start, end)}; the storage holds {stored.total} over "
+                f"{span_text(*stored.span)}: the storage's time range is used"
+            )
+            start, end = stored.span
         self._info = SourceInfo(topics, start if count else None, end if count else None, list(self._notes))
         return self._info
+
+    def _topic_count(
+        self, name: str, conns: list[Connection], stored: StorageFigures | None
+    ) -> tuple[int | None, bool]:
+        """A topic's message count and whether it was counted over the stored messages (True) or taken
+        from an index (False). A ROS2 count from metadata.yaml is used only where the storage agrees."""
+        listed = [c.msgcount if isinstance(c.msgcount, int) else -1 for c in conns]  # YAML may hold text
+        if self.ros1:
+            return sum(max(n, 0) for n in listed), False
+        in_storage = None if stored is None else stored.counts.get(name, 0)
+        if all(n >= 0 for n in listed) and sum(listed) > 0 and in_storage in (None, sum(listed)):
+            return sum(listed), stored is not None and stored.exact
+        said = f"{name}: metadata.yaml lists {', '.join(repr(c.msgcount) for c in conns)} messages"
+        if stored is not None and stored.exact:
+            self._notes.append(f"{said}; counted from the storage file instead ({in_storage})")
+            return in_storage, True
+        counted = self._stored_count(conns)
+        if counted is None:
+            self._notes.append(
+                f"{said}; the storage file cannot be read to count them (damaged?), so the count is unknown"
+            )
+            return None, False
+        self._notes.append(f"{said}; counted from the storage file instead ({counted})")
+        return counted, True
 
     def _connections(self, topics: Iterable[str]) -> list[Connection]:
         wanted = set(topics)
         return [c for c in self.reader.connections if c.topic in wanted]
 
     def _stored_count(self, conns: list[Connection]) -> int | None:
-        """How many messages the storage file holds for these connections; None where it cannot be read
-        (the read itself then says what is wrong)."""
+        """How many messages the storage file holds for these connections (read through); None where it
+        cannot be read."""
         try:
             return sum(1 for _ in self.reader.messages(connections=conns))
-        except Exception:  # a damaged storage file: reported when the messages are read, not here
+        except Exception:  # a damaged storage file: the caller notes that the count is unknown
             return None
 
     def first_messages(self, topics: Iterable[str]) -> tuple[dict[str, Any], dict[str, str]]:
@@ -308,10 +346,12 @@ def _open_ros2(path: Path, options: ImportOptions) -> RosbagSource:
             f"{path}: a folder, but not a ROS2 bag: it has no metadata.yaml"
             + (f" (it holds {', '.join(inside)})" if inside else " (it is empty)")
         )
+    if path.is_dir():
+        check_metadata_text(path / "metadata.yaml")
     reader = _open_reader(Reader, path)
     notes: list[str] = []
     if path.is_dir():
-        unmatched, files = _unmatched_connections(reader)
+        unmatched, files = unmatched_connections(reader)
         if unmatched and len(files) == 1:
             # rosbags pairs metadata.yaml's topics with the storage's by type and QoS; when the two disagree
             # (ros2/rosbag2's talker test bag) it silently yields nothing. The storage file alone is complete.
@@ -338,24 +378,6 @@ def _open_reader(reader_class: Any, path: Path) -> Any:
     except Exception as err:  # ReaderError, FileNotFoundError, YAML and sqlite errors
         raise LogReadError(f"{path}: cannot open the ROS2 bag: {_reason(err)}") from err
     return reader
-
-
-def _unmatched_connections(reader: Any) -> tuple[set[str], list[Path]]:
-    """Topics of metadata.yaml (with messages) that no storage file connection matches the way rosbags
-    matches them (topic, type, ext), and the storage files."""
-    directory = getattr(reader, "storage", None)
-    storages = getattr(directory, "storages", None)
-    if storages is None:
-        return set(), []
-    files = [Path(s.path) for s in storages if hasattr(s, "path")]
-    have = [c for s in storages for c in s.connections]
-    unmatched = set()
-    for conn in reader.connections:
-        if conn.msgcount == 0:
-            continue
-        if not any(c.topic == conn.topic and c.msgtype == conn.msgtype and c.ext == conn.ext for c in have):
-            unmatched.add(conn.topic)
-    return unmatched, files
 
 
 class Ros1BagImporter(TopicLogImporter):

@@ -175,6 +175,7 @@ def describe_topics(source: TopicSource, options: ImportOptions) -> LogDescripti
         topics.append(TopicInfo(name=t.name, type=msgtype, count=count, role=role, detail=detail))
     if plan is not None:
         notes.extend(plan.notes)
+        notes.extend(unchecked_counts(info, plan))
         if options.time_source == "header":
             bare = [p.topic for p in plan.streamed if header_stamp_getter(first.get(p.topic)) is None]
             if bare:
@@ -269,6 +270,7 @@ def read_topics(source: TopicSource, options: ImportOptions) -> EventStream:
         for c in collectors.values():
             c.flush()
     by_name = {t.name: t for t in info.topics}
+    read_notes = []
     for topic, c in collectors.items():
         expected = by_name[topic].count
         if expected is not None and c.seen < expected:
@@ -276,6 +278,8 @@ def read_topics(source: TopicSource, options: ImportOptions) -> EventStream:
                 f"{where}: {topic}: the index lists {expected} messages but only {c.seen} could be read "
                 f"(truncated or damaged file?)"
             )
+        if expected is not None and c.seen > expected:
+            read_notes.append(f"{topic}: the index lists {expected} messages; {c.seen} were read")
     aligned = aligner.finish()
     channels = {
         name: f"{p.topic}:{p.extraction.origin(j)}"
@@ -289,11 +293,28 @@ def read_topics(source: TopicSource, options: ImportOptions) -> EventStream:
         y=aligned.matrices["y"],
         sensor_names=tuple(n for p in plan.sensors for n in p.extraction.names),
         action_names=tuple(n for p in plan.actions for n in p.extraction.names),
-        source=StreamSource(where, source.format, channels, tuple(dict.fromkeys([*info.notes, *plan.notes]))),
+        source=StreamSource(
+            where,
+            source.format,
+            channels,
+            tuple(dict.fromkeys([*info.notes, *plan.notes, *unchecked_counts(info, plan), *read_notes])),
+        ),
         start_time_ns=aligned.start_time_ns,
         pose=pose,
         gaps=aligned.gaps,
     )
+
+
+def unchecked_counts(info: SourceInfo, plan: Plan) -> list[str]:
+    """A note naming the topics that are not read and whose message counts are an index's promise (an
+    MCAP summary, a bag's chunk index, metadata.yaml): `info` shows them as listed, not as verified. The
+    topics that are read are checked against their counts (`read_topics`)."""
+    read = {p.topic for p in plan.streamed}
+    names = [t.name for t in info.topics if t.name not in read and t.count and not t.counted]
+    if not names:
+        return []
+    shown = ", ".join(sorted(names, key=natural_key)[:6]) + (", ..." if len(names) > 6 else "")
+    return [f"message counts of {shown} are what the log's index lists, not checked (streamed topics are)"]
 
 
 def _layout(plan: Plan) -> tuple[list[Slot], dict[str, int]]:
