@@ -50,7 +50,7 @@ SEED_RANGE = (0, 2**64 - 1)
 SCALE_S_RANGE = (0.01, 3600.0)
 """Context-Comparison's window lengths (s): the feature windows are scale × rate samples long."""
 HOLD_S_RANGE = (0.0, 3600.0)
-"""A skill's quiet hold (s)."""
+"""A skill's quiet hold (s; `rest/hold_s`, checked where it is read)."""
 RECOGNIZER_RANGES: dict[str, tuple[float, float]] = {
     "hidden": HIDDEN_RANGE, "epochs": EPOCHS_RANGE, "seed": SEED_RANGE, "batch_size": BATCH_SIZE_RANGE,
     "learning_rate": LEARNING_RATE_RANGE, "error_scale_quantile": QUANTILE_RANGE,
@@ -59,7 +59,7 @@ RECOGNIZER_RANGES: dict[str, tuple[float, float]] = {
 }  # fmt: skip
 """The numbers of each recognizer's manifest entry (`recognizers.<name>.<key>`, lists element-wise)."""
 STATE_RANGES: dict[str, tuple[float, float]] = {
-    "context/rate_hz": RATE_HZ_RANGE, "context/scales_s": SCALE_S_RANGE, "rest/hold_s": HOLD_S_RANGE,
+    "context/rate_hz": RATE_HZ_RANGE, "context/scales_s": SCALE_S_RANGE,
 }  # fmt: skip
 """Arrays whose every value is a setting with a range of its own (beyond ±MAX_ABS_VALUE)."""
 CONTEXT_SETTINGS = (("epochs", EPOCHS_RANGE), ("copies", COPIES_RANGE), ("seed", SEED_RANGE),

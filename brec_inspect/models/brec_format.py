@@ -27,7 +27,9 @@ What reading a `.brec` from anyone guarantees (`read_library`; the limits are in
   arrays finite and within ±10^12, of the shapes the skills and channels imply; the AANN error scale
   positive (so activity stays in [0, 1]); each skill's pattern tree at most 200,000 patterns, parents
   before children, patterns at most 2,000 events (recognition time grows with that depth); calibration
-  in [0, 1], rest levels in [0, 1], holds ≥ 0 s.
+  in [0, 1], rest levels in [0, 1], holds 0–3600 s; every recognizer setting of the manifest and every
+  settings array (Context-Comparison's rate, windows 0.01–3600 s, epochs, copies, seed, stride) within
+  the range `brec_budget` states, feature scales positive.
 Anything else is a LibraryError of one line naming the file and what is wrong.
 """
 
@@ -361,8 +363,11 @@ def _read_quiet_hold(arrays: Mapping[str, np.ndarray], n_skills: int, where: str
         return None
     if hold.shape != (n_skills,):
         raise LibraryError(f"{where}: array {QUIET_HOLD!r} has shape {hold.shape}, expected ({n_skills},)")
-    if not np.all(np.isfinite(hold)) or np.any(hold < 0):
+    low, high = budget_of.HOLD_S_RANGE
+    if not np.all(np.isfinite(hold)) or np.any(hold < low):
         raise LibraryError(f"{where}: array {QUIET_HOLD!r} must hold durations ≥ 0 s")
+    if np.any(hold > high):
+        raise LibraryError(f"{where}: array {QUIET_HOLD!r} holds {float(hold.max()):g} s, above {high:g} s")
     return tuple(float(h) for h in hold)
 
 
