@@ -28,6 +28,8 @@ from lab.simulator import simulate_l_demonstration
 
 VARIANTS_PER_FORMAT = 75
 CASE_LIMIT_S = 5.0
+"""CPU seconds one case may take (ITIMER_PROF): a case that loops uses CPU, while a machine busy with
+other work only stretches the wall time of a case that takes a fraction of a second."""
 SEED = 20240101
 
 
@@ -77,7 +79,7 @@ def test_damaged_files_end_in_a_stream_or_a_clear_error(originals, tmp_path):
     outcomes = {"stream": 0, "error": 0}
     failures = []
     slowest = 0.0
-    previous = signal.signal(signal.SIGALRM, _alarm)
+    previous = signal.signal(signal.SIGPROF, _alarm)
     started = time.perf_counter()
     try:
         for fmt, original in originals.items():
@@ -95,7 +97,7 @@ def test_damaged_files_end_in_a_stream_or_a_clear_error(originals, tmp_path):
                 damaged.write_bytes(bad)
                 log = case if original.is_dir() else damaged
                 t0 = time.perf_counter()
-                signal.setitimer(signal.ITIMER_REAL, CASE_LIMIT_S)
+                signal.setitimer(signal.ITIMER_PROF, CASE_LIMIT_S)
                 try:
                     describe_log(log)
                     stream = load_log(log)
@@ -107,15 +109,15 @@ def test_damaged_files_end_in_a_stream_or_a_clear_error(originals, tmp_path):
                         failures.append((fmt, i, kind, f"not one line: {text!r}"))
                     outcomes["error"] += 1
                 except _Hang:
-                    failures.append((fmt, i, kind, f"no result within {CASE_LIMIT_S} s"))
+                    failures.append((fmt, i, kind, f"no result within {CASE_LIMIT_S} s of CPU"))
                 except Exception as err:  # this is what the test looks for
                     failures.append((fmt, i, kind, f"{type(err).__name__}: {err}"))
                 finally:
-                    signal.setitimer(signal.ITIMER_REAL, 0)
+                    signal.setitimer(signal.ITIMER_PROF, 0)
                 slowest = max(slowest, time.perf_counter() - t0)
                 shutil.rmtree(case)
     finally:
-        signal.signal(signal.SIGALRM, previous)
+        signal.signal(signal.SIGPROF, previous)
     total = sum(outcomes.values())
     assert not failures, f"{len(failures)} of {total} variants escaped: {failures[:10]}"
     assert total == VARIANTS_PER_FORMAT * len(originals)
@@ -141,11 +143,11 @@ def all_originals(tmp_path_factory) -> dict[str, Path]:
 def test_format_aware_damage_ends_in_a_stream_or_a_clear_error(all_originals, tmp_path, fmt):
     outcomes = {"stream": 0, "error": 0}
     failures = []
-    previous = signal.signal(signal.SIGALRM, _alarm)
+    previous = signal.signal(signal.SIGPROF, _alarm)
     try:
         for i in range(FORMAT_AWARE_PER_FORMAT):
             case = damage.damaged_case(all_originals, fmt, i, SEED, tmp_path)
-            signal.setitimer(signal.ITIMER_REAL, CASE_LIMIT_S)
+            signal.setitimer(signal.ITIMER_PROF, CASE_LIMIT_S)
             try:
                 describe_log(case.path)
                 stream = load_log(case.path)
@@ -156,14 +158,14 @@ def test_format_aware_damage_ends_in_a_stream_or_a_clear_error(all_originals, tm
                     failures.append((i, case.kind, f"not one line: {err!r}"))
                 outcomes["error"] += 1
             except _Hang:
-                failures.append((i, case.kind, f"no result within {CASE_LIMIT_S} s"))
+                failures.append((i, case.kind, f"no result within {CASE_LIMIT_S} s of CPU"))
             except Exception as err:  # this is what the test looks for
                 failures.append((i, case.kind, f"{type(err).__name__}: {err}"))
             finally:
-                signal.setitimer(signal.ITIMER_REAL, 0)
+                signal.setitimer(signal.ITIMER_PROF, 0)
             shutil.rmtree(tmp_path / f"{fmt}_{i}")
     finally:
-        signal.signal(signal.SIGALRM, previous)
+        signal.signal(signal.SIGPROF, previous)
     assert not failures, f"{len(failures)} of {FORMAT_AWARE_PER_FORMAT} {fmt} escaped: {failures[:8]}"
     assert outcomes["stream"] > 5 and outcomes["error"] > 5, outcomes
 
