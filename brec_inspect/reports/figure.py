@@ -1,13 +1,13 @@
 """The report figure: stacked panels on one time axis (sensors, wheels, each recognizer, segment bands).
 
-Drawn with matplotlib's object API on an Agg canvas (never pyplot, never rcParams): no global state is
-touched, so it is safe in Dask's worker threads, and the PNG bytes depend only on the analysis (no time
-stamp, no software tag).
+The report figure is drawn straight onto a Figure (`reports.panels`: a few dozen artists instead of eight
+Axes); the paper's activity figures use matplotlib's Axes. Either way only the object API on an Agg canvas
+(never pyplot, never rcParams): no global state is touched, so it is safe in Dask's worker threads, and
+the PNG bytes depend only on the analysis (no time stamp, no software tag).
 """
 
 from __future__ import annotations
 
-import io
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -15,10 +15,11 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
-from matplotlib.ticker import NullLocator
 
 from brec_inspect.colors import skill_color
 from brec_inspect.models import registry
+from brec_inspect.reports.panels import Panel, StackedPanels, autoscale
+from brec_inspect.reports.png import encode_png
 from brec_inspect.reports.truth import TruthReading
 from brec_inspect.results import Analysis, Segment
 from brec_inspect.segmentation.combine import COMBINED
@@ -27,9 +28,6 @@ METHOD_TITLES: dict[str, str] = {**registry.TITLES, COMBINED: COMBINED}
 """The paper's names for the recognizers, as panel titles."""
 
 METHOD_ORDER: tuple[str, ...] = (*registry.NAMES, COMBINED)
-
-_PNG_METADATA = {"Software": None}
-"""Without it matplotlib writes its version into the PNG: pages must be byte-identical across machines."""
 
 
 @dataclass(frozen=True)
@@ -76,63 +74,106 @@ def render_report_figure(
     dpi: int = 100,
 ) -> bytes:
     """The PNG of one log's report: sensors, wheel speeds, one panel per recognizer, then the bands."""
+    return report_figure(analysis, labels, truth, width_in, dpi).png()
+
+
+def report_figure(
+    analysis: Analysis,
+    labels: Sequence[Segment] | None = None,
+    truth: Sequence[TruthReading] = (),
+    width_in: float = 12.0,
+    dpi: int = 100,
+) -> StackedPanels:
+    """The report figure, laid out and not yet drawn (its artists are what the PNG will show)."""
     methods = ordered_methods(analysis)
     rows = band_rows(analysis, labels, truth)
-    heights = [1.3, 0.8] + [1.0] * len(methods) + [0.1 + 0.28 * len(rows)]
-    fig, axes = _stacked_axes(heights, width_in, dpi)
     t = analysis.time_s
+    stacked = StackedPanels(
+        heights=[1.3, 0.8] + [1.0] * len(methods) + [0.1 + 0.28 * len(rows)], width_in=width_in, dpi=dpi,
+        xlim=(float(t[0]) if len(t) else 0.0, float(t[-1]) if len(t) > 1 else 1.0),
+        margins_in=(_LEFT_IN, _RIGHT_IN, _TOP_IN, _BOTTOM_IN), gap_in=_GAP_IN, tick_size=_TICK_SIZE,
+    )  # fmt: skip
+    *line_panels, band_panel = stacked.panels
     stream = analysis.stream
-    _draw_channels(axes[0], t, stream.x, stream.sensor_names, "sensors", "viridis")
-    _draw_channels(axes[1], t, stream.y, stream.action_names, "wheel speeds", "cividis")
-    for ax, method in zip(axes[2 : 2 + len(methods)], methods, strict=True):
+    _channel_panel(stacked, line_panels[0], t, stream.x, stream.sensor_names, "sensors", "viridis")
+    _channel_panel(stacked, line_panels[1], t, stream.y, stream.action_names, "wheel speeds", "cividis")
+    for panel, method in zip(line_panels[2:], methods, strict=True):
         title = METHOD_TITLES.get(method, literal(method))
         if method == analysis.segmenting_method:
             title += "  (segments from this activity)"
-        _draw_activity(ax, t, analysis.activity[method], analysis.skills, title)
-    _draw_bands(axes[-1], rows, analysis.skills)
+        _activity_panel(stacked, panel, t, analysis.activity[method], analysis.skills, title)
+    _band_panel(stacked, band_panel, rows, analysis.skills)
+    ticks = stacked.time_ticks()
+    for panel in line_panels:
+        stacked.time_grid(panel, ticks)
+    stacked.time_axis(band_panel, ticks, "time [s]", _TEXT_SIZE)
     boundaries = analysis.interpretations[0].boundaries_s if analysis.interpretations else ()
-    span = (float(t[0]) if len(t) else 0.0, float(t[-1]) if len(t) > 1 else 1.0)
-    for ax in axes:
-        ax.set_xlim(*span)
-        ax.tick_params(labelsize=_TICK_SIZE)
-    grid = [x for x in axes[-1].xaxis.get_major_locator().tick_values(*span) if span[0] <= x <= span[1]]
-    for ax in axes:
-        if ax is not axes[-1]:
-            # The panels above share the bottom axis's time ticks as grid lines only: one collection each
-            # instead of a tick object (two marks, a grid line, two labels) per time tick per panel.
-            ax.xaxis.set_major_locator(NullLocator())
-            ax.vlines(grid, 0, 1, transform=ax.get_xaxis_transform(), colors=_GRID_COLOR, linewidth=0.5,
-                      alpha=0.25)  # fmt: skip
-        if boundaries:
-            ax.vlines(boundaries, 0, 1, transform=ax.get_xaxis_transform(), colors="black", linewidth=0.8,
-                      linestyles="--", alpha=0.55)  # fmt: skip
-    axes[-1].set_xlabel("time [s]", fontsize=_TEXT_SIZE)
-    _skill_legend(fig, _legend_skills(analysis, rows), analysis.skills)
-    fig.suptitle(literal(analysis.log), fontsize=10, y=1 - 0.1 / fig.get_figheight(), va="top")
-    return _png(fig, dpi)
+    stacked.time_marks(boundaries, stacked.panels)
+    names = _legend_skills(analysis, rows)
+    stacked.patch_legend(names, [literal(n) for n in names], [rgb01(n, analysis.skills) for n in names],
+                         _TEXT_SIZE, columns=min(len(names), 8))  # fmt: skip
+    stacked.text(0.5, 1 - 0.1 / stacked.height_in, literal(analysis.log), 10, "center", "top")
+    return stacked
 
 
-# Fixed margins (inches) instead of constrained layout: the layout solver was 40% of a report's drawing time.
+# Fixed margins (inches): a layout solver would measure every text twice.
 _LEFT_IN, _RIGHT_IN, _TOP_IN, _BOTTOM_IN, _GAP_IN = 1.15, 0.75, 0.45, 0.85, 0.32
-_TEXT_SIZE, _TICK_SIZE, _SMALL_SIZE = 8.0, 7.5, 6.5
-_GRID_COLOR = "#b0b0b0"  # matplotlib's default grid colour
+_TEXT_SIZE, _TICK_SIZE, _SMALL_SIZE, _TITLE_SIZE = 8.0, 7.5, 6.5, 9.0
 
 
-def _stacked_axes(heights: Sequence[float], width_in: float, dpi: int) -> tuple[Figure, list]:
-    """A figure of panels `heights` inches tall, stacked with room for each panel's title, one x axis."""
-    total = sum(heights) + _GAP_IN * (len(heights) - 1) + _TOP_IN + _BOTTOM_IN
-    fig = Figure(figsize=(width_in, total), dpi=dpi)
-    axes = fig.subplots(  # not sharex: shared axes share one locator, and only the bottom one has ticks
-        len(heights), 1,
-        gridspec_kw={"height_ratios": list(heights), "hspace": _GAP_IN / (sum(heights) / len(heights))},
-    )  # fmt: skip
-    fig.subplots_adjust(
-        left=_LEFT_IN / width_in,
-        right=1 - _RIGHT_IN / width_in,
-        top=1 - _TOP_IN / total,
-        bottom=_BOTTOM_IN / total,
-    )
-    return fig, list(axes)
+def _channel_panel(
+    stacked: StackedPanels, panel: Panel, t: np.ndarray, values: np.ndarray, names: Sequence[str],
+    title: str, cmap: str,
+) -> None:  # fmt: skip
+    """Sensor or wheel channels as curves, with a legend of their names right of the panel."""
+    n = len(names)
+    colors = _sequential_colors(cmap, n)
+    panel.ylim = autoscale(values)
+    stacked.curves(panel, t, values, colors[:n], linewidth=0.8)
+    stacked.value_axis(panel)
+    stacked.frame(panel)
+    _panel_title(stacked, panel, title)
+    if 0 < n <= 16:
+        stacked.line_legend(panel, names, [literal(n) for n in names], colors[:n], _SMALL_SIZE,
+                            columns=1 if n <= 8 else 2, handle_em=1.2, linewidth=0.8)  # fmt: skip
+
+
+def _activity_panel(
+    stacked: StackedPanels, panel: Panel, t: np.ndarray, levels: np.ndarray, skills: Sequence[str], title: str
+) -> None:
+    """A recognizer's activity level per skill, on the fixed range of an activity (0 to 1)."""
+    panel.ylim = _ACTIVITY_RANGE
+    stacked.curves(panel, t, levels, [rgb01(skill, skills) for skill in skills], linewidth=1.0)
+    stacked.value_axis(panel, ticks=(0.0, 0.5, 1.0))
+    stacked.frame(panel)
+    _panel_title(stacked, panel, title)
+
+
+def _band_panel(stacked: StackedPanels, panel: Panel, rows: Sequence[BandRow], skills: Sequence[str]) -> None:
+    """Each row a strip of coloured spans, named with the skill (or the user's label) where it fits."""
+    n = len(rows)
+    panel.ylim = (0.0, float(max(n, 1)))
+    x0, x1 = _span_of(rows)
+    min_width = (x1 - x0) * 0.025  # a span narrower than this gets no text: it would be unreadable
+    for i, row in enumerate(rows):
+        y = n - 1 - i
+        names = [(seg.label or seg.skill) if row.use_labels else seg.skill for seg in row.segments]
+        stacked.spans(panel, [(seg.start_s, seg.end_s) for seg in row.segments], y + 0.1, 0.8,
+                      [rgb01(name, skills) for name in names])  # fmt: skip
+        for seg, name in zip(row.segments, names, strict=True):
+            if seg.duration_s >= min_width:
+                centre = float(stacked.x(seg.start_s + seg.duration_s / 2))
+                stacked.text(centre, float(panel.y(y + 0.5)), literal(name), _SMALL_SIZE, "center", "center",
+                             clip=panel)  # fmt: skip
+    stacked.row_names(panel, [literal(r.name) for r in rows], [n - 1 - i + 0.5 for i in range(n)])
+    stacked.frame(panel, bottom_only=True)
+
+
+def _panel_title(stacked: StackedPanels, panel: Panel, title: str) -> None:
+    stacked.text(panel.x0, panel.y1 + 0.03 * (panel.y1 - panel.y0), title, _TITLE_SIZE, "left", "bottom")
+
+
+_ACTIVITY_RANGE = (-0.03, 1.05)
 
 
 def render_activity_figure(
@@ -159,28 +200,7 @@ def render_activity_figure(
     bands.set_xlabel("time [s]", fontsize=_TEXT_SIZE)
     _skill_legend(fig, _legend_skills(analysis, rows), analysis.skills)
     fig.suptitle(literal(title or f"{analysis.log}: {METHOD_TITLES.get(method, method)}"), fontsize=10)
-    return _png(fig, dpi)
-
-
-def _draw_channels(
-    ax, t: np.ndarray, values: np.ndarray, names: Sequence[str], title: str, cmap: str
-) -> None:
-    n = len(names)
-    colors = _sequential_colors(cmap, n)
-    for j in range(n):
-        ax.plot(t, values[:, j], color=colors[j], linewidth=0.8)
-    _panel_title(ax, title)
-    if 0 < n <= 16:
-        ax.legend(
-            ax.get_lines(), [literal(n) for n in names], loc="upper left", bbox_to_anchor=(1.0, 1.0),
-            fontsize=_SMALL_SIZE, frameon=False, ncol=1 if n <= 8 else 2, handlelength=1.2,
-        )  # fmt: skip
-    ax.grid(True, alpha=0.25, linewidth=0.5)
-
-
-def _panel_title(ax, title: str) -> None:
-    # Plain text above the panel: set_title re-measures every axis to place itself (a quarter of the time).
-    ax.text(0.0, 1.03, title, transform=ax.transAxes, ha="left", va="bottom", fontsize=9.0)
+    return _png(fig)
 
 
 def _sequential_colors(cmap: str, n: int) -> list[tuple[float, ...]]:
@@ -193,10 +213,10 @@ def _sequential_colors(cmap: str, n: int) -> list[tuple[float, ...]]:
 def _draw_activity(ax, t: np.ndarray, levels: np.ndarray, skills: Sequence[str], title: str) -> None:
     for j, skill in enumerate(skills):
         ax.plot(t, levels[:, j], color=rgb01(skill, skills), linewidth=1.0)
-    ax.set_ylim(-0.03, 1.05)
+    ax.set_ylim(*_ACTIVITY_RANGE)
     ax.set_yticks([0.0, 0.5, 1.0])
     if title:
-        _panel_title(ax, title)
+        ax.set_title(title, loc="left", fontsize=_TITLE_SIZE)
     ax.grid(True, alpha=0.25, linewidth=0.5)
 
 
@@ -258,8 +278,8 @@ def _skill_legend(fig: Figure, names: Sequence[str], skills: Sequence[str]) -> N
     )
 
 
-def _png(fig: Figure, dpi: int) -> bytes:
-    FigureCanvasAgg(fig)
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=dpi, metadata=_PNG_METADATA)
-    return buffer.getvalue()
+def _png(fig: Figure) -> bytes:
+    """Draw once on Agg at the figure's own dpi (savefig would set up a second renderer) and encode."""
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    return encode_png(np.asarray(canvas.buffer_rgba()))
