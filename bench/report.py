@@ -101,8 +101,8 @@ def time_figures(revision: str, repeats: int, skills: str | None) -> None:
         ]
         texts = [drawn_texts(w, analysis, labels=labels, truth=truth) for w in ways.values()]
         print(f"  {demo}: page outside the figure identical: {pages[0] == pages[1]}; "
-              f"the same {len(texts[1])} texts drawn: {texts[0] == texts[1]}; PNG {len(old_png) // 1024} KB before, "
-              f"{len(new_png) // 1024} KB now")  # fmt: skip
+              f"the same {len(texts[1])} texts drawn: {texts[0] == texts[1]}; "
+              f"PNG {len(old_png) // 1024} KB before, {len(new_png) // 1024} KB now")  # fmt: skip
         if texts[0] != texts[1]:
             only = sorted(set(texts[0]) ^ set(texts[1]))
             print(f"    texts in one only: {only}")
