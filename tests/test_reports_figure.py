@@ -110,3 +110,27 @@ def test_png_encoder_round_trips_rgb_and_rgba() -> None:
     assert b"Software" not in png and b"tIME" not in png
     with pytest.raises(ValueError, match="uint8"):
         encode_png(opaque.astype(np.float32))
+
+
+def test_long_curves_keep_what_each_pixel_column_shows() -> None:
+    from brec_inspect.reports.panels import column_extremes
+
+    rng = np.random.default_rng(5)
+    t = np.sort(rng.uniform(0.0, 100.0, 20_000))
+    values = np.cumsum(rng.normal(size=(len(t), 3)), axis=0)
+    columns = 500
+    times, kept = column_extremes(t, values, columns)
+    assert len(times) == len(kept) <= 4 * columns and np.all(np.diff(times) >= 0)
+
+    def column_of(x: np.ndarray) -> np.ndarray:
+        return np.minimum(((x - t[0]) / (t[-1] - t[0]) * columns).astype(int), columns - 1)
+
+    column, kept_column = column_of(t), column_of(times)
+    for c in rng.choice(columns, 25, replace=False):
+        inside = values[column == c]
+        shown = kept[kept_column == c]
+        np.testing.assert_array_equal(shown.min(axis=0), inside.min(axis=0))
+        np.testing.assert_array_equal(shown.max(axis=0), inside.max(axis=0))
+    assert kept[0].tolist() == values[0].tolist() and kept[-1].tolist() == values[-1].tolist()
+    short_t, short = column_extremes(t[:1000], values[:1000], columns)
+    assert np.array_equal(short_t, t[:1000]) and np.array_equal(short, values[:1000])  # few: all kept

@@ -237,10 +237,7 @@ def _one_line(text: str) -> str:
 
 Runner = Callable[[Sequence[LogTask], ReportOptions], Iterator[LogResult]]
 
-WORKER_PRELOAD = (
-    "brec_inspect.reports.batch", "brec_inspect.reports.figure", "brec_inspect.reports.page",
-    "brec_inspect.analysis", "brec_inspect.models.library", "brec_inspect.importers.builtin",
-)  # fmt: skip
+WORKER_PRELOAD = ("brec_inspect.reports.worker_start",)
 """What a report worker needs: imported once by the fork server, not once per worker."""
 
 

@@ -106,7 +106,10 @@ class StackedPanels:
     def curves(
         self, panel: Panel, t: np.ndarray, values: np.ndarray, colors: Sequence[Color], linewidth: float
     ) -> None:
-        """One curve per column of `values` (T, k), in one collection clipped to the panel."""
+        """One curve per column of `values` (T, k), in one collection clipped to the panel; more samples
+        than pixel columns are reduced to what each column shows (`column_extremes`)."""
+        columns = int(np.ceil((panel.x1 - panel.x0) * self.width_in * self.dpi))
+        t, values = column_extremes(np.asarray(t, dtype=float), np.asarray(values, dtype=float), columns)
         x = self.x(t)
         segments = [np.column_stack((x, panel.y(values[:, j]))) for j in range(values.shape[1])]
         lines = LineCollection(
@@ -302,6 +305,25 @@ class _SharedRendererCanvas(FigureCanvasAgg):
 def _text_width_px(text: str, size: float, dpi: float) -> float:
     width, _, _ = RendererAgg(1, 1, dpi).get_text_width_height_descent(text, FontProperties(size=size), False)
     return width
+
+
+def column_extremes(t: np.ndarray, values: np.ndarray, columns: int) -> tuple[np.ndarray, np.ndarray]:
+    """The samples of curves `values` (T, k) over sorted times `t` that decide what `columns` pixel columns
+    show: per column the first, lowest, highest and last value (at the column's first and last time), so the
+    drawn strokes cover the same pixels. Unchanged when there are few samples per column.
+
+    Collections are not simplified by Agg as single lines are: without this a day-long log's figure
+    would draw millions of points per curve."""
+    if len(t) <= 4 * columns or not t[-1] > t[0]:
+        return t, values
+    column = np.minimum(((t - t[0]) / (t[-1] - t[0]) * columns).astype(np.int64), columns - 1)
+    starts = np.flatnonzero(np.r_[True, column[1:] != column[:-1]])
+    ends = np.r_[starts[1:], len(t)] - 1
+    low = np.minimum.reduceat(values, starts, axis=0)
+    high = np.maximum.reduceat(values, starts, axis=0)
+    times = np.repeat(np.column_stack((t[starts], t[ends])), 2, axis=1).reshape(-1)
+    picked = np.stack((values[starts], low, high, values[ends]), axis=1).reshape(-1, values.shape[1])
+    return times, picked
 
 
 def autoscale(values: np.ndarray) -> tuple[float, float]:
