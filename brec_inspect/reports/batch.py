@@ -238,7 +238,7 @@ def _one_line(text: str) -> str:
 Runner = Callable[[Sequence[LogTask], ReportOptions], Iterator[LogResult]]
 
 WORKER_PRELOAD = ("brec_inspect.reports.worker_start",)
-"""What a report worker needs: imported once by the fork server, not once per worker."""
+"""What a report worker needs before its first log: done once by the fork server, not once per worker."""
 
 
 def run_inline(tasks: Sequence[LogTask], options: ReportOptions) -> Iterator[LogResult]:
@@ -248,9 +248,9 @@ def run_inline(tasks: Sequence[LogTask], options: ReportOptions) -> Iterator[Log
 
 def process_runner(jobs: int) -> Runner:
     """Run tasks in `jobs` fresh processes, never forked from this one (it may hold torch's or the progress
-    bar's threads). Where the platform has it, a fork server imports the heavy modules once and forks the
-    workers from that clean, single-threaded process, so they start warm instead of each importing torch
-    and matplotlib (measured: the difference between 1.6x and 1.7x on 2 cores for 40 small logs)."""
+    bar's threads). Where the platform has it, a fork server does the workers' start-up once
+    (`reports.worker_start`: the imports, numba's compiler context, one BLAS thread per worker) and forks
+    them from that clean, single-threaded process, so each starts warm instead of paying it again."""
 
     def run(tasks: Sequence[LogTask], options: ReportOptions) -> Iterator[LogResult]:
         if "forkserver" in multiprocessing.get_all_start_methods():
