@@ -31,8 +31,9 @@ REASONS = {
     "npy with a bad magic": "'aann/FLW/b1' is not a NumPy .npy array",
     "npy of strings": "has dtype <U1; only numbers",
     "npy of complex numbers": "has dtype complex128; only numbers",
-    "flipped byte in arrays.npz": "member 'arrays.npz' cannot be unpacked (Bad CRC-32",
-    "flipped byte in manifest.json": "member 'manifest.json' cannot be unpacked (Bad CRC-32",
+    # A flipped byte in deflated data fails the CRC or the inflation itself, as the byte's place decides.
+    "flipped byte in arrays.npz": "member 'arrays.npz' cannot be unpacked (",
+    "flipped byte in manifest.json": "member 'manifest.json' cannot be unpacked (",
     "encrypted flag": "member 'arrays.npz' is encrypted",
     "unknown compression method": "uses compression method 99",
     "bzip2 member": "uses compression method 12",
