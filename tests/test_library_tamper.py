@@ -75,7 +75,7 @@ REASONS = {
     "2,000,000 patterns": "got (800,) and (2000000, 10)",
     "calibration 1e6 long": "'calibration/s' has shape (5, 1000000), expected (5, 5)",
     "quiet hold -1 s": "'rest/hold_s' must hold durations ≥ 0 s",
-    "50,000 npz members": "in arrays.npz: a zip directory of 50068 entries",
+    "50,000 npz members": "in arrays.npz: a zip directory of 50",  # 50,000 and the library's own arrays
     "member name ../escape": "unexpected member '../escape'",
     "member twice": "a member appears twice",
     "10,000 skills": "10000 skills; a library holds at most 256",
