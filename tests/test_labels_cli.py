@@ -137,6 +137,14 @@ def command(child: pexpect.spawn, line: str, expect: str = "label> ") -> str:
     return " ".join(child.before.split())  # the terminal wraps long lines
 
 
+def quit_session(child: pexpect.spawn) -> int:
+    """Quit the labeller and wait for it to end; its exit status."""
+    child.sendline("quit")
+    child.expect(pexpect.EOF)
+    child.close()
+    return child.exitstatus
+
+
 def test_interactive_session_in_a_terminal(log):
     child = spawn(log)
     assert "FLW?" in child.before and "Type ? for help" in child.before
@@ -150,10 +158,7 @@ def test_interactive_session_in_a_terminal(log):
     assert "unknown command" in command(child, "frobnicate")
     command(child, "accept")
     assert "saved 4 labels" in command(child, "save")
-    child.sendline("quit")
-    child.expect(pexpect.EOF)
-    child.close()
-    assert child.exitstatus == 0
+    assert quit_session(child) == 0
     assert spans(log) == [(0.0, 4.5, "FLW"), (4.5, 10.0, "FLW"), (10.0, 18.0, "passing the door"),
                           (18.0, 22.0, None), (22.0, 29.9, "FRW")]  # fmt: skip
 
@@ -211,7 +216,5 @@ def test_the_interactive_labeller_asks_before_keeping_labels_of_a_changed_log(lo
     child.expect("label> ")
     command(child, "rename 1 wall")
     assert "saved" in command(child, "save")
-    child.sendline("quit")
-    child.expect(pexpect.EOF)
-    child.close()
+    quit_session(child)
     assert json.loads(labels_path_for(log).read_text())["log"]["sha256"] != stored

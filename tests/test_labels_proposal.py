@@ -8,7 +8,6 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pexpect
 import pytest
 from conftest import assert_clean_error, run_cli
 
@@ -107,7 +106,7 @@ def test_a_log_no_library_fits_starts_from_one_span_and_is_labelled_by_hand(tmp_
 
 
 def test_a_log_no_library_fits_is_labelled_in_the_interactive_session(tmp_path):
-    from test_labels_cli import command, spawn
+    from test_labels_cli import command, quit_session, spawn
 
     log = arm_csv(tmp_path / "arm.csv")
     child = spawn(log, "--sensors", "joint*", "--actions", "torque*")
@@ -115,10 +114,7 @@ def test_a_log_no_library_fits_is_labelled_in_the_interactive_session(tmp_path):
     command(child, "split 1@10")
     command(child, "rename 1=REACH")
     assert "saved 1 label" in command(child, "save")
-    child.sendline("quit")
-    child.expect(pexpect.EOF)
-    child.close()
-    assert child.exitstatus == 0
+    assert quit_session(child) == 0
     spans = [(s.start_s, s.end_s, s.name) for s in open_labels(log).labels.spans]
     assert spans == [(0.0, 10.0, "REACH"), (10.0, 40.0, None)]
 
