@@ -198,12 +198,17 @@ def test_resampling_a_log_already_at_the_library_rate_keeps_every_event():
     assert abs(time_s[-1] - 299.9) > 0.05
     on_clock = resample(_stream(time_s, x), 10.0)
     assert np.array_equal(on_clock.x, x)
-    assert np.array_equal(on_clock.time_s, np.arange(3000) / 10.0)
-    # A missing step is held once; everything after it stays one event per tick.
+    # Each event keeps its own time: fixed ticks (k / rate) would be 0.05 s and more off by the end.
+    assert np.array_equal(on_clock.time_s, time_s)
+    # A missing step is held once, one period after the step it holds; everything after it stays one
+    # event per tick, at its own time.
     kept = np.r_[0:1000, 1001:3000]
     holed = resample(_stream(time_s[kept], x[kept]), 10.0)
     assert holed.n_samples == 3000
     assert np.array_equal(holed.x[1000], x[999]) and np.array_equal(holed.x[1001:], x[1001:])
+    assert holed.time_s[1000] == pytest.approx(time_s[999] + 0.1)
+    assert np.array_equal(holed.time_s[1001:], time_s[1001:])
+    assert np.all(np.diff(holed.time_s) > 0)
     # A log at another rate is resampled as before: the last event at or before each tick.
     fast = np.arange(400) / 40.0
     down = resample(_stream(fast, np.arange(400.0)[:, None]), 10.0)

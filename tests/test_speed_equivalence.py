@@ -111,8 +111,17 @@ def test_segment_writes_the_json_of_its_analysis(library, tmp_path) -> None:
     out = tmp_path / "out.json"
     done = run_cli("segment", log, "-o", out)
     assert done.returncode == 0, done.stderr
-    expected = json.dumps(analyse(load_log(log), library).to_json()) + "\n"
-    assert out.read_text() == expected
+    expected = analyse(load_log(log), library).to_json()
+    written = json.loads(out.read_text())
+    # The same document; the activity to the last bits only where both processes split their BLAS
+    # products alike (a test before this one may leave this process another thread count).
+    activity, expected_activity = written.pop("activity"), expected.pop("activity")
+    assert written == expected
+    assert activity.keys() == expected_activity.keys()
+    for method, levels in expected_activity.items():
+        for skill, values in levels.items():
+            np.testing.assert_allclose(activity[method][skill], values, rtol=0, atol=1e-12)
+    assert out.read_text().endswith("}\n")
 
 
 def test_chunks_are_written_whole_or_not_at_all(tmp_path) -> None:
