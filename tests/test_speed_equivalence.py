@@ -112,16 +112,27 @@ def test_segment_writes_the_json_of_its_analysis(library, tmp_path) -> None:
     done = run_cli("segment", log, "-o", out)
     assert done.returncode == 0, done.stderr
     expected = analyse(load_log(log), library).to_json()
-    written = json.loads(out.read_text())
-    # The same document; the activity to the last bits only where both processes split their BLAS
-    # products alike (a test before this one may leave this process another thread count).
-    activity, expected_activity = written.pop("activity"), expected.pop("activity")
-    assert written == expected
-    assert activity.keys() == expected_activity.keys()
-    for method, levels in expected_activity.items():
-        for skill, values in levels.items():
-            np.testing.assert_allclose(activity[method][skill], values, rtol=0, atol=1e-12)
+    # The same document, every number to 1e-12: to the last bits only where both processes split their
+    # BLAS products alike (a test before this one may leave this process another thread count).
+    _assert_documents_close(json.loads(out.read_text()), expected)
     assert out.read_text().endswith("}\n")
+
+
+def _assert_documents_close(written, expected, where: str = "") -> None:
+    """The same JSON structure, keys, strings and segment boundaries; numbers within 1e-12."""
+    assert type(written) is type(expected) or {type(written), type(expected)} <= {int, float}, where
+    if isinstance(expected, dict):
+        assert written.keys() == expected.keys(), where
+        for key, value in expected.items():
+            _assert_documents_close(written[key], value, f"{where}/{key}")
+    elif isinstance(expected, list):
+        assert len(written) == len(expected), where
+        for i, value in enumerate(expected):
+            _assert_documents_close(written[i], value, f"{where}[{i}]")
+    elif isinstance(expected, float | int) and not isinstance(expected, bool):
+        assert abs(written - expected) <= 1e-12, (where, written, expected)
+    else:
+        assert written == expected, where
 
 
 def test_chunks_are_written_whole_or_not_at_all(tmp_path) -> None:
