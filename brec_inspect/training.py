@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from brec_inspect.segmentation.quiet import noise_level, quiet_statistics, rest_level, side_sensor_mask
+from brec_inspect.segmentation.quiet import quiet_statistics
 from brec_inspect.stream import ChannelScaler, EventStream
 
 if TYPE_CHECKING:
@@ -46,11 +46,11 @@ def train_skill_library(
     named = () if side_sensors is None else side_sensors
     library = SkillLibrary.train(demos, params, progress, scaler, named, methods=methods, **options)
     scaled = {skill: [library.prepared(stream) for stream in demos[skill]] for skill in library.skills}
-    if side_sensors is None:
-        rest = rest_level(stream for streams in scaled.values() for stream in streams)
-        learned = side_sensor_mask(scaled, rest, noise_level(scaled, rest))
-        library.side_sensors = tuple(np.asarray(library.sensor_names, dtype=object)[learned])
-    statistics = quiet_statistics(scaled, library.side_mask, library.params.rate_hz)
+    statistics = quiet_statistics(
+        scaled, None if side_sensors is None else library.side_mask, library.params.rate_hz
+    )
+    if side_sensors is None:  # learned from the demonstrations
+        library.side_sensors = tuple(np.asarray(library.sensor_names, dtype=object)[statistics.side])
     library.sensor_rest, library.quiet_hold_s = statistics.rest, statistics.hold_s
     library.sensor_noise = statistics.noise
     return library

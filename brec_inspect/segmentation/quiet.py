@@ -193,17 +193,22 @@ class QuietStatistics:
     rest: np.ndarray
     hold_s: tuple[float, ...]
     noise: np.ndarray
+    side: np.ndarray
+    """(n_sensors,) bool: the side sensors the holds were measured with (given, or learned)."""
 
 
 def quiet_statistics(
-    scaled: Mapping[str, Sequence[EventStream]], side: np.ndarray, rate_hz: float
+    scaled: Mapping[str, Sequence[EventStream]], side: np.ndarray | None, rate_hz: float
 ) -> QuietStatistics:
     """The quiet statistics of a library's scaled training demonstrations ({skill: [stream, ...]}, on the
-    library clock), at the default quiet tolerances; `side`: the side sensors' mask."""
+    library clock), at the default quiet tolerances; `side`: the side sensors' mask (None: learned,
+    `side_sensor_mask`)."""
     rest = rest_level(stream for streams in scaled.values() for stream in streams)
     noise = noise_level(scaled, rest)
+    if side is None:
+        side = side_sensor_mask(scaled, rest, noise)
     hold = tuple(
         hold_seconds([quiet_mask(stream.x, rest, side, noise=noise) for stream in streams], rate_hz)
         for streams in scaled.values()
     )
-    return QuietStatistics(rest, hold, noise)
+    return QuietStatistics(rest, hold, noise, np.asarray(side, dtype=bool))
