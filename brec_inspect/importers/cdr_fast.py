@@ -16,18 +16,24 @@ import numpy as np
 _LE = b"\x00\x01"  # CDR little-endian encapsulation (what every ROS2 middleware writes on x86/ARM)
 
 
-def _stack(raws: list[bytes]) -> np.ndarray | None:
-    """Equal-length little-endian CDR messages as an (n, length) uint8 matrix, else None."""
+def _stack(raws: list[bytes] | np.ndarray) -> np.ndarray | None:
+    """Equal-length little-endian CDR messages (a list, or already an (n, length) uint8 matrix: whole MCAP
+    chunks) as an (n, length) uint8 matrix, else None."""
     n = len(raws)
     if not n:
         return None
-    length = len(raws[0])
-    if length < 8:
-        return None
-    blob = b"".join(raws)
-    if len(blob) != n * length:
-        return None
-    rows = np.frombuffer(blob, dtype=np.uint8).reshape(n, length)
+    if isinstance(raws, np.ndarray):
+        if raws.ndim != 2 or raws.dtype != np.uint8 or raws.shape[1] < 8:
+            return None
+        rows = raws
+    else:
+        length = len(raws[0])
+        if length < 8:
+            return None
+        blob = b"".join(raws)
+        if len(blob) != n * length:
+            return None
+        rows = np.frombuffer(blob, dtype=np.uint8).reshape(n, length)
     if not (np.all(rows[:, 0] == 0) and np.all(rows[:, 1] == 1)):
         return None
     return rows
@@ -41,7 +47,7 @@ def _f64(rows: np.ndarray, offset: int) -> np.ndarray:
     return np.ascontiguousarray(rows[:, offset : offset + 8]).view("<f8").reshape(-1)
 
 
-def range_batch(raws: list[bytes]) -> np.ndarray | None:
+def range_batch(raws: list[bytes] | np.ndarray) -> np.ndarray | None:
     """sensor_msgs/msg/Range → (n, 1) range, REP 117's ±inf mapped to max_range / min_range (as messages.py).
 
     Layout after the 4-byte encapsulation: stamp (int32, uint32), frame_id (uint32 length incl. NUL, bytes),
@@ -63,7 +69,7 @@ def range_batch(raws: list[bytes]) -> np.ndarray | None:
     return r.reshape(-1, 1)
 
 
-def twist_batch(raws: list[bytes]) -> np.ndarray | None:
+def twist_batch(raws: list[bytes] | np.ndarray) -> np.ndarray | None:
     """geometry_msgs/msg/Twist → (n, 2) linear.x, angular.z (six float64 after the encapsulation)."""
     rows = _stack(raws)
     if rows is None or rows.shape[1] != 4 + 48:
@@ -71,7 +77,7 @@ def twist_batch(raws: list[bytes]) -> np.ndarray | None:
     return np.column_stack([_f64(rows, 4), _f64(rows, 4 + 40)])
 
 
-FAST_TYPES: dict[str, Callable[[list[bytes]], np.ndarray | None]] = {
+FAST_TYPES: dict[str, Callable[[list[bytes] | np.ndarray], np.ndarray | None]] = {
     "sensor_msgs/Range": range_batch,
     "geometry_msgs/Twist": twist_batch,
 }

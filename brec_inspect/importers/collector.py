@@ -22,6 +22,10 @@ def _no_fast_path(raws: list[bytes]) -> None:
     return None
 
 
+def _raw_bytes(raw: bytes | np.ndarray) -> bytes:
+    return raw if isinstance(raw, bytes) else raw.tobytes()
+
+
 class TopicCollector:
     """Rows of one topic, batched: checks them and hands each batch to the aligner."""
 
@@ -131,6 +135,42 @@ class TopicCollector:
             self.progress(len(self.times))
         self.times.clear()
         self.rows.clear()
+
+    def decode_rows(
+        self, raws: np.ndarray | list[bytes], decode: Callable[[bytes], Any] | None = None
+    ) -> np.ndarray | None:
+        """The values of a batch of raw CDR messages (an (n, length) uint8 matrix, or a list of bytes: a
+        topic's share of an MCAP chunk), for `add_values`: the fast batch decoder's where its layout fits
+        and its first message agrees with the generic decoder (as in `flush`), else the generic decoder's
+        (this collector's, else `decode`) message by message. None where a message does not decode or its
+        row does not fit, or the times are header stamps: the reader's path then names the problem."""
+        if self.stamp is not None or not len(raws):
+            return None
+        extraction = self.plan.extraction
+        if self.fast is not None:
+            batch, decode = self.fast
+            fast = batch(raws)
+            if fast is not None:
+                try:
+                    expected = extraction.to_matrix([extraction.row(decode(_raw_bytes(raws[0])))])
+                    values = extraction.to_matrix(fast)
+                except Exception:
+                    return None
+                if np.array_equal(values[:1], expected, equal_nan=True):
+                    return values
+        if decode is None:
+            return None
+        try:
+            return extraction.to_matrix([extraction.row(decode(_raw_bytes(raw))) for raw in raws])
+        except Exception:  # the reader's path names the message and the reason
+            return None
+
+    def add_values(self, times: np.ndarray, values: np.ndarray) -> None:
+        """A batch of `decode_rows` values (finite) and their int64 log times, straight to the aligner."""
+        self.aligner.add(self.slot, times, values)
+        self.flushed += len(times)
+        if self.progress is not None:
+            self.progress(len(times))
 
     def _decode_raw(self) -> Any:
         """Rows from a batch of raw messages: the fast batch decoder where its layout fits and its first

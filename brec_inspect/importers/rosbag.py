@@ -22,7 +22,9 @@ from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_
 
 from brec_inspect.errors import BrecError, LogReadError
 from brec_inspect.importers.base import ImportOptions, TopicMeta
+from brec_inspect.importers.collector import TopicCollector
 from brec_inspect.importers.fields import normalize_type
+from brec_inspect.importers.mcap_chunks import chunked_storage, read_chunked
 from brec_inspect.importers.ros2_metadata import (
     StorageFigures,
     check_metadata_text,
@@ -284,6 +286,28 @@ class RosbagSource:
             raise LogReadError(
                 f"{self.path}: cannot read the {self.label} after t={(t - t0) / 1e9:.3f} s: {_reason(err)}"
             ) from err
+
+    def stream_chunks(self, collectors: Mapping[str, TopicCollector]) -> bool:
+        """Every message of the collectors' topics from whole MCAP chunks (mcap_chunks), when the bag's
+        storage and every message fit that path; False, with nothing handed on, otherwise (`stream` then
+        reads the bag)."""
+        if self.ros1 or any(c.stamp is not None for c in collectors.values()):
+            return False
+        topics = list(collectors)
+        generic = {t: self.raw_decoder(t) for t in topics if collectors[t].fast is None}
+        if None in generic.values():
+            return False
+        storage = chunked_storage(self.reader, self._connections(collectors))
+        if storage is None:
+            return False
+        decoders = [partial(collectors[t].decode_rows, decode=generic.get(t)) for t in topics]
+        batches = read_chunked(storage, topics, decoders)
+        if batches is None:
+            return False
+        for topic, parts in zip(topics, batches, strict=True):
+            for times, values in parts:
+                collectors[topic].add_values(times, values)
+        return True
 
     def close(self) -> None:
         # Closing a reader that failed half-way must not hide the real error.

@@ -266,7 +266,9 @@ def read_topics(source: TopicSource, options: ImportOptions) -> EventStream:
     with _import_progress(where, total) as advance:
         for c in collectors.values():
             c.progress = advance
-        source.stream({topic: c.add for topic, c in collectors.items()}, raw)
+        chunked = getattr(source, "stream_chunks", None)  # whole MCAP chunks, where the source can
+        if chunked is None or not chunked(collectors):
+            source.stream({topic: c.add for topic, c in collectors.items()}, raw)
         for c in collectors.values():
             c.flush()
     by_name = {t.name: t for t in info.topics}
