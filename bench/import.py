@@ -150,17 +150,28 @@ COLD_IMPORT = (
 )
 
 
+RSS_PROBE = (
+    "import os, sys\n"
+    "pid = os.fork()\n"
+    "if pid == 0:\n"
+    "    os.dup2(os.open(os.devnull, os.O_WRONLY), 1)\n"
+    "    os.execv(sys.argv[1], sys.argv[1:])\n"
+    "_, status, usage = os.wait4(pid, 0)\n"
+    "print(usage.ru_maxrss)\n"
+    "sys.exit(os.waitstatus_to_exitcode(status))\n"
+)
+"""Runs a command as its child and prints the child's peak RSS (KiB). Linux counts the memory of the process
+that forked a child into its peak, so this small `python -S` forks it, not the benchmark (hundreds of MB)."""
+
+
 def child(command: list[str]) -> tuple[float, int]:
     """Wall seconds and peak RSS (bytes) of a new process running `command`; raises if it fails."""
     t0 = time.perf_counter()
-    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    _, status, usage = os.wait4(proc.pid, 0)
+    done = subprocess.run([sys.executable, "-S", "-c", RSS_PROBE, *command], capture_output=True, text=True)
     wall = time.perf_counter() - t0
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    stderr = proc.stderr.read().decode(errors="replace") if proc.stderr else ""
-    if proc.returncode:
-        raise RuntimeError(f"{command[0]} failed ({proc.returncode}): {stderr[-400:]}")
-    return wall, usage.ru_maxrss * 1024
+    if done.returncode:
+        raise RuntimeError(f"{command[0]} failed ({done.returncode}): {done.stderr[-400:]}")
+    return wall, int(done.stdout.split()[-1]) * 1024
 
 
 def same_stream(a, b) -> bool:
@@ -249,7 +260,7 @@ def main(argv: list[str]) -> int:
         import_peak = traced_peak(brec_import, path)
         with reader_path():
             reader_peak = traced_peak(brec_import, path)
-        cold = child([sys.executable, "-c", COLD_IMPORT, str(path)])
+        cold = child([sys.executable, "-c", COLD_IMPORT, str(path)])  # wall includes the probe's start
         cold_rerun = child(rerun_command(binary, mcap, rrd)) if binary is not None else None
         f, i, s = min(floor_s), min(import_s), min(reader_s)
         print(f"floor  (read + deserialize {n:,} messages): {f:.2f} s  ({f / n * 1e6:.2f} us/message)")

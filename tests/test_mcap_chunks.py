@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import REAL_LOGS, REPO, run_cli
 
 from brec_inspect.errors import BrecError
 from brec_inspect.importers import load_log
@@ -22,7 +23,6 @@ from brec_inspect.importers.base import ImportOptions
 from brec_inspect.importers.mcap_chunks import walk_records
 from brec_inspect.importers.rosbag import RosbagSource
 from lab import damage
-from tests.conftest import REAL_LOGS, REPO, run_cli
 
 bench_import = importlib.import_module("bench.import")
 

@@ -1,21 +1,24 @@
 """Whole MCAP chunks of a ROS2 bag → per-topic (log time, values) arrays, without an object per message.
 
-Why not the reader's own message iterator: on a 1M-message bag of Range and Twist messages, rosbags'
-MCAP storage reader (a BytesIO read, a struct unpack and a tuple per record, then a heap merge over the
-chunks) took about 20 of the 25 s of a profiled import; zstd decompression took 0.1 s and the batch CDR
-decoding 0.3 s. Here each chunk the reader's own index lists (the same chunks, chosen the same way) is
-read and decompressed with rosbags' own `decompress` (size and CRC checks included), a numba loop walks
-its records into arrays (channel, log time, data offset and length), the messages are sorted by log time
-as the reader yields them (stable within a chunk; the chunks in time order), and each topic's messages,
-as one (n, length) byte matrix per chunk, go to its batch decoder (cdr_fast, checked against the generic
-decoder by the caller's `decode`).
+Why a walk of our own instead of the readers' message iterators: on the 1M-message bag of
+`python -m bench.import` (Range and Twist in zstd chunks), only iterating the messages, decoding none,
+took 44.7 s with the `mcap` package's `iter_messages` (a Message object per record) and 16.7 s with
+rosbags' MCAP storage reader (a BytesIO read, a struct unpack and a tuple per record, then a heap merge
+over the chunks), while decompressing every chunk took 0.39 s and this module's decompression plus numba
+walk 0.44 s (one run each, load average 5 on 2 cores). Here each chunk the reader's own index lists (the
+same chunks, chosen the same way) is read and decompressed with rosbags' own `decompress` (size and CRC
+checks included); a numba loop walks its records into arrays (channel, log time, data offset and length);
+the messages are put in the order the reader yields them (by log time, stable within a chunk; the chunks
+follow each other in time); and each topic's share of the chunk goes to its decoder at once (cdr_fast's
+batch decoders where they fit, else the generic decoder message by message).
 
-Not covered: the caller then reads the bag the usual way (which gives today's result, or today's error
-for a damaged file), because nothing has been handed on. That happens for .db3 storage, several storage
-files, per-message compression, a file without chunk indexes, chunks whose time ranges overlap (their
-messages interleave), a topic whose messages differ in length within a chunk or do not fit its batch
-decoder, a non-finite value (today's error names the message), and any record or chunk that does not
-parse (truncated, too short, unknown compression, a size or CRC mismatch, a log time past 2^63).
+Not covered, so the caller reads the bag the usual way, nothing having been handed on (which gives
+today's result, or today's error for a damaged file): plain .mcap files (mcap_file.py, the `mcap`
+package), .db3 storage, several storage files, per-message compression, a file without chunk indexes,
+chunks whose time ranges overlap (their messages interleave), header-stamp times, a topic whose
+connections decode differently, a message that does not decode or a non-finite value (today's error names
+the message), and a record or chunk that does not parse (truncated, too short, unknown compression, a
+size or CRC mismatch, a log time past 2^63).
 """
 
 from __future__ import annotations
@@ -37,9 +40,13 @@ _CHUNK_CRC = 9 + 24
 _CHUNK_DATA = 9 + 40
 """Offset of a Chunk record's data from its start, less the compression name."""
 
+MATRIX_MAX_LENGTH = 256
+"""Equally long messages up to this size go to a decoder as one byte matrix (gathered through an index
+eight times their size); longer ones as a list of bytes."""
+
 Decode = Callable[[np.ndarray | list[bytes]], np.ndarray | None]
-"""Raw CDR messages (an (n, length) uint8 matrix where they are equally long, else a list of bytes) →
-(n, width) float64 values, or None (they do not decode or fit)."""
+"""Raw CDR messages (an (n, length) uint8 matrix where they are equally long and short, else a list of
+bytes) → (n, width) float64 values, or None (they do not decode or fit)."""
 
 
 @njit(cache=True, nogil=True)
@@ -187,7 +194,7 @@ def read_chunked(
             for k in np.unique(which).tolist():
                 picked = order[which == k]
                 size = int(length[picked[0]])
-                if np.all(length[picked] == size):
+                if size <= MATRIX_MAX_LENGTH and np.all(length[picked] == size):
                     raws: np.ndarray | list[bytes] = buf[start[picked][:, None] + np.arange(size)]
                 else:
                     spans = zip(start[picked].tolist(), length[picked].tolist(), strict=True)

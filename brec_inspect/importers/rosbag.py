@@ -24,7 +24,6 @@ from brec_inspect.errors import BrecError, LogReadError
 from brec_inspect.importers.base import ImportOptions, TopicMeta
 from brec_inspect.importers.collector import TopicCollector
 from brec_inspect.importers.fields import normalize_type
-from brec_inspect.importers.mcap_chunks import chunked_storage, read_chunked
 from brec_inspect.importers.ros2_metadata import (
     StorageFigures,
     check_metadata_text,
@@ -293,6 +292,9 @@ class RosbagSource:
         reads the bag)."""
         if self.ros1 or any(c.stamp is not None for c in collectors.values()):
             return False
+        # numba: imported (and its cached code loaded) only when a bag is read this way
+        from brec_inspect.importers.mcap_chunks import chunked_storage, read_chunked
+
         topics = list(collectors)
         generic = {t: self.raw_decoder(t) for t in topics if collectors[t].fast is None}
         if None in generic.values():
