@@ -18,6 +18,7 @@ Other work on the machine shrinks the speed-up; the load average says how much t
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import os
 import re
@@ -30,6 +31,8 @@ import time
 import types
 from pathlib import Path
 
+import numpy as np
+
 REPO = Path(__file__).resolve().parents[1]
 DEMOS = ("l_demonstration", "slalom_demonstration")
 PHASES = ("import", "scoring", "plotting", "writing")
@@ -41,18 +44,43 @@ _FIGURE_IN_PAGE = re.compile(r"data:image/png;base64,[A-Za-z0-9+/=]*")
 # ------------------------------------------------------------------------------------------ 1. the figure
 
 
+_RENDERER_MODULES = ("png", "glyphs", "panels", "figure")
+"""The modules that draw the report figure, in import order: those a revision has are read from it."""
+
+
 def figure_before(revision: str) -> types.ModuleType:
-    """brec_inspect/reports/figure.py as it was at `revision`, importable beside today's."""
-    source = subprocess.run(
-        ["git", "show", f"{revision}:brec_inspect/reports/figure.py"],
-        capture_output=True, text=True, cwd=REPO,
-    )  # fmt: skip
-    if source.returncode != 0:
-        sys.exit(f"--before {revision}: cannot read the figure module from git: {source.stderr.strip()}")
-    module = types.ModuleType("figure_before")
-    sys.modules[module.__name__] = module  # dataclasses look their module up
-    exec(compile(source.stdout, f"{revision}:brec_inspect/reports/figure.py", "exec"), module.__dict__)
+    """brec_inspect/reports/figure.py as it was at `revision`, importable beside today's, drawing with that
+    revision's panels, glyphs and PNG encoder where it had them (not today's)."""
+    today = {name: sys.modules.get(f"brec_inspect.reports.{name}") for name in _RENDERER_MODULES}
+    module = None
+    try:
+        for name in _RENDERER_MODULES:
+            path = f"brec_inspect/reports/{name}.py"
+            source = subprocess.run(
+                ["git", "show", f"{revision}:{path}"], capture_output=True, text=True, cwd=REPO
+            )
+            if source.returncode != 0:
+                if name == "figure":
+                    sys.exit(f"--before {revision}: cannot read {path} from git: {source.stderr.strip()}")
+                continue
+            module = types.ModuleType(f"{name}_before")
+            sys.modules[module.__name__] = module  # dataclasses look their module up
+            sys.modules[f"brec_inspect.reports.{name}"] = module  # what the next ones import
+            exec(compile(source.stdout, f"{revision}:{path}", "exec"), module.__dict__)
+    finally:
+        for name, loaded in today.items():
+            if loaded is None:
+                sys.modules.pop(f"brec_inspect.reports.{name}", None)
+            else:
+                sys.modules[f"brec_inspect.reports.{name}"] = loaded
     return module
+
+
+def same_pixels(png_a: bytes, png_b: bytes) -> bool:
+    from PIL import Image
+
+    a, b = (np.asarray(Image.open(io.BytesIO(png)).convert("RGBA")) for png in (png_a, png_b))
+    return a.shape == b.shape and bool((a == b).all())
 
 
 def time_figures(revision: str, repeats: int, skills: str | None) -> None:
@@ -102,6 +130,7 @@ def time_figures(revision: str, repeats: int, skills: str | None) -> None:
         texts = [drawn_texts(w, analysis, labels=labels, truth=truth) for w in ways.values()]
         print(f"  {demo}: page outside the figure identical: {pages[0] == pages[1]}; "
               f"the same {len(texts[1])} texts drawn: {texts[0] == texts[1]}; "
+              f"same pixels: {same_pixels(old_png, new_png)}, same PNG bytes: {old_png == new_png}; "
               f"PNG {len(old_png) // 1024} KB before, {len(new_png) // 1024} KB now")  # fmt: skip
         if texts[0] != texts[1]:
             only = sorted(set(texts[0]) ^ set(texts[1]))
@@ -109,21 +138,37 @@ def time_figures(revision: str, repeats: int, skills: str | None) -> None:
 
 
 def drawn_texts(render, *args: object, **kwargs: object) -> list[str]:
-    """Every string the Agg renderer draws while `render` runs (titles, ticks, names, legends), sorted."""
+    """Every string an Agg renderer draws while `render` runs (titles, ticks, names, legends), sorted.
+
+    Recorded at RendererAgg.draw_text and at the report renderer's own draw_text (it draws kept glyphs),
+    once per text whichever of them a call passes through."""
     from matplotlib.backends.backend_agg import RendererAgg
 
+    from brec_inspect.reports.glyphs import CachedTextRenderer
+
     drawn: list[str] = []
-    original = RendererAgg.draw_text
+    depth = [0]
+    originals = {c: c.__dict__["draw_text"] for c in (RendererAgg, CachedTextRenderer)}
 
-    def record(self, gc, x, y, s, *rest, **options):
-        drawn.append(s)
-        return original(self, gc, x, y, s, *rest, **options)
+    def recorder(original):
+        def record(self, gc, x, y, s, *rest, **options):
+            if depth[0] == 0:
+                drawn.append(s)
+            depth[0] += 1
+            try:
+                return original(self, gc, x, y, s, *rest, **options)
+            finally:
+                depth[0] -= 1
 
-    RendererAgg.draw_text = record
+        return record
+
+    for renderer, original in originals.items():
+        renderer.draw_text = recorder(original)
     try:
         render(*args, **kwargs)
     finally:
-        RendererAgg.draw_text = original
+        for renderer, original in originals.items():
+            renderer.draw_text = original
     return sorted(drawn)
 
 

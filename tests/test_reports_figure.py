@@ -134,3 +134,35 @@ def test_long_curves_keep_what_each_pixel_column_shows() -> None:
     assert kept[0].tolist() == values[0].tolist() and kept[-1].tolist() == values[-1].tolist()
     short_t, short = column_extremes(t[:1000], values[:1000], columns)
     assert np.array_equal(short_t, t[:1000]) and np.array_equal(short, values[:1000])  # few: all kept
+
+
+def _pixels(renderer_class, texts) -> np.ndarray:
+    from matplotlib.font_manager import FontProperties
+
+    renderer = renderer_class(320, 120, 100)
+    gc = renderer.new_gc()
+    gc.set_foreground((0.2, 0.1, 0.6))
+    for x, y, text, size, angle in texts:
+        renderer.draw_text(gc, x, y, text, FontProperties(size=size), angle)
+    return np.asarray(renderer.buffer_rgba()).copy()
+
+
+def test_kept_glyphs_draw_exactly_what_matplotlib_draws() -> None:
+    from matplotlib.backends.backend_agg import RendererAgg
+
+    from brec_inspect.reports.glyphs import CachedTextRenderer
+
+    rng = np.random.default_rng(11)
+    strings = ["time [s]", "β-Comparison", "truth: FLW/FRW", "0.5", "Tür $5", "AVOID"]
+    texts = [
+        (float(rng.uniform(0, 200)), float(rng.uniform(20, 110)), strings[i % len(strings)],
+         (6.5, 7.5, 9.0)[i % 3], 0.0)
+        for i in range(40)
+    ]  # fmt: skip
+    texts += [(40.25, 60.5, "rotated", 8.0, 90.0)]  # drawn by matplotlib itself
+    expected = _pixels(RendererAgg, texts)
+    assert (expected[..., 3] > 0).sum() > 2000  # the texts were drawn at all
+    for _ in range(2):  # the second time every layout and glyph comes from what the first kept
+        np.testing.assert_array_equal(_pixels(CachedTextRenderer, texts), expected)
+    moved = [(x + 0.3, y - 0.7, s, size, angle) for x, y, s, size, angle in texts]
+    np.testing.assert_array_equal(_pixels(CachedTextRenderer, moved), _pixels(RendererAgg, moved))

@@ -22,6 +22,7 @@ from matplotlib.font_manager import FontProperties
 from matplotlib.ticker import MaxNLocator, ScalarFormatter
 from matplotlib.transforms import Bbox, TransformedBbox
 
+from brec_inspect.reports.glyphs import CachedTextRenderer
 from brec_inspect.reports.png import encode_png
 
 Color = tuple[float, ...]
@@ -296,7 +297,7 @@ class _SharedRendererCanvas(FigureCanvasAgg):
         if key not in kept:
             if len(kept) >= self._KEPT:
                 kept.pop(next(iter(kept)))
-            kept[key] = RendererAgg(width, height, self.figure.dpi)
+            kept[key] = CachedTextRenderer(width, height, self.figure.dpi)
         self.renderer = kept[key]
         return self.renderer
 
