@@ -185,7 +185,8 @@ def make_logs(folder: Path, n: int) -> None:
             shutil.copy(truth, folder / f"{demo}_{i:03d}.truth.json")
 
 
-def run_report(logs: Path, out: Path, jobs: int, skills: str | None) -> float:
+def run_report(code: Path, logs: Path, out: Path, jobs: int, skills: str | None) -> float:
+    """Wall seconds of one `brec-inspect report` process running the code in the folder `code`."""
     if out.exists():
         shutil.rmtree(out)
     command = [
@@ -201,7 +202,7 @@ def run_report(logs: Path, out: Path, jobs: int, skills: str | None) -> float:
     ]
     command += ["--skills", skills] if skills else []
     start = time.perf_counter()
-    proc = subprocess.run(command, capture_output=True, text=True, cwd=REPO)
+    proc = subprocess.run(command, capture_output=True, text=True, cwd=code)
     wall = time.perf_counter() - start
     if proc.returncode != 0:
         sys.exit(
@@ -210,57 +211,103 @@ def run_report(logs: Path, out: Path, jobs: int, skills: str | None) -> float:
     return wall
 
 
+def export_code(revision: str, folder: Path) -> Path:
+    """The package as it was at `revision`, unpacked into `folder`, to run beside this checkout's."""
+    folder.mkdir()
+    archive = subprocess.run(["git", "archive", revision, "brec_inspect"], capture_output=True, cwd=REPO)
+    if archive.returncode != 0:
+        sys.exit(f"--batch-before {revision}: {archive.stderr.decode(errors='replace').strip()}")
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
+    return folder
+
+
 def phase_means(out: Path) -> dict[str, float]:
     logs = json.loads((out / "timings.json").read_text())["logs"]
     return {p: sum(log[f"{p}_s"] for log in logs) / len(logs) for p in PHASES}
 
 
-def time_batches(n_logs: int, jobs: int, repeats: int, skills: str | None) -> None:
+def parts(wall: float, out: Path) -> str:
+    """Where one run's wall time went, from its timings.json: before the batch (interpreter, CLI, finding
+    the logs), until the first log started in each process, the logs, and the index after them."""
+    timings = json.loads((out / "timings.json").read_text())
+    processes = timings.get("processes")
+    if not processes:  # a revision whose timings.json has no per-process record
+        return f"batch {timings['wall_s']:.2f} s, {wall - timings['wall_s']:.2f} s before and after it"
+    index = timings.get("index_s", 0.0)
+    before = wall - timings["wall_s"] - index
+    first = ", ".join(f"{p['first_log_at_s']:.2f}" for p in processes)
+    busy = " / ".join(f"{p['busy_s']:.2f} ({p['logs']})" for p in processes)
+    waiting = timings["wall_s"] - max(p["last_log_done_s"] for p in processes)
+    return (
+        f"{before:.2f} s before the batch, first log at {first} s, busy {busy} s (logs), "
+        f"{waiting:.2f} s waiting, {index:.2f} s index"
+    )
+
+
+def time_batches(n_logs: int, jobs: int, repeats: int, skills: str | None, before: str | None) -> None:
     with tempfile.TemporaryDirectory(prefix="brec-bench-report-") as tmp:
         root = Path(tmp)
         logs = root / "logs"
         logs.mkdir()
         make_logs(logs, n_logs)
+        codes = {"now": REPO}
+        if before:
+            codes = {"before": export_code(before, root / "before"), **codes}
+            run_report(codes["before"], logs, root / "warm", 1, skills)  # its numba kernels compile once
         print(f"2. brec-inspect report, {n_logs} sample-sized logs, {os.cpu_count()} cores "
-              "(each run a fresh process, imports included)")  # fmt: skip
-        ratios = []
-        splits: dict[int, dict[str, float]] = {}
+              f"(each run a fresh process, imports included; before: {before or '-'})")  # fmt: skip
+        ratios: dict[str, list[float]] = {way: [] for way in codes}
+        splits: dict[tuple[str, int], dict[str, float]] = {}
+        serial: list[tuple[float, float]] = []
         for r in range(repeats):
-            times = {}
-            order = (1, jobs) if r % 2 == 0 else (jobs, 1)
-            loads = {}
-            for j in order:
-                loads[j] = os.getloadavg()[0]
-                times[j] = run_report(logs, root / f"jobs{j}", j, skills)
-                splits[j] = phase_means(root / f"jobs{j}")
-            pages_1 = {p.name: p.read_bytes() for p in (root / "jobs1").glob("*.html")}
-            pages_n = {p.name: p.read_bytes() for p in (root / f"jobs{jobs}").glob("*.html")}
-            ratios.append(times[1] / times[jobs])
-            starts = [startup(times[j], j, splits[j], n_logs) for j in (1, jobs)]
-            print(
-                f"  run {r + 1}: --jobs 1 {times[1]:6.2f} s (load {loads[1]:.1f}), --jobs {jobs} "
-                f"{times[jobs]:6.2f} s (load {loads[jobs]:.1f}): {ratios[-1]:.2f}x; "
-                f"pages identical: {pages_1 == pages_n}; start-up {starts[0]:.1f} s / {starts[1]:.1f} s"
-            )
-        print(f"  speed-up --jobs {jobs} / --jobs 1: median {statistics.median(ratios):.2f}x, best "
-              f"{max(ratios):.2f}x (target >= 1.7x on 2 cores)")  # fmt: skip
+            for way, code in codes.items():
+                times, loads, described = {}, {}, {}
+                for j in (1, jobs) if r % 2 == 0 else (jobs, 1):
+                    out = root / f"{way}{j}"
+                    loads[j] = os.getloadavg()[0]
+                    times[j] = run_report(code, logs, out, j, skills)
+                    splits[way, j] = phase_means(out)
+                    described[j] = parts(times[j], out)
+                pages_1 = {p.name: p.read_bytes() for p in (root / f"{way}1").glob("*.html")}
+                pages_n = {p.name: p.read_bytes() for p in (root / f"{way}{jobs}").glob("*.html")}
+                ratios[way].append(times[1] / times[jobs])
+                print(f"  run {r + 1} {way:>6}: --jobs 1 {times[1]:6.2f} s (load {loads[1]:.1f}), "
+                      f"--jobs {jobs} {times[jobs]:6.2f} s (load {loads[jobs]:.1f}): {ratios[way][-1]:.2f}x; "
+                      f"pages identical: {pages_1 == pages_n}")  # fmt: skip
+                for j in (1, jobs):
+                    print(f"      --jobs {j}: {described[j]}")
+                if way == "now":
+                    serial.append((serial_part(times[1], root / "now1"), times[1]))
+        if before:
+            now = {p.name: p.read_bytes() for p in (root / "now1").glob("*.html")}
+            was = {p.name: p.read_bytes() for p in (root / "before1").glob("*.html")}
+            print(f"  pages of now identical to before's: {now == was}")
+        for way in codes:
+            median = statistics.median(ratios[way])
+            print(f"  speed-up --jobs {jobs} / --jobs 1, {way}: median {median:.2f}x, "
+                  f"best {max(ratios[way]):.2f}x (target >= 1.7x on 2 cores)")  # fmt: skip
+        s = statistics.median(part for part, _ in serial)
+        ideal = statistics.median(t1 / (part + (t1 - part) / jobs) for part, t1 in serial)
+        print(f"  serial part of --jobs 1 now: median {s:.2f} s (its wall less the logs after the first, "
+              f"each at the median log's time); with it the ideal on {jobs} free cores is "
+              f"{ideal:.2f}x")  # fmt: skip
         print(
             "  per-log time split (mean ms, last run)  "
             + "  ".join(f"{p:>9}" for p in PHASES)
             + "      total"
         )
-        for j in (1, jobs):
-            total = sum(splits[j].values())
-            cells = "  ".join(f"{splits[j][p] * 1000:9.1f}" for p in PHASES)
-            print(f"   --jobs {j:<31} {cells}  {total * 1000:9.1f}")
-        print(
-            "  start-up: wall minus the per-log work shared among the processes (interpreter, imports, "
-            "numba's compiled kernels, the library): paid once per run whatever --jobs is"
-        )
+        for (way, j), split in splits.items():
+            total = sum(split.values())
+            cells = "  ".join(f"{split[p] * 1000:9.1f}" for p in PHASES)
+            print(f"   {way:>6} --jobs {j:<23} {cells}  {total * 1000:9.1f}")
 
 
-def startup(wall: float, jobs: int, split: dict[str, float], n_logs: int) -> float:
-    return wall - sum(split.values()) * n_logs / jobs
+def serial_part(wall: float, out: Path) -> float:
+    """Seconds of a --jobs 1 run that more processes cannot share: all but the logs after the first,
+    each counted at the median log's time (the first log also pays the imports and first-use costs)."""
+    logs = json.loads((out / "timings.json").read_text())["logs"]
+    per_log = statistics.median(sum(log[f"{p}_s"] for p in PHASES) for log in logs)
+    return wall - per_log * (len(logs) - 1)
 
 
 def main() -> None:
@@ -273,13 +320,17 @@ def main() -> None:
     parser.add_argument(
         "--before", default=BEFORE, help=f"git revision of the figure before (default {BEFORE})"
     )
+    parser.add_argument(
+        "--batch-before", default=None, metavar="REV",
+        help="also run the batches with the package as it was at this git revision, side by side",
+    )  # fmt: skip
     parser.add_argument("--skip-batch", action="store_true", help="only the figure comparison")
     args = parser.parse_args()
     if not (REPO / "sample_logs" / f"{DEMOS[0]}.csv").is_file():
         sys.exit("sample_logs/ is missing: run .venv/bin/python sample_logs/generate.py first")
     time_figures(args.before, args.figures, args.skills)
     if not args.skip_batch:
-        time_batches(args.logs, args.jobs, args.repeats, args.skills)
+        time_batches(args.logs, args.jobs, args.repeats, args.skills, args.batch_before)
 
 
 if __name__ == "__main__":

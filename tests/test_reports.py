@@ -16,7 +16,7 @@ from conftest import SAMPLE_LOGS, run_cli
 
 from brec_inspect.errors import BrecError, LogReadError
 from brec_inspect.reports.batch import ReportOptions, run_batch, segments_csv
-from brec_inspect.reports.batch_logs import expand_logs, make_tasks, safe_stem
+from brec_inspect.reports.batch_logs import expand_logs, longest_first, make_tasks, safe_stem
 from brec_inspect.reports.figure import band_rows, render_activity_figure, render_report_figure
 from brec_inspect.reports.page import IndexEntry, LinkedFile, render_index, render_log_page
 from brec_inspect.reports.truth import TruthReading, read_truth, truth_path_for
@@ -229,6 +229,22 @@ def test_logs_from_folders_globs_and_paths(tmp_path: Path) -> None:
     assert found == [str(tmp_path / n) for n in ("a.csv", "b.csv", "bag")]
 
 
+def test_a_pool_gets_the_largest_logs_first(tmp_path: Path) -> None:
+    (tmp_path / "bag").mkdir()
+    sizes = {
+        "small.csv": 10,
+        "large.csv": 3000,
+        "same.csv": 10,
+        "bag/metadata.yaml": 500,
+        "bag/b_0.db3": 2000,
+    }
+    for name, size in sizes.items():
+        (tmp_path / name).write_bytes(b"x" * size)
+    logs = [str(tmp_path / n) for n in ("small.csv", "missing.csv", "bag", "same.csv", "large.csv")]
+    ordered = [Path(t.log).name for t in longest_first(make_tasks(logs))]
+    assert ordered == ["large.csv", "bag", "small.csv", "same.csv", "missing.csv"]  # ties as given
+
+
 def test_segments_csv_has_one_row_per_segment() -> None:
     text = segments_csv(make_analysis(label='say "hi", then go').segments)
     lines = text.splitlines()
@@ -328,6 +344,9 @@ def test_batch_writes_pages_and_files(inline_run: Path) -> None:
     assert 'id="truth"' in page and "CORRIDOR" in page
     timings = json.loads((inline_run / "timings.json").read_text())
     assert {"import_s", "scoring_s", "plotting_s", "writing_s"} <= set(timings["logs"][1])
+    (process,) = timings["processes"]  # inline: this one, every log one after the other
+    assert process["logs"] == 3 and 0 <= process["first_log_at_s"] <= process["last_log_done_s"]
+    assert process["busy_s"] <= timings["wall_s"] and timings["index_s"] >= 0
 
 
 def test_a_broken_log_is_in_the_index_and_the_others_go_on(inline_run: Path) -> None:
@@ -343,10 +362,24 @@ def test_a_broken_log_is_in_the_index_and_the_others_go_on(inline_run: Path) -> 
 def test_two_processes_give_the_same_pages(
     batch_logs: Path, library: str | None, inline_run: Path, tmp_path: Path
 ) -> None:
-    run_batch(
-        expand_logs([str(batch_logs)]), ReportOptions(str(tmp_path), library=library), jobs=2, progress=False
+    """Run as a user's process would be: the one that starts the workers draws nothing itself (no
+    matplotlib, no torch: its imports would hold the workers' start back)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from brec_inspect.reports.batch import ReportOptions, run_batch; "
+        "from brec_inspect.reports.batch_logs import expand_logs; "
+        f"options = ReportOptions({str(tmp_path)!r}, library={library!r}); "
+        f"run_batch(expand_logs([{str(batch_logs)!r}]), options, jobs=2, progress=False); "
+        "print(sorted(m for m in ('matplotlib', 'torch', 'numba') if m in sys.modules))"
     )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "[]"
     assert _page_differences(tmp_path, inline_run) == []
+    processes = json.loads((tmp_path / "timings.json").read_text())["processes"]
+    assert sum(p["logs"] for p in processes) == 3 and 1 <= len(processes) <= 2
 
 
 @pytest.mark.slow

@@ -57,15 +57,19 @@ def report(
     *,
     import_options: ImportOptions,
 ) -> None:
-    from brec_inspect.reports.batch import ReportOptions, run_batch
+    from brec_inspect.reports.batch import ReportOptions, run_batch, start_workers
     from brec_inspect.reports.batch_logs import expand_logs
 
+    if skills is not None:
+        opt.existing_path(skills)
+    if out.exists() and not out.is_dir():
+        raise BrecError(f"--out {out}: exists and is not a folder")
+    found = expand_logs(logs, exclude=out)
+    start_workers(jobs, scheduler, len(found))  # their start-up overlaps the checks below
     if skills is not None:
         from brec_inspect.analysis import load_library
 
         load_library(opt.existing_path(skills))  # not a library: a bad option, not every log failing
-    if out.exists() and not out.is_dir():
-        raise BrecError(f"--out {out}: exists and is not a folder")
     options = ReportOptions(
         out_dir=str(out),
         library=str(skills) if skills is not None else None,
@@ -73,7 +77,6 @@ def report(
         import_options=import_options,
         rrd=rrd,
     )
-    found = expand_logs(logs, exclude=out)
     with terminal_progress().step(f"Reporting {len(found)} log{'s' if len(found) != 1 else ''}"):
         batch = run_batch(found, options, jobs=jobs, scheduler=scheduler)
     n_ok = len(batch.results) - len(batch.failed)

@@ -15,6 +15,7 @@ import io
 import json
 import multiprocessing
 import os
+import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -24,7 +25,8 @@ from pathlib import Path
 from brec_inspect.errors import BrecError
 from brec_inspect.fileio import atomic_write_bytes, atomic_write_text
 from brec_inspect.importers.base import ImportOptions
-from brec_inspect.reports.batch_logs import LogTask, make_tasks
+from brec_inspect.reports.batch_logs import LogTask, longest_first, make_tasks
+from brec_inspect.reports.batch_timings import batch_timings
 from brec_inspect.spreadsheet import text_cell
 
 PHASES: tuple[str, ...] = ("import", "scoring", "plotting", "writing")
@@ -55,6 +57,9 @@ class LogResult:
     skill_sequence: tuple[str, ...] = ()
     files: tuple[str, ...] = ()
     timings_s: dict[str, float] = field(default_factory=dict)
+    span: tuple[int, float, float] = (0, 0.0, 0.0)
+    """The process that reported the log and when it started and ended (epoch seconds): how the batch's
+    wall time divides into start-up, work and waiting (`timings.json`)."""
 
     @property
     def ok(self) -> bool:
@@ -94,17 +99,19 @@ class BatchResult:
 def report_log(task: LogTask, options: ReportOptions) -> LogResult:
     """Report one log: read it, score it, draw it, write its page and files. Never raises."""
     timings: dict[str, float] = {}
+    start = time.time()
     try:
-        return _report_log(task, options, timings)
+        result = _report_log(task, options, timings)
     except BrecError as err:
-        return LogResult(task.log, task.stem, error=_one_line(str(err)), timings_s=timings)
+        result = LogResult(task.log, task.stem, error=_one_line(str(err)), timings_s=timings)
     except Exception as err:  # a bug, not the log's fault: say so, and let the batch go on
-        return LogResult(
+        result = LogResult(
             task.log,
             task.stem,
             error=_one_line(f"internal error: {type(err).__name__}: {err}"),
             timings_s=timings,
         )
+    return dataclasses.replace(result, span=(os.getpid(), start, time.time()))
 
 
 def _report_log(task: LogTask, options: ReportOptions, timings: dict[str, float]) -> LogResult:
@@ -113,10 +120,10 @@ def _report_log(task: LogTask, options: ReportOptions, timings: dict[str, float]
     from brec_inspect.reports.page import LinkedFile, render_log_page
     from brec_inspect.reports.truth import read_truth
 
-    _single_threaded_torch()
     clock = _PhaseClock(timings)
     with clock("scoring"):
         library, library_name = _library(options.library)
+    _single_threaded_torch()
     result = analyse_log(
         task.log, options.import_options, library, method=options.method, device=options.device,
         strict_labels=False, library_name=library_name, allow_unfit=True, progress=clock.stage,
@@ -221,11 +228,11 @@ def _library(path: str | None) -> tuple[object, str]:
 
 
 def _single_threaded_torch() -> None:
-    """One thread per task: workers already fill the cores, and one thread gives the same floats (and so
-    the same pages) however the batch is run."""
-    import torch
-
-    if torch.get_num_threads() != 1:
+    """One torch thread per task, where the analysis uses torch at all (it is imported with the library's
+    recognizers that need it, never for this): workers already fill the cores, and one thread gives the
+    same floats (and so the same pages) however the batch is run."""
+    torch = sys.modules.get("torch")
+    if torch is not None and torch.get_num_threads() != 1:
         torch.set_num_threads(1)
 
 
@@ -253,13 +260,9 @@ def process_runner(jobs: int) -> Runner:
     them from that clean, single-threaded process, so each starts warm instead of paying it again."""
 
     def run(tasks: Sequence[LogTask], options: ReportOptions) -> Iterator[LogResult]:
-        if "forkserver" in multiprocessing.get_all_start_methods():
-            context = multiprocessing.get_context("forkserver")
-            context.set_forkserver_preload(list(WORKER_PRELOAD))
-        else:
-            context = multiprocessing.get_context("spawn")
+        context = _worker_context()
         with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-            futures = {pool.submit(report_log, task, options): task for task in tasks}
+            futures = {pool.submit(report_log, task, options): task for task in longest_first(tasks)}
             for future in as_completed(futures):
                 task = futures[future]
                 try:
@@ -268,6 +271,26 @@ def process_runner(jobs: int) -> Runner:
                     yield LogResult(task.log, task.stem, error=_one_line(f"worker failed: {err!r}"))
 
     return run
+
+
+def _worker_context() -> multiprocessing.context.BaseContext:
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(list(WORKER_PRELOAD))
+    return context
+
+
+def start_workers(jobs: int | None, scheduler: str | None, n_tasks: int) -> None:
+    """Start the fork server of a batch that will run in local processes, before the batch itself: its
+    start-up (`reports.worker_start`) then runs on another core while this process checks the options
+    and sets the batch up. A no-op for an inline or Dask batch, or where there is no fork server."""
+    if scheduler or runner_jobs(jobs, n_tasks) <= 1:
+        return
+    if _worker_context().get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
 
 
 def dask_runner(address: str) -> Runner:
@@ -286,8 +309,9 @@ def dask_runner(address: str) -> Runner:
         from dask.distributed import as_completed as dask_completed
 
         with client:
-            futures = client.map(report_log, list(tasks), options=options, pure=False)
-            by_key = {f.key: t for f, t in zip(futures, tasks, strict=True)}
+            ordered = longest_first(tasks)
+            futures = client.map(report_log, ordered, options=options, pure=False)
+            by_key = {f.key: t for f, t in zip(futures, ordered, strict=True)}
             for future in dask_completed(futures):
                 task = by_key[future.key]
                 try:
@@ -318,15 +342,17 @@ def run_batch(
     scheduler: str | None = None,
     progress: bool = True,
 ) -> BatchResult:
-    """Report every log, then write index.html, index.json and timings.json into `options.out_dir`."""
-    from brec_inspect.reports.page import IndexEntry, render_index
+    """Report every log, then write index.html, index.json and timings.json into `options.out_dir`.
 
+    The pages are imported after the logs ran: in a parallel batch this process only waits for the
+    workers, and importing them first would hold the workers' start back."""
     tasks = make_tasks(logs)
     out = Path(options.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     options = dataclasses.replace(options, out_dir=str(out.resolve()))
     runner = runner_for(jobs, scheduler, len(tasks))
-    start = time.perf_counter()
+    start_workers(jobs, scheduler, len(tasks))
+    started_at, start = time.time(), time.perf_counter()
     by_stem: dict[str, LogResult] = {}
     with _progress(progress, len(tasks)) as advance:
         for result in runner(tasks, options):
@@ -334,6 +360,8 @@ def run_batch(
             advance(result)
     wall_s = time.perf_counter() - start
     results = tuple(by_stem[t.stem] for t in tasks)
+
+    from brec_inspect.reports.page import IndexEntry, render_index
 
     entries = [
         IndexEntry(
@@ -351,11 +379,9 @@ def run_batch(
     index_path = out / "index.html"
     atomic_write_text(index_path, index)
     atomic_write_text(out / "index.json", json.dumps([r.to_dict() for r in results], indent=1) + "\n")
-    timings = {
-        "runner": f"dask {scheduler}" if scheduler else f"--jobs {runner_jobs(jobs, len(tasks))}",
-        "wall_s": wall_s,
-        "logs": [{"log": r.log, **{f"{p}_s": r.timings_s.get(p, 0.0) for p in PHASES}} for r in results],
-    }
+    runner_name = f"dask {scheduler}" if scheduler else f"--jobs {runner_jobs(jobs, len(tasks))}"
+    index_s = time.perf_counter() - start - wall_s
+    timings = batch_timings(runner_name, PHASES, started_at, wall_s, index_s, results)
     atomic_write_text(out / "timings.json", json.dumps(timings, indent=1) + "\n")
     return BatchResult(results, wall_s, index_path)
 

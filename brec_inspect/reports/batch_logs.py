@@ -101,3 +101,19 @@ def safe_stem(log: str) -> str:
     stem = name[: -len(Path(name).suffix)] if Path(name).suffix else name
     stem = re.sub(r"[^A-Za-z0-9._-]+", "_", stem).strip("._") or "log"
     return f"{stem}-log" if stem.lower() in _RESERVED_STEMS else stem
+
+
+def longest_first(tasks: Sequence[LogTask]) -> list[LogTask]:
+    """The tasks by the size of their logs, largest first (ties in the given order): run in that order
+    by a pool, a long log never starts last and keeps one process busy while the others idle."""
+    return sorted(tasks, key=lambda task: -_size(Path(task.log)))
+
+
+def _size(path: Path) -> int:
+    """Bytes of a log file, or of every file in a log folder (a ROS2 bag); 0 where it cannot be read."""
+    try:
+        if path.is_dir():
+            return sum(f.stat().st_size for f in path.rglob("*") if f.is_file())
+        return path.stat().st_size
+    except OSError:
+        return 0

@@ -17,17 +17,11 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from brec_inspect.colors import skill_color
-from brec_inspect.models import registry
 from brec_inspect.reports.panels import Panel, StackedPanels, autoscale
 from brec_inspect.reports.png import encode_png
+from brec_inspect.reports.titles import METHOD_ORDER, METHOD_TITLES
 from brec_inspect.reports.truth import TruthReading
 from brec_inspect.results import Analysis, Segment
-from brec_inspect.segmentation.combine import COMBINED
-
-METHOD_TITLES: dict[str, str] = {**registry.TITLES, COMBINED: COMBINED}
-"""The paper's names for the recognizers, as panel titles."""
-
-METHOD_ORDER: tuple[str, ...] = (*registry.NAMES, COMBINED)
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ import jinja2
 
 from brec_inspect import __version__
 from brec_inspect.colors import skill_color_hex
-from brec_inspect.reports.figure import METHOD_TITLES
+from brec_inspect.reports.titles import METHOD_TITLES
 from brec_inspect.reports.truth import TruthReading
 from brec_inspect.results import Analysis, Segment
 
