@@ -166,3 +166,14 @@ def test_kept_glyphs_draw_exactly_what_matplotlib_draws() -> None:
         np.testing.assert_array_equal(_pixels(CachedTextRenderer, texts), expected)
     moved = [(x + 0.3, y - 0.7, s, size, angle) for x, y, s, size, angle in texts]
     np.testing.assert_array_equal(_pixels(CachedTextRenderer, moved), _pixels(RendererAgg, moved))
+    shifted = [(x - 0.45, y + 0.2, s + "!", size, angle) for x, y, s, size, angle in texts]  # new glyphs
+    drawn: list[np.ndarray] = []
+    threads = [threading.Thread(target=lambda: drawn.append(_pixels(CachedTextRenderer, shifted)))
+               for _ in range(3)]  # fmt: skip
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert len(drawn) == 3
+    for pixels in drawn:  # rendered at once in three threads, each with its own font objects
+        np.testing.assert_array_equal(pixels, _pixels(RendererAgg, shifted))

@@ -33,8 +33,8 @@ _MAX_ENTRIES = 50_000
 """Kept layouts and bitmaps (each a few hundred bytes) before the caches start over: a bound for a
 long-lived process drawing ever new strings, far above what a batch's recurring texts need."""
 
-Layout = tuple[tuple["FT2Font", int, float, float], ...]
-"""A laid-out text: per glyph its font, glyph index and offset (right, up) in pixels from the origin."""
+Layout = tuple[tuple[str, int, float, float], ...]
+"""A laid-out text: per glyph its font file, glyph index and offset (right, up) in pixels from the origin."""
 
 _IDENTITY = np.array([[0x10000, 0], [0, 0x10000]])
 _lock = threading.Lock()
@@ -56,12 +56,12 @@ class CachedTextRenderer(RendererAgg):
         antialiased = bool(gc.get_antialiased())
         glyphs = self._layout(s, prop, size, flags, features, language)
         height = self.height
-        for font, glyph, dx, dy in glyphs:  # dy is upwards, as in matplotlib's own loop
+        for file, glyph, dx, dy in glyphs:  # dy is upwards, as in matplotlib's own loop
             px, py = round(0x40 * (x + dx)), round(0x40 * (height - y + dy))
-            key = (font.fname, size, self.dpi, glyph, flags, antialiased, px & 0x3F, py & 0x3F)
+            key = (file, size, self.dpi, glyph, flags, antialiased, px & 0x3F, py & 0x3F)
             kept = _bitmaps.get(key)
             if kept is None:
-                kept = _render(font, size, self.dpi, glyph, flags, antialiased, px & 0x3F, py & 0x3F)
+                kept = _render(file, size, self.dpi, glyph, flags, antialiased, px & 0x3F, py & 0x3F)
                 _keep(_bitmaps, key, kept)
             buffer, left, top = kept
             # draw_text_image's y is downwards and names the bitmap's bottom row.
@@ -79,15 +79,19 @@ class CachedTextRenderer(RendererAgg):
             font.clear()
             font.set_size(size, self.dpi)
             items = font._layout(s, flags=flags, features=features, language=language)
-            glyphs = tuple((item.ft_object, item.glyph_index, item.x, item.y) for item in items)
+            glyphs = tuple((item.ft_object.fname, item.glyph_index, item.x, item.y) for item in items)
             _keep(_layouts, key, glyphs)
         return glyphs
 
 
 def _render(
-    font: FT2Font, size: float, dpi: float, glyph: int, flags, antialiased: bool, fx: int, fy: int
+    file: str, size: float, dpi: float, glyph: int, flags, antialiased: bool, fx: int, fy: int
 ) -> tuple[np.ndarray, int, int]:
-    """The glyph's bitmap at sub-pixel offset (fx, fy) in 1/64 pixel, and its left and top edges there."""
+    """The glyph's bitmap at sub-pixel offset (fx, fy) in 1/64 pixel, and its left and top edges there.
+
+    Rendered with this thread's font object for the file (matplotlib keeps one per thread: a font's
+    size and transform are state that two threads must not share)."""
+    font = get_font(file)
     font.set_size(size, dpi)
     font._set_transform(_IDENTITY, [fx, fy])
     bitmap = font._render_glyph(glyph, flags, RenderMode.NORMAL if antialiased else RenderMode.MONO)
