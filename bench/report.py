@@ -1,18 +1,23 @@
 """Benchmark the reports: the figure drawn as before against now, and `report --jobs 2` against `--jobs 1`.
 
-1. The figure of each sample log, drawn by the renderer as it was at `--before` (read from git: eight
-   Axes, Pillow's PNG) and by this checkout's, alternately in one process, `--figures` times each: wall
-   and CPU ms per figure and the ratio (target: <= 150 ms per figure). Also checks that each log's page
-   is the same bytes outside the embedded figure, and that the same things are drawn (the texts).
+1. The figure of each sample log, drawn by the renderer as it was at `--before` (read from git: its
+   figure, panels, glyph and PNG modules, where it had them) and by this checkout's, alternately in one
+   process, `--figures` times each: wall and CPU ms per figure and the ratio (target: <= 150 ms per
+   figure). Also checks that each log's page is the same bytes outside the embedded figure, that the same
+   texts are drawn, and whether the pixels and the PNG bytes are the same. Then the PNG encoders on one
+   figure's pixels (this one at three zlib levels, Pillow at the level matplotlib's savefig uses).
 2. A batch of `--logs` sample-sized logs with --jobs 1 and with --jobs 2, each a fresh
    `brec-inspect report` process as a user runs it (start-up and imports included), `--repeats` times,
-   alternating which goes first: wall time, the load average before each run, and the ratio (target:
-   >= 1.7x on 2 cores). Where a log's time goes (from the batch's timings.json) and the start-up cost that
-   no number of processes shortens: the wall time minus the per-log work divided among the processes.
+   alternating which goes first; with `--batch-before REV` also the package as it was at REV, side by
+   side. Per run: wall time, the load average before it, the ratio (target: >= 1.7x on 2 cores) and where
+   the wall time went (timings.json): before the batch (interpreter, CLI), until each process's first log
+   (the workers' start-up), busy per process, waiting for the last, the index. Then the serial part of
+   the --jobs 1 run and the speed-up it leaves at best, and where a log's time goes.
 
 Other work on the machine shrinks the speed-up; the load average says how much there was.
 
     .venv/bin/python -m bench.report [--logs 16] [--repeats 3] [--figures 5] [--skills LIB] [--before REV]
+        [--batch-before REV] [--skip-batch]
 """
 
 from __future__ import annotations
@@ -135,6 +140,45 @@ def time_figures(revision: str, repeats: int, skills: str | None) -> None:
         if texts[0] != texts[1]:
             only = sorted(set(texts[0]) ^ set(texts[1]))
             print(f"    texts in one only: {only}")
+
+
+def time_encoders(repeats: int, skills: str | None) -> None:
+    """The PNG encoders on one report figure's pixels: ms CPU and KB, median of `repeats`."""
+    from PIL import Image
+
+    from brec_inspect.pipeline import analyse_log
+    from brec_inspect.reports import png
+    from brec_inspect.reports.figure import report_figure
+    from brec_inspect.reports.truth import read_truth
+
+    log = REPO / "sample_logs" / f"{DEMOS[1]}.csv"
+    result = analyse_log(log, library=skills, allow_unfit=True, strict_labels=False)
+    figure = report_figure(result.analysis, result.labels.segments, read_truth(log))
+    figure.png()
+    pixels = np.asarray(figure.canvas.buffer_rgba()).copy()
+    rgb = np.ascontiguousarray(pixels[..., :3])
+
+    def pillow(level: int) -> bytes:
+        buffer = io.BytesIO()
+        Image.fromarray(rgb).save(buffer, "PNG", compress_level=level)  # as matplotlib's savefig does
+        return buffer.getvalue()
+
+    ways = {
+        "this encoder, zlib level 1 (the report's)": lambda: png.encode_png(pixels),
+        "this encoder, zlib level 3": lambda: png.encode_png(pixels, level=3),
+        "this encoder, zlib level 6": lambda: png.encode_png(pixels, level=6),
+        "Pillow, compress_level 1": lambda: pillow(1),
+        "Pillow, compress_level 6 (matplotlib's savefig)": lambda: pillow(6),
+    }
+    print(f"  PNG encoders on the {DEMOS[1]} figure's pixels ({pixels.shape[1]}x{pixels.shape[0]}), "
+          f"median of {repeats}:")  # fmt: skip
+    for name, encode in ways.items():
+        times = []
+        for _ in range(repeats):
+            start = time.process_time()
+            data = encode()
+            times.append(time.process_time() - start)
+        print(f"    {name:<48} {statistics.median(times) * 1000:6.1f} ms CPU  {len(data) // 1024:5d} KB")
 
 
 def drawn_texts(render, *args: object, **kwargs: object) -> list[str]:
@@ -329,6 +373,7 @@ def main() -> None:
     if not (REPO / "sample_logs" / f"{DEMOS[0]}.csv").is_file():
         sys.exit("sample_logs/ is missing: run .venv/bin/python sample_logs/generate.py first")
     time_figures(args.before, args.figures, args.skills)
+    time_encoders(max(args.figures, 5), args.skills)
     if not args.skip_batch:
         time_batches(args.logs, args.jobs, args.repeats, args.skills, args.batch_before)
 
