@@ -177,3 +177,28 @@ def test_kept_glyphs_draw_exactly_what_matplotlib_draws() -> None:
     assert len(drawn) == 3
     for pixels in drawn:  # rendered at once in three threads, each with its own font objects
         np.testing.assert_array_equal(pixels, _pixels(RendererAgg, shifted))
+
+
+def test_kept_glyphs_step_aside_where_they_would_not_draw_matplotlibs_pixels(monkeypatch) -> None:
+    """A matplotlib whose internals render glyphs otherwise is caught by the probe: every text is then
+    drawn by matplotlib itself."""
+    from matplotlib.backends.backend_agg import RendererAgg
+
+    from brec_inspect.reports import glyphs
+
+    assert glyphs._glyphs_agree()  # this matplotlib: the kept glyphs are exact
+    real_render = glyphs._render
+
+    def off_by_one(*args):
+        buffer, left, top = real_render(*args)
+        return buffer, left + 1, top
+
+    monkeypatch.setattr(glyphs, "_render", off_by_one)
+    monkeypatch.setattr(glyphs, "_bitmaps", {})
+    glyphs._glyphs_agree.cache_clear()
+    try:
+        assert not glyphs._glyphs_agree()
+        texts = [(12.3, 40.6, "β-Comparison", 8.0, 0.0), (80.0, 90.0, "AVOID", 7.5, 0.0)]
+        np.testing.assert_array_equal(_pixels(glyphs.CachedTextRenderer, texts), _pixels(RendererAgg, texts))
+    finally:
+        glyphs._glyphs_agree.cache_clear()

@@ -9,12 +9,15 @@ same names, titles and tick labels on every page, so both are kept here:
   FreeType renders a glyph moved by whole pixels to the same bitmap, moved, so a kept bitmap placed at
   its whole-pixel offset gives exactly the pixels matplotlib would have drawn.
 
-Only plain text (no mathtext, no TeX) at angle 0 is drawn from the caches; everything else, and any
-matplotlib without the glyph-level calls used here, goes through matplotlib's own `draw_text`.
+Only plain text (no mathtext, no TeX) at angle 0 is drawn from the caches; everything else goes through
+matplotlib's own `draw_text`. The glyph-level calls used here are matplotlib's internals (3.11): a
+matplotlib without them, or one whose pixels for a probe text differ from its own `draw_text`'s (checked
+once per process, `_glyphs_agree`), draws every text its own way.
 """
 
 from __future__ import annotations
 
+import functools
 import threading
 
 import numpy as np
@@ -47,41 +50,73 @@ class CachedTextRenderer(RendererAgg):
 
     def draw_text(self, gc, x, y, s, prop, angle, ismath=False, mtext=None):
         # docstring inherited
-        if ismath or angle or not _GLYPH_LEVEL:
+        if ismath or angle or not _glyphs_agree():
             return super().draw_text(gc, x, y, s, prop, angle, ismath=ismath, mtext=mtext)
-        flags = backend_agg.get_hinting_flag()
-        size = prop.get_size_in_points()
-        features = mtext.get_fontfeatures() if mtext is not None else None
-        language = mtext.get_language() if mtext is not None else None
-        antialiased = bool(gc.get_antialiased())
-        glyphs = self._layout(s, prop, size, flags, features, language)
-        height = self.height
-        for file, glyph, dx, dy in glyphs:  # dy is upwards, as in matplotlib's own loop
-            px, py = round(0x40 * (x + dx)), round(0x40 * (height - y + dy))
-            key = (file, size, self.dpi, glyph, flags, antialiased, px & 0x3F, py & 0x3F)
-            kept = _bitmaps.get(key)
-            if kept is None:
-                kept = _render(file, size, self.dpi, glyph, flags, antialiased, px & 0x3F, py & 0x3F)
-                _keep(_bitmaps, key, kept)
-            buffer, left, top = kept
-            # draw_text_image's y is downwards and names the bitmap's bottom row.
-            self._renderer.draw_text_image(
-                buffer, left + (px >> 6), int(height) - (top + (py >> 6)) + buffer.shape[0], 0, gc
-            )
+        _draw_kept(self, gc, x, y, s, prop, angle, mtext)
 
-    def _layout(self, s, prop, size, flags, features, language) -> Layout:
-        """The text's glyphs (font, glyph index, offset right and up in pixels), laid out once."""
-        paths = tuple(fontManager._find_fonts_by_props(prop))
-        key = (paths, size, self.dpi, s, flags, features and tuple(features), language)
-        glyphs = _layouts.get(key)
-        if glyphs is None:
-            font = get_font(paths)
-            font.clear()
-            font.set_size(size, self.dpi)
-            items = font._layout(s, flags=flags, features=features, language=language)
-            glyphs = tuple((item.ft_object.fname, item.glyph_index, item.x, item.y) for item in items)
-            _keep(_layouts, key, glyphs)
-        return glyphs
+
+def _draw_kept(renderer: RendererAgg, gc, x, y, s, prop, angle, mtext=None) -> None:
+    """Draw the plain, unrotated text s at (x, y) on renderer from the kept layouts and bitmaps."""
+    flags = backend_agg.get_hinting_flag()
+    size = prop.get_size_in_points()
+    features = mtext.get_fontfeatures() if mtext is not None else None
+    language = mtext.get_language() if mtext is not None else None
+    antialiased = bool(gc.get_antialiased())
+    glyphs = _layout(s, prop, size, renderer.dpi, flags, features, language)
+    height = renderer.height
+    for file, glyph, dx, dy in glyphs:  # dy is upwards, as in matplotlib's own loop
+        px, py = round(0x40 * (x + dx)), round(0x40 * (height - y + dy))
+        key = (file, size, renderer.dpi, glyph, flags, antialiased, px & 0x3F, py & 0x3F)
+        kept = _bitmaps.get(key)
+        if kept is None:
+            kept = _render(file, size, renderer.dpi, glyph, flags, antialiased, px & 0x3F, py & 0x3F)
+            _keep(_bitmaps, key, kept)
+        buffer, left, top = kept
+        # draw_text_image's y is downwards and names the bitmap's bottom row.
+        renderer._renderer.draw_text_image(
+            buffer, left + (px >> 6), int(height) - (top + (py >> 6)) + buffer.shape[0], 0, gc
+        )
+
+
+def _layout(s, prop, size, dpi, flags, features, language) -> Layout:
+    """The text's glyphs (font, glyph index, offset right and up in pixels), laid out once."""
+    paths = tuple(fontManager._find_fonts_by_props(prop))
+    key = (paths, size, dpi, s, flags, features and tuple(features), language)
+    glyphs = _layouts.get(key)
+    if glyphs is None:
+        font = get_font(paths)
+        font.clear()
+        font.set_size(size, dpi)
+        items = font._layout(s, flags=flags, features=features, language=language)
+        glyphs = tuple((item.ft_object.fname, item.glyph_index, item.x, item.y) for item in items)
+        _keep(_layouts, key, glyphs)
+    return glyphs
+
+
+@functools.cache
+def _glyphs_agree() -> bool:
+    """Whether the kept glyphs draw exactly matplotlib's pixels here: a probe of sizes, sub-pixel
+    positions and non-ASCII text drawn both ways (a few milliseconds, once per process)."""
+    if not _GLYPH_LEVEL:
+        return False
+    from matplotlib.font_manager import FontProperties
+
+    probes = [
+        (3.3, 12.6, "time [s] 0.5", 7.5),
+        (41.7, 30.2, "β-Comparison Tür", 9.0),
+        (5.0, 44.0, "AVOID", 6.5),
+    ]
+    pixels = []
+    for draw in (RendererAgg.draw_text, _draw_kept):
+        renderer = RendererAgg(160, 56, 100)
+        gc = renderer.new_gc()
+        try:
+            for x, y, text, size in probes:
+                draw(renderer, gc, x, y, text, FontProperties(size=size), 0.0)
+        except (AttributeError, TypeError, ValueError, RuntimeError):
+            return False  # the internals changed their calls
+        pixels.append(np.asarray(renderer.buffer_rgba()).copy())
+    return bool((pixels[0][..., 3] > 0).any() and np.array_equal(pixels[0], pixels[1]))
 
 
 def _render(
