@@ -8,7 +8,7 @@ import shutil
 from pathlib import Path
 
 import pytest
-from conftest import SAMPLE_LOGS, assert_clean_error, run_cli
+from conftest import REPO, SAMPLE_LOGS, assert_clean_error, run_cli
 
 L_DEMO = SAMPLE_LOGS / "l_demonstration.csv"
 
@@ -92,3 +92,26 @@ def test_labels_of_a_changed_log_are_refused_until_relabel(tmp_path: Path) -> No
     result = run_cli("segment", log)
     assert result.returncode == 0, result.stderr
     assert "left wall" in result.stdout and "warning" not in result.stdout
+
+
+def test_segment_on_the_cpu_imports_no_torch_matplotlib_or_rerun(tmp_path: Path) -> None:
+    """Their imports were most of the command's start-up; scoring on the CPU needs none of them."""
+    import subprocess
+    import sys
+
+    seen = tmp_path / "modules.json"
+    code = (
+        "import atexit, json, sys\n"
+        "from brec_inspect.cli.main import run\n"
+        "atexit.register(lambda: open(sys.argv[1], 'w').write(json.dumps(sorted(sys.modules))))\n"
+        "run(sys.argv[2:])\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code, seen, "segment", L_DEMO, "-o", tmp_path / "l.json"],
+        capture_output=True, text=True, timeout=120, cwd=REPO,  # this checkout's code
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    modules = set(json.loads(seen.read_text()))
+    assert "brec_inspect.models.beta" in modules and "numba" in modules  # it really scored the log
+    heavy = {m.split(".")[0] for m in modules} & {"torch", "matplotlib", "rerun"}
+    assert not heavy, heavy

@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 import torch
-from conftest import assert_clean_error, run_cli
+from conftest import SAMPLE_LOGS, assert_clean_error, run_cli
 
 from brec_inspect.errors import BrecError
 from brec_inspect.models import nets
@@ -135,3 +135,53 @@ def test_cuda_without_a_gpu_is_a_one_line_error(tmp_path):
     )
     assert_clean_error(result, "CUDA")
     assert not (tmp_path / "x.brec").exists()
+
+
+def _torch_and_numpy_outputs(net: nets.NetWeights, inputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    from brec_inspect.models.net_weights import predict
+
+    return nets.torch_predict(net, inputs, "cpu"), predict(net, inputs, "cpu")
+
+
+def test_numpy_forward_is_torchs_on_the_default_library():
+    """The forward pass that scores logs on the CPU (NumPy) against torch's, every net of the library."""
+    from brec_inspect.importers import load_log
+    from brec_inspect.models.library import SkillLibrary, default_library_path
+    from brec_inspect.stream import resample
+
+    library = SkillLibrary.load(default_library_path())
+    scaled, _ = library.scale(resample(load_log(SAMPLE_LOGS / "slalom_demonstration.csv"), 10.0))
+    checked = 0
+    for net in library.recognizers["aann"].networks_:
+        by_torch, by_numpy = _torch_and_numpy_outputs(net, scaled.events)
+        np.testing.assert_allclose(by_numpy, by_torch, rtol=0, atol=1e-6)
+        checked += 1
+    for net in library.recognizers["beta"].controllers_:
+        by_torch, by_numpy = _torch_and_numpy_outputs(net, scaled.x)
+        np.testing.assert_allclose(by_numpy, by_torch, rtol=0, atol=1e-6)
+        assert by_numpy.dtype == np.float64 and by_numpy.shape == (scaled.n_samples, scaled.y.shape[1])
+        checked += 1
+    assert checked == 2 * len(library.skills)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_numpy_forward_is_torchs_on_random_nets(seed):
+    rng = np.random.default_rng(seed)
+    d_in, hidden, d_out = rng.integers(1, 12), rng.integers(1, 9), rng.integers(1, 12)
+    net = nets.NetWeights(
+        *(rng.uniform(-1, 1, shape).astype(np.float32) for shape in ((d_in, hidden), (hidden,),
+                                                                       (hidden, d_out), (d_out,)))
+    )  # fmt: skip
+    inputs = rng.uniform(-0.2, 1.2, (5000, d_in))
+    by_torch, by_numpy = _torch_and_numpy_outputs(net, inputs)
+    np.testing.assert_allclose(by_numpy, by_torch, rtol=0, atol=1e-6)
+    assert np.abs(by_torch).max() > 0.1  # real outputs, not zeros on both sides
+
+
+def test_a_device_other_than_the_cpu_is_still_checked_when_scoring():
+    from brec_inspect.models.net_weights import predict
+
+    net = nets.NetWeights(np.ones((2, 3), np.float32), np.zeros(3, np.float32), np.ones((3, 1), np.float32),
+                          np.zeros(1, np.float32))  # fmt: skip
+    with pytest.raises(BrecError, match=r"^device 'nonsense' is not a torch device"):
+        predict(net, np.zeros((4, 2)), "nonsense")

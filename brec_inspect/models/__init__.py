@@ -5,6 +5,7 @@
     beta.py              β-Comparison (eq. 5, 8)       aann.py   AANN-Comparison (eq. 6)
     s_comparison.py      S-Comparison (Algorithm 1, eq. 7)
     network_recognizer.py  what β and AANN share: one small net per skill, trained in one batched run
+    net_weights.py       a trained network's weights and its forward pass (NumPy on the CPU, no torch)
     nets.py              the batched trainer of those networks (torch)
     library.py           SkillLibrary: train, score, merge
     brec_format.py       the .brec file: write, read, check

@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from brec_inspect.errors import BrecError
-from brec_inspect.models.nets import NetWeights, predict
+from brec_inspect.models.net_weights import NetWeights, predict
 from brec_inspect.models.network_recognizer import NetworkRecognizer
 from brec_inspect.stream import EventStream
 

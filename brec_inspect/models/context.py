@@ -28,7 +28,6 @@ from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
-import torch
 
 from brec_inspect.errors import BrecError
 from brec_inspect.models.augment import Augmentation, augmented, spliced
@@ -133,6 +132,8 @@ class ContextComparison:
         return self
 
     def _train(self, z: np.ndarray, labels: np.ndarray, progress: ProgressFn | None) -> None:
+        import torch  # only training needs it: scoring (`_classify`) is NumPy
+
         torch.manual_seed(self.seed)
         inputs = torch.as_tensor(z, dtype=torch.float32)
         targets = torch.as_tensor(labels, dtype=torch.int64)

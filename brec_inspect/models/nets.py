@@ -12,6 +12,9 @@ zero gradient and never move (they are cut off again before the weights are retu
 Each net has its own seed (initial weights and the order of its mini-batches) and takes steps only while
 it has data left in an epoch, so a net trained here is the net it would be if it were trained alone:
 adding a skill to a library does not change the other skills' networks.
+
+Scoring needs only the forward pass, which brec_inspect.models.net_weights runs without torch on the CPU;
+`torch_predict` here is that forward pass on another device.
 """
 
 from __future__ import annotations
@@ -26,13 +29,7 @@ import torch
 
 from brec_inspect.errors import BrecError
 from brec_inspect.models.base import ProgressFn
-
-BATCH_SIZE = 32
-"""Mini-batch size. The paper counts training in epochs (100); with batches of 32 a 4000-sample demonstration
-gives 125 updates per epoch, enough for a 5-node net to converge within the paper's 100 epochs."""
-
-LEARNING_RATE = 0.01
-"""Adam step size; measured: the reconstruction loss of the sample skills levels off well before epoch 100."""
+from brec_inspect.models.net_weights import BATCH_SIZE, LEARNING_RATE, NetTask, NetWeights
 
 ADAM_BETAS = (0.9, 0.999)
 ADAM_EPS = 1e-8
@@ -40,37 +37,6 @@ ADAM_EPS = 1e-8
 _FUSED_ADAM_DEVICES = ("cpu", "cuda")
 """Where torch.optim.Adam runs as one fused kernel per step (the same update; measured on the default
 library's ten nets: training 25 % faster on the CPU than Adam's default per-tensor loop)."""
-
-
-@dataclass(frozen=True)
-class NetTask:
-    """One network to train: inputs (n, d_in) → targets (n, d_out), float, with its own seed."""
-
-    inputs: np.ndarray
-    targets: np.ndarray
-    seed: int
-
-
-@dataclass(frozen=True)
-class NetWeights:
-    """A trained net: out = tanh(x @ w1 + b1) @ w2 + b2. Shapes (d_in, h), (h,), (h, d_out), (d_out,)."""
-
-    w1: np.ndarray
-    b1: np.ndarray
-    w2: np.ndarray
-    b2: np.ndarray
-
-    def arrays(self, prefix: str) -> dict[str, np.ndarray]:
-        return {
-            f"{prefix}/w1": self.w1,
-            f"{prefix}/b1": self.b1,
-            f"{prefix}/w2": self.w2,
-            f"{prefix}/b2": self.b2,
-        }
-
-    @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray], prefix: str) -> NetWeights:
-        return cls(*(np.asarray(arrays[f"{prefix}/{k}"], dtype=np.float32) for k in ("w1", "b1", "w2", "b2")))
 
 
 @contextmanager
@@ -130,8 +96,9 @@ def train_networks(
         return net.weights(train_batched(net, epochs, learning_rate, progress), tasks)
 
 
-def predict(weights: NetWeights, inputs: np.ndarray, device: str = "cpu") -> np.ndarray:
-    """The net's output for every row of `inputs` (n, d_in) → (n, d_out), float64."""
+def torch_predict(weights: NetWeights, inputs: np.ndarray, device: str = "cpu") -> np.ndarray:
+    """The net's output for every row of `inputs` (n, d_in) → (n, d_out), float64, computed by torch on
+    `device` (`net_weights.predict` runs it for any device but the CPU)."""
     dev = torch_device(device)
     with torch.no_grad(), _one_thread(dev):
         xt = torch.as_tensor(np.asarray(inputs, dtype=np.float32), device=dev)

@@ -16,7 +16,7 @@ import numpy as np
 from brec_inspect.errors import BrecError
 from brec_inspect.models import defaults
 from brec_inspect.models.base import ProgressFn, TrainingProgress, stage
-from brec_inspect.models.nets import BATCH_SIZE, LEARNING_RATE, NetTask, NetWeights, train_networks
+from brec_inspect.models.net_weights import BATCH_SIZE, LEARNING_RATE, NetTask, NetWeights
 from brec_inspect.stream import EventStream
 
 if TYPE_CHECKING:
@@ -125,6 +125,8 @@ def fit_jointly(
             raise ValueError(
                 "recognizers trained jointly must share hidden, epochs, device and batch settings"
             )
+    from brec_inspect.models.nets import train_networks  # torch: only training needs it
+
     per_recognizer = [r.network_tasks(demonstrations) for r in recognizers]
     tasks = [t for group in per_recognizer for t in group]
     weights = train_networks(

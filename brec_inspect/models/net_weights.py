@@ -1,0 +1,75 @@
+"""A small network without torch: what it is trained on (`NetTask`), its trained weights (`NetWeights`) and
+its forward pass (`predict`), for β- and AANN-Comparison.
+
+Scoring a log only runs the forward pass, out = tanh(x · w1 + b1) · w2 + b2, a few (n, d) × (d, 5) products.
+On the CPU that is NumPy in float32, the precision the nets were trained in (torch's own forward gives the
+same outputs to 1e-6, tests/test_models_nets.py), so `brec-inspect segment` does not import torch (2.7 s of
+its start-up). Another device (`--device cuda|mps`) runs torch's forward (brec_inspect.models.nets), which
+is imported only then, as it is for training.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+BATCH_SIZE = 32
+"""Mini-batch size. The paper counts training in epochs (100); with batches of 32 a 4000-sample demonstration
+gives 125 updates per epoch, enough for a 5-node net to converge within the paper's 100 epochs."""
+
+LEARNING_RATE = 0.01
+"""Adam step size; measured: the reconstruction loss of the sample skills levels off well before epoch 100."""
+
+
+@dataclass(frozen=True)
+class NetTask:
+    """One network to train: inputs (n, d_in) → targets (n, d_out), float, with its own seed."""
+
+    inputs: np.ndarray
+    targets: np.ndarray
+    seed: int
+
+
+@dataclass(frozen=True)
+class NetWeights:
+    """A trained net: out = tanh(x @ w1 + b1) @ w2 + b2. Shapes (d_in, h), (h,), (h, d_out), (d_out,)."""
+
+    w1: np.ndarray
+    b1: np.ndarray
+    w2: np.ndarray
+    b2: np.ndarray
+
+    def arrays(self, prefix: str) -> dict[str, np.ndarray]:
+        return {
+            f"{prefix}/w1": self.w1,
+            f"{prefix}/b1": self.b1,
+            f"{prefix}/w2": self.w2,
+            f"{prefix}/b2": self.b2,
+        }
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray], prefix: str) -> NetWeights:
+        return cls(*(np.asarray(arrays[f"{prefix}/{k}"], dtype=np.float32) for k in ("w1", "b1", "w2", "b2")))
+
+
+def forward(weights: NetWeights, inputs: np.ndarray) -> np.ndarray:
+    """The net's output for every row of `inputs` (n, d_in) → (n, d_out), computed in float32 with NumPy,
+    returned as float64."""
+    x = np.asarray(inputs, dtype=np.float32)
+    hidden = x @ np.asarray(weights.w1, dtype=np.float32)
+    hidden += np.asarray(weights.b1, dtype=np.float32)
+    np.tanh(hidden, out=hidden)
+    out = hidden @ np.asarray(weights.w2, dtype=np.float32)
+    out += np.asarray(weights.b2, dtype=np.float32)
+    return out.astype(np.float64)
+
+
+def predict(weights: NetWeights, inputs: np.ndarray, device: str = "cpu") -> np.ndarray:
+    """The net's output for every row of `inputs` (n, d_in) → (n, d_out), float64: NumPy on the CPU,
+    torch on any other device (a one-line error where that device does not exist)."""
+    if device == "cpu":
+        return forward(weights, inputs)
+    from brec_inspect.models.nets import torch_predict  # torch only where a GPU is asked for
+
+    return torch_predict(weights, inputs, device)
