@@ -1,0 +1,44 @@
+"""A float array as JSON text, exactly as `json.dumps(values.tolist())` writes it, made in bulk.
+
+`json.dumps` formats every float with Python's repr (the shortest digits that read back as the same
+float), one Python float at a time: for the segment JSON of a long log (26 arrays of a million values) that
+is most of the command's time. Arrow's float-to-string cast writes the same shortest digits in C++
+(double-conversion), and where repr writes fixed notation with a fraction, 1e-4 ≤ |x| < 1e9, its text
+is repr's (tests/test_json_floats.py compares both on millions of values across all magnitudes). Every
+other value (integral ones, which repr writes with ".0", tiny, huge, NaN and ±inf, which JSON spells NaN,
+Infinity, -Infinity) is written by `json.dumps` itself, so the text is the same byte for byte.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+BULK_MIN_VALUES = 4096
+"""Shorter arrays go through `json.dumps` directly: the bulk path would cost more in importing pyarrow than
+it saves (the sample logs' arrays are a few hundred values)."""
+
+_FIXED_LOW, _FIXED_HIGH = 1e-4, 1e9
+"""Magnitudes where repr and Arrow's cast both write fixed notation (repr keeps it up to 1e16; Arrow turns
+to exponents from 1e10 on, so the bound stays below that)."""
+
+
+def float_array_json(values: np.ndarray) -> str:
+    """`json.dumps(np.asarray(values, dtype=np.float64).tolist())` of a 1-D array, byte for byte."""
+    v = np.asarray(values, dtype=np.float64)
+    if v.ndim != 1 or v.size < BULK_MIN_VALUES:
+        return json.dumps(v.tolist())
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    magnitude = np.abs(v)
+    with np.errstate(invalid="ignore"):  # NaN and inf are neither fixed nor integral: json.dumps writes them
+        fixed = (magnitude >= _FIXED_LOW) & (magnitude < _FIXED_HIGH) & (np.trunc(v) != v)
+    text = pc.cast(pa.array(v), pa.string())
+    others = ~fixed
+    if others.any():
+        written = json.dumps(v[others].tolist())[1:-1].split(", ")  # no float's text holds ", "
+        text = pc.replace_with_mask(text, pa.array(others), pa.array(written, pa.string()))
+    whole = pa.ListArray.from_arrays(pa.array([0, len(v)], pa.int32()), text)
+    return "[" + pc.binary_join(whole, ", ")[0].as_py() + "]"
