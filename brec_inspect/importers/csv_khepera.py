@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from brec_inspect.errors import LogReadError
+from brec_inspect.importers import csv_numeric
 from brec_inspect.importers.base import ImportOptions, LogDescription, TopicInfo
 from brec_inspect.stream import DEFAULT_RATE_HZ, EventStream, StreamSource
 
@@ -39,14 +40,22 @@ _SNIFF_BYTES = 64 * 1024
 
 @dataclass(frozen=True)
 class _Table:
-    """The CSV parsed into columns: names, file line numbers, and the raw cells."""
+    """The CSV parsed into columns: names, file line numbers, and the raw cells.
+
+    `numbers` holds every cell as a float where the fast path (csv_numeric) read the whole body; `rows`
+    then holds the first row's cells only (what the column roles are judged on)."""
 
     names: tuple[str, ...]
     rows: list[list[str]]
-    lines: list[int]  # file line number of each row (1-based)
+    lines: Sequence[int]  # file line number of each row (1-based)
     has_header: bool
     delimiter: str
     empty_lines: tuple[int, ...] = ()  # empty rows between the first and the last row, skipped
+    numbers: np.ndarray | None = None
+
+    @property
+    def n_rows(self) -> int:
+        return len(self.lines)
 
 
 class KheperaCsvImporter:
@@ -73,12 +82,12 @@ class KheperaCsvImporter:
             detail = "ignored (text)" if kind == "text" else ""
             if name == selection.time_column:
                 role, detail = "time", selection.time_detail
-            topics.append(TopicInfo(name=name, type=kind, count=len(table.rows), role=role, detail=detail))
+            topics.append(TopicInfo(name=name, type=kind, count=table.n_rows, role=role, detail=detail))
         notes = [f"delimiter {table.delimiter!r}", "header row" if table.has_header else "no header row"]
         if selection.time_column is None:
             notes.append(f"no time column: clock from --rate ({selection.rate_hz:g} Hz)")
         return LogDescription(
-            path=str(path), format=self.name, topics=tuple(topics), message_count=len(table.rows),
+            path=str(path), format=self.name, topics=tuple(topics), message_count=table.n_rows,
             notes=tuple(notes),
         )  # fmt: skip
 
@@ -130,6 +139,10 @@ def _read_table(path: Path, options: ImportOptions) -> _Table:
     if not text.strip():
         raise LogReadError(f"{path}: the file is empty")
     delimiter = options.delimiter or _sniff_delimiter(text)
+    if csv_numeric.is_plain(text, delimiter):
+        table = _plain_numeric_table(text, delimiter, options)
+        if table is not None:
+            return table
     reader = csv.reader(io.StringIO(text, newline=""), delimiter=delimiter, skipinitialspace=True)
     records: list[tuple[int, list[str]]] = []
     empty: list[int] = []
@@ -170,6 +183,30 @@ def _read_table(path: Path, options: ImportOptions) -> _Table:
         names=tuple(names), rows=[r for _, r in body], lines=[ln for ln, _ in body],
         has_header=has_header, delimiter=delimiter,
         empty_lines=tuple(n for n in empty if records[0][0] < n < records[-1][0]),
+    )  # fmt: skip
+
+
+def _plain_numeric_table(text: str, delimiter: str, options: ImportOptions) -> _Table | None:
+    """The table of a plain numeric CSV read by the fast path, or None: read it cell by cell. The first two
+    lines are read as the cell-by-cell reader reads them (header or not, the column names)."""
+    first_two = "\n".join(text.split("\n", 2)[:2])
+    reader = csv.reader(io.StringIO(first_two, newline=""), delimiter=delimiter, skipinitialspace=True)
+    head = [[cell.strip() for cell in row] for row in reader]
+    if len(head) < 2 or not all(any(head_row) for head_row in head):
+        return None
+    has_header = options.has_header if options.has_header is not None else _looks_like_header(
+        [(1, head[0]), (2, head[1])]
+    )  # fmt: skip
+    names = head[0] if has_header else [f"c{j}" for j in range(len(head[0]))]
+    if not names or names[-1] == "" or len(set(names)) != len(names):
+        return None  # a trailing delimiter or duplicate names: the cell-by-cell reader's cases
+    numbers = csv_numeric.numeric_cells(text, delimiter, int(has_header), len(names))
+    if numbers is None:
+        return None
+    first_line = 1 + int(has_header)
+    return _Table(
+        names=tuple(names), rows=[head[int(has_header)]], lines=range(first_line, first_line + len(numbers)),
+        has_header=has_header, delimiter=delimiter, numbers=numbers,
     )  # fmt: skip
 
 
@@ -228,7 +265,7 @@ class _Selection:
 def _select(path: Path, table: _Table, options: ImportOptions) -> _Selection:
     """Which columns are time, sensors and actions: the user's patterns, else the canonical names, else
     by name (action-like names are actions, every other numeric column is a sensor)."""
-    first = table.rows[0]
+    first = table.rows[0]  # the first row's cells, on either path
     text_columns = frozenset(j for j, cell in enumerate(first) if cell != "" and not _is_number(cell))
     numeric = [n for j, n in enumerate(table.names) if j not in text_columns]
 
@@ -310,7 +347,7 @@ def natural_key(name: str) -> list[object]:
 
 
 def _numeric_matrix(path: Path, table: _Table, columns: Sequence[str]) -> np.ndarray:
-    out = np.empty((len(table.rows), len(columns)), dtype=np.float64)
+    out = np.empty((table.n_rows, len(columns)), dtype=np.float64)
     for k, name in enumerate(columns):
         j = table.names.index(name)
         out[:, k] = _column_values(path, table, j)
@@ -318,6 +355,8 @@ def _numeric_matrix(path: Path, table: _Table, columns: Sequence[str]) -> np.nda
 
 
 def _column_values(path: Path, table: _Table, j: int) -> np.ndarray:
+    if table.numbers is not None:
+        return table.numbers[:, j].copy()
     name = table.names[j]
     values = np.empty(len(table.rows), dtype=np.float64)
     for i, row in enumerate(table.rows):
@@ -344,7 +383,7 @@ def _first_time(table: _Table, selection: _Selection) -> float:
 
 def _time_axis(path: Path, table: _Table, selection: _Selection) -> np.ndarray:
     if selection.time_column is None:
-        return np.arange(len(table.rows), dtype=np.float64) / selection.rate_hz
+        return np.arange(table.n_rows, dtype=np.float64) / selection.rate_hz
     j = table.names.index(selection.time_column)
     values = _column_values(path, table, j)
     if selection.time_is_index:
