@@ -55,14 +55,28 @@ class NetWeights:
 
 def forward(weights: NetWeights, inputs: np.ndarray) -> np.ndarray:
     """The net's output for every row of `inputs` (n, d_in) → (n, d_out), computed in float32 with NumPy,
-    returned as float64."""
-    x = np.asarray(inputs, dtype=np.float32)
-    hidden = x @ np.asarray(weights.w1, dtype=np.float32)
-    hidden += np.asarray(weights.b1, dtype=np.float32)
+    returned as float64.
+
+    The samples lie along the rows of a transposed copy, and each layer is a sum over its inputs of one
+    weight column times one input row: a dozen contiguous element-wise passes. A BLAS product of these
+    shapes ((n, 10) × (10, 5)) spends its time splitting the rows among threads (measured 3x slower than
+    this on a busy 2-core machine) and gives bits that depend on the split."""
+    x = np.ascontiguousarray(np.asarray(inputs).T, dtype=np.float32)  # (d_in, n)
+    hidden = _layer(x, weights.w1, weights.b1)
     np.tanh(hidden, out=hidden)
-    out = hidden @ np.asarray(weights.w2, dtype=np.float32)
-    out += np.asarray(weights.b2, dtype=np.float32)
-    return out.astype(np.float64)
+    return _layer(hidden, weights.w2, weights.b2).T.astype(np.float64)
+
+
+def _layer(x: np.ndarray, w: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(w.T · x + b) in float32 for inputs x (d, n): the outputs (k, n), summed over the d inputs in order."""
+    w = np.asarray(w, dtype=np.float32)
+    out = np.empty((w.shape[1], x.shape[1]), dtype=np.float32)
+    out[:] = np.asarray(b, dtype=np.float32)[:, None]
+    term = np.empty_like(out)
+    for j in range(w.shape[0]):
+        np.multiply(w[j][:, None], x[j][None, :], out=term)
+        out += term
+    return out
 
 
 def predict(weights: NetWeights, inputs: np.ndarray, device: str = "cpu") -> np.ndarray:
