@@ -7,7 +7,9 @@ The log is the sample logs end to end on one 10 Hz clock (as bench/view.py build
 --compare-samples N the same two commands also run on the first N samples, side by side, so the cost per
 sample can be compared across sizes. Targets: `segment` <= 45 s with peak memory <= 2 GB.
 
-    .venv/bin/python -m bench.million [--samples 1000000] [--compare-samples 100000]
+With --segment-only the viewer's recording is left out (it takes longer than `segment` itself).
+
+    .venv/bin/python -m bench.million [--samples 1000000] [--compare-samples 100000] [--segment-only]
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=1_000_000)
     parser.add_argument("--compare-samples", type=int, default=0, help="also run on this many samples")
+    parser.add_argument("--segment-only", action="store_true", help="leave out `LOG --save out.rrd`")
     args = parser.parse_args()
     sizes = [n for n in (args.compare_samples, args.samples) if n > 0]
     with tempfile.TemporaryDirectory(prefix="brec-bench-million-") as tmp:
@@ -59,10 +62,10 @@ def main() -> None:
             rows = concatenated_log(log, n)
             py = [sys.executable, "-m", "brec_inspect"]
             print(f"{rows:,} samples:")
-            for name, args_ in (
-                ("segment -o out.json", ["segment", str(log), "-o", str(folder / f"seg{n}.json")]),
-                ("LOG --save out.rrd ", [str(log), "--save", str(folder / f"view{n}.rrd")]),
-            ):
+            commands = [("segment -o out.json", ["segment", str(log), "-o", str(folder / f"seg{n}.json")])]
+            if not args.segment_only:
+                commands.append(("LOG --save out.rrd ", [str(log), "--save", str(folder / f"view{n}.rrd")]))
+            for name, args_ in commands:
                 wall, cpu, peak = measured([*py, *args_])
                 verdict = ""
                 if name.startswith("segment") and rows >= 1_000_000:

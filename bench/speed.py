@@ -14,14 +14,20 @@
    the compiler's first-call cost: a fresh process with an empty numba cache, then one with the cache.
 4. `brec-inspect segment` on the L-demonstration and on the 100,000-sample stream: in-process `analyse`
    and the command end to end (a fresh process of this checkout: imports, reading the CSV, scoring,
-   segmenting, writing the JSON) (target <= 5 s for the 100k stream end to end).
+   segmenting, writing the JSON) (target <= 5 s for the 100k stream end to end), with a breakdown:
+   start-up (`brec-inspect --version`: the interpreter and the CLI's imports; the L-demonstration end to
+   end: also the pipeline's imports and loading numba's compiled kernels) and the 100k stream's stages in
+   one process (reading the CSV, analyse, writing the JSON). With --before REV the same commands also run
+   on that revision (`git archive` of it into a temporary folder, its numba cache warmed first), taking
+   turns with this checkout, and the two JSON outputs of each log are compared.
 
-Run: .venv/bin/python -m bench.speed [--reference-samples N]
+Run: .venv/bin/python -m bench.speed [--reference-samples N] [--segment-only] [--before REV]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -147,6 +153,95 @@ def search_side_by_side(stream: EventStream, library: SkillLibrary) -> bool:
     return same and gap <= 1e-9
 
 
+def fresh_process_s(command: list[str], cwd: Path) -> float:
+    """Wall-clock seconds of `command` in a fresh process run from `cwd` (that checkout's code)."""
+    start = time.perf_counter()
+    done = subprocess.run(
+        command, capture_output=True, text=True, cwd=cwd, env={**os.environ, "PYTHONPATH": str(cwd)}
+    )
+    wall = time.perf_counter() - start
+    if done.returncode != 0:
+        sys.exit(f"{' '.join(command[2:])} failed in {cwd}: {done.stderr.strip()[-300:]}")
+    return wall
+
+
+def checkout_of(revision: str, folder: Path) -> Path:
+    """The files of `revision` (git archive) under `folder`, to run as it was."""
+    archive = subprocess.run(["git", "archive", revision], cwd=ROOT, capture_output=True)
+    if archive.returncode != 0:
+        sys.exit(f"--before {revision}: {archive.stderr.decode().strip()}")
+    folder.mkdir(parents=True)
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
+    return folder
+
+
+def compare_outputs(before: Path, now: Path) -> str:
+    """Whether two segment JSON files are the same bytes, else how far apart they are."""
+    if before.read_bytes() == now.read_bytes():
+        return "identical bytes"
+    a, b = json.loads(before.read_text()), json.loads(now.read_text())
+    spans = [[(s["skill"], s["start_s"], s["end_s"]) for s in i["segments"]] for i in a["interpretations"]]
+    spans_now = [
+        [(s["skill"], s["start_s"], s["end_s"]) for s in i["segments"]] for i in b["interpretations"]
+    ]
+    gap = max(
+        float(np.max(np.abs(np.asarray(levels, dtype=float) - np.asarray(b["activity"][m][k], dtype=float))))
+        for m, by_skill in a["activity"].items() for k, levels in by_skill.items()
+    )  # fmt: skip
+    same = sum(x == y for x, y in zip(spans, spans_now, strict=False))
+    return (f"bytes differ: activity within {gap:.1e}, default segments "
+            f"{'the same' if spans[0] == spans_now[0] else 'DIFFERENT'}, {same} of {len(spans)} "
+            "interpretations the same spans")  # fmt: skip
+
+
+def segment_end_to_end(stream: EventStream, library: SkillLibrary, before: str | None) -> None:
+    """Section 4: start-up and the 100k stream's stages, end to end, this checkout (and `before`)."""
+    from brec_inspect.analysis import analyse
+    from brec_inspect.fileio import atomic_write_chunks
+
+    l_demo = load_log(SAMPLES / "l_demonstration.csv")
+    _, l_s = timed(analyse, l_demo, library)
+    _, big_s = timed(analyse, stream, library)
+    print(f"  in-process analyse: L-demonstration {l_s:.2f} s, {N_STREAM:,}-sample stream {big_s:.2f} s")
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        big_csv = folder / "stream100k.csv"
+        write_csv(stream, big_csv)
+        read, read_s = timed(load_log, big_csv)
+        analysis, analyse_s = timed(analyse, read, library)
+        chunks = (piece.encode() for piece in (*analysis.json_chunks(), "\n"))
+        _, write_s = timed(atomic_write_chunks, folder / "inproc.json", chunks)
+        print(f"  {N_STREAM:,}-sample CSV in one process: read {read_s:.2f} s, analyse {analyse_s:.2f} s, "
+              f"write the JSON {write_s:.2f} s ({load_average()})")  # fmt: skip
+        checkouts = {"now": ROOT}
+        if before:
+            checkouts = {"before": checkout_of(before, folder / "before"), "now": ROOT}
+            py = [sys.executable, "-m", "brec_inspect"]
+            fresh_process_s([*py, "segment", str(SAMPLES / "l_demonstration.csv")], checkouts["before"])
+        runs = {
+            "start-up: `brec-inspect --version`": ["--version"],
+            "`segment l_demonstration.csv -o out.json`": ["segment", str(SAMPLES / "l_demonstration.csv")],
+            f"`segment {big_csv.name} -o out.json`": ["segment", str(big_csv)],
+        }
+        for what, args_ in runs.items():
+            walls: dict[str, list[float]] = {name: [] for name in checkouts}
+            for _ in range(2):  # taking turns, best of two: the machine is shared
+                for name, cwd in checkouts.items():
+                    out = folder / f"{name}-{len(args_)}-{args_[-1].split('/')[-1]}.json"
+                    command = [sys.executable, "-m", "brec_inspect", *args_]
+                    walls[name].append(
+                        fresh_process_s(command + (["-o", str(out)] if len(args_) > 1 else []), cwd)
+                    )
+            figures = ", ".join(f"{name} {min(w):.2f} s" for name, w in walls.items())
+            ratio = f" (before/now {min(walls['before']) / min(walls['now']):.2f}x)" if before else ""
+            print(f"  {what} end to end: {figures}{ratio} ({load_average()})")
+            if before and len(args_) > 1:
+                name = args_[-1].split("/")[-1]
+                outputs = (folder / f"before-2-{name}.json", folder / f"now-2-{name}.json")
+                print(f"    output: {compare_outputs(*outputs)}")
+    print("  (target <= 5 s for the 100k stream end to end)")
+
+
 def load_average() -> str:
     """The machine's load (1, 5, 15 min) and cores, printed beside the figures: on a shared machine every
     wall-clock time is inflated by the other processes."""
@@ -157,9 +252,16 @@ def load_average() -> str:
 def main() -> int:
     parser = argparse.ArgumentParser(description="brec-inspect speed benchmark")
     parser.add_argument("--reference-samples", type=int, default=REFERENCE_SAMPLES)
+    parser.add_argument("--segment-only", action="store_true", help="only section 4 (segment end to end)")
+    parser.add_argument("--before", metavar="REV", help="also run section 4 on this git revision")
     args = parser.parse_args()
     sample_skill_paths()  # a clear error if the sample logs are missing
     print(f"({load_average()})")
+    if args.segment_only:
+        library = SkillLibrary.load(default_library_path())
+        print(f"== segment end to end, {N_STREAM:,}-sample stream")
+        segment_end_to_end(long_stream(N_STREAM), library, args.before)
+        return 0
 
     print("== training the whole five-skill library on sample_logs/skills/*.csv")
     trained, train_s = timed(build)
@@ -189,28 +291,7 @@ def main() -> int:
     search_ok = search_side_by_side(stream, library)
 
     print("== segment (analyse: resample, three recognizers, combination, segments, interpretations)")
-    try:
-        from brec_inspect.analysis import analyse
-    except ImportError as err:
-        print(f"  brec_inspect.analysis not available: {err}")
-        return 0 if diff < 1e-6 else 1
-    l_demo = load_log(SAMPLES / "l_demonstration.csv")
-    _, l_s = timed(analyse, l_demo, library)
-    _, big_s = timed(analyse, stream, library)
-    print(f"  in-process analyse: L-demonstration {l_s:.2f} s, {N_STREAM:,}-sample stream {big_s:.2f} s")
-    with tempfile.TemporaryDirectory() as tmp:
-        big_csv = Path(tmp) / "stream100k.csv"
-        write_csv(stream, big_csv)
-        for log in (SAMPLES / "l_demonstration.csv", big_csv):
-            out = Path(tmp) / "out.json"
-            start = time.perf_counter()
-            command = [sys.executable, "-m", "brec_inspect", "segment", str(log), "-o", str(out)]
-            done = subprocess.run(command, capture_output=True, text=True, cwd=ROOT)
-            wall = time.perf_counter() - start
-            status = "ok" if done.returncode == 0 else f"FAILED ({done.stderr.strip()[-200:]})"
-            print(f"  `brec-inspect segment {log.name} -o out.json` end to end: {wall:.2f} s {status} "
-                  f"({load_average()})")  # fmt: skip
-    print("  (target <= 5 s for the 100k stream end to end)")
+    segment_end_to_end(stream, library, args.before)
     return 0 if diff < 1e-6 and search_ok else 1
 
 

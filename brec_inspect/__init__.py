@@ -10,7 +10,7 @@ _API = (
     "METHODS", "Analysis", "EventStream", "ImportOptions", "Interpretation", "InterpretationParams",
     "Segment", "SegmentationParams", "analyse", "analyse_log", "load_library", "load_log", "train_library",
 )  # fmt: skip
-_LIBRARY = ("SkillLibrary", "TrainingParams")  # these import torch
+_LIBRARY = ("SkillLibrary", "TrainingParams")  # these import the recognizers (numba)
 
 
 def __getattr__(name: str) -> object:

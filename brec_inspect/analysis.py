@@ -18,7 +18,7 @@ from brec_inspect.segmentation.combine import COMBINED, RECOGNIZER_NAMES, RECOGN
 from brec_inspect.segmentation.quiet import quiet_frames as scaled_quiet_frames
 from brec_inspect.stream import DEFAULT_MAX_GAP_S, EventStream, resample
 
-if TYPE_CHECKING:  # the library pulls in torch: only when a library is really loaded
+if TYPE_CHECKING:  # the library pulls in the recognizers (numba): only when a library is really loaded
     from brec_inspect.models.library import SkillLibrary
 
 METHODS: tuple[str, ...] = (*RECOGNIZERS, COMBINED)

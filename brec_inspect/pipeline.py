@@ -21,7 +21,7 @@ from brec_inspect.importers import ImportOptions, load_log
 from brec_inspect.results import Analysis, LibrarySummary, Segment
 from brec_inspect.stream import EventStream
 
-if TYPE_CHECKING:  # the library pulls in torch
+if TYPE_CHECKING:  # the library pulls in the recognizers (numba)
     from brec_inspect.interpretations import InterpretationParams
     from brec_inspect.models.library import SkillLibrary
     from brec_inspect.segmentation import SegmentationParams
