@@ -160,6 +160,7 @@ def test_numpy_forward_is_torchs_on_the_default_library():
         by_torch, by_numpy = _torch_and_numpy_outputs(net, scaled.x)
         np.testing.assert_allclose(by_numpy, by_torch, rtol=0, atol=1e-6)
         assert by_numpy.dtype == np.float64 and by_numpy.shape == (scaled.n_samples, scaled.y.shape[1])
+        assert by_numpy.flags.c_contiguous  # a row per sample in memory too, as torch gave: sums over a row
         checked += 1
     assert checked == 2 * len(library.skills)
 

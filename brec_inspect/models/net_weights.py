@@ -64,7 +64,7 @@ def forward(weights: NetWeights, inputs: np.ndarray) -> np.ndarray:
     x = np.ascontiguousarray(np.asarray(inputs).T, dtype=np.float32)  # (d_in, n)
     hidden = _layer(x, weights.w1, weights.b1)
     np.tanh(hidden, out=hidden)
-    return _layer(hidden, weights.w2, weights.b2).T.astype(np.float64)
+    return np.ascontiguousarray(_layer(hidden, weights.w2, weights.b2).T, dtype=np.float64)  # rows: samples
 
 
 def _layer(x: np.ndarray, w: np.ndarray, b: np.ndarray) -> np.ndarray:
