@@ -112,7 +112,7 @@ def test_layouts_read_alike_on_both_paths(tmp_path, monkeypatch, layout):
     fast = _outcome(path, True, monkeypatch, options)
     assert fast == _outcome(path, False, monkeypatch, options)
     plain = layout in ("plain", "no header", "semicolons", "tabs", "no final newline", "unix seconds",
-                       "time backwards")  # fmt: skip
+                       "time backwards", "crlf")  # fmt: skip
     assert _took_the_fast_path(path, monkeypatch) == plain
     assert fast[0] == ("error" if layout == "time backwards" else "stream")
 

@@ -1,12 +1,13 @@
 """The CSV importer's fast path: a long, plain, all-numeric CSV body parsed by Arrow's C++ reader.
 
 Python's csv module and `float` per cell cost about a second per 100,000 rows of a Khepera log. Most logs
-are plain: every cell a number, no quotes, no blank lines, "\\n" line ends. For those Arrow parses the body
-into float64 columns with the same values (both read a decimal number to the nearest float). Anything else
-(a quote, a carriage return, a blank or short row, a cell Arrow cannot read as a number, a value that is not
-finite, a line longer than the csv module's field limit) makes `numeric_cells` return None, and the
-importer reads the file cell by cell as before, with its one-line errors. tests/test_csv_fast_path.py
-checks both paths give the same streams and errors on damaged logs.
+are plain: every cell a number, no quotes, no blank lines, "\\n" or "\\r\\n" line ends. For those Arrow
+parses the body into float64 columns with the same values (both read a decimal number to the nearest
+float). Anything else (a quote, a carriage return not ending a line, a blank or short row, a cell Arrow
+cannot read as a number, a value that is not finite, a line longer than the csv module's field limit)
+makes `numeric_cells` return None, and the importer reads the file cell by cell as before, with its
+one-line errors. tests/test_csv_fast_path.py checks both paths give the same streams and errors on
+damaged logs.
 """
 
 from __future__ import annotations
@@ -23,9 +24,10 @@ _PLAIN_DELIMITERS = ",;\t|"
 
 
 def is_plain(text: str, delimiter: str) -> bool:
-    """Whether `text` may take the fast path: long enough, no quotes and no carriage returns."""
-    long_enough = len(text) >= FAST_MIN_BYTES
-    return long_enough and delimiter in _PLAIN_DELIMITERS and '"' not in text and "\r" not in text
+    """Whether `text` may take the fast path: long enough, no quotes, carriage returns only in "\\r\\n"."""
+    if len(text) < FAST_MIN_BYTES or delimiter not in _PLAIN_DELIMITERS or '"' in text:
+        return False
+    return "\r" not in text or text.count("\r") == text.count("\r\n")
 
 
 def numeric_cells(text: str, delimiter: str, skip_lines: int, width: int) -> np.ndarray | None:
