@@ -3,10 +3,11 @@
 `json.dumps` formats every float with Python's repr (the shortest digits that read back as the same
 float), one Python float at a time: for the segment JSON of a long log (26 arrays of a million values) that
 is most of the command's time. Arrow's float-to-string cast writes the same shortest digits in C++
-(double-conversion), and where repr writes fixed notation with a fraction, 1e-4 ≤ |x| < 1e9, its text
-is repr's (tests/test_json_floats.py compares both on millions of values across all magnitudes). Every
-other value (integral ones, which repr writes with ".0", tiny, huge, NaN and ±inf, which JSON spells NaN,
-Infinity, -Infinity) is written by `json.dumps` itself, so the text is the same byte for byte.
+(double-conversion), and where repr writes fixed notation, 1e-4 ≤ |x| < 1e9, its text is repr's, with
+".0" added to integral values (0.0 and 1.0 are common activity levels). Every other value (tiny, huge,
+NaN and ±inf, which JSON spells NaN, Infinity, -Infinity) is written by `json.dumps` itself, so the text
+is the same byte for byte (tests/test_json_floats.py compares both on millions of values across all
+magnitudes).
 """
 
 from __future__ import annotations
@@ -34,9 +35,12 @@ def float_array_json(values: np.ndarray) -> str:
 
     magnitude = np.abs(v)
     with np.errstate(invalid="ignore"):  # NaN and inf are neither fixed nor integral: json.dumps writes them
-        fixed = (magnitude >= _FIXED_LOW) & (magnitude < _FIXED_HIGH) & (np.trunc(v) != v)
+        integral = (np.trunc(v) == v) & (magnitude < _FIXED_HIGH)
+        fixed = (magnitude >= _FIXED_LOW) & (magnitude < _FIXED_HIGH) & ~integral
     text = pc.cast(pa.array(v), pa.string())
-    others = ~fixed
+    if integral.any():  # Arrow writes 1.0 as "1", repr as "1.0"
+        text = pc.if_else(pa.array(integral), pc.binary_join_element_wise(text, ".0", ""), text)
+    others = ~(fixed | integral)
     if others.any():
         written = json.dumps(v[others].tolist())[1:-1].split(", ")  # no float's text holds ", "
         text = pc.replace_with_mask(text, pa.array(others), pa.array(written, pa.string()))

@@ -264,22 +264,27 @@ def make_segmentation(
     lead-in scores of earlier calls with the same activity, parameters and quiet frames."""
     quiet = _checked_quiet(quiet, len(states))
     levels = np.asarray(activity, dtype=np.float64)
-    terms = search_terms(levels, rate_of(time_s), params, quiet=quiet, shared=shared)
+    if shared is None:
+        rate = rate_of(time_s)
+    else:  # a median over the whole clock: once per analysis, not twice per interpretation
+        rate = float(shared.get("rate", (time_s,), (), lambda: np.asarray(rate_of(time_s))))
+    terms = search_terms(levels, rate, params, quiet=quiet, shared=shared)
     objective = path_objective(state_scores(levels, params.unknown_level, shared), states, **terms)
     score = objective / max(len(states), 1)
-    return Segmentation(np.asarray(states), segments_of(states, activity, skills, time_s), score)
+    return Segmentation(np.asarray(states), segments_of(states, activity, skills, time_s, rate), score)
 
 
 def segments_of(
-    states: np.ndarray, activity: np.ndarray, skills: Sequence[str], time_s: np.ndarray
-) -> tuple[Segment, ...]:
+    states: np.ndarray, activity: np.ndarray, skills: Sequence[str], time_s: np.ndarray,
+    rate: float | None = None,
+) -> tuple[Segment, ...]:  # fmt: skip
     """The runs of `states` as Segments. Boundaries fall on sample times: a segment starts at its first
     sample and ends where the next one starts; the last ends one sample period after the last sample, so
     [start_s, end_s) covers exactly the segment's samples. A skill segment's score is the skill's mean
     activity over it; an `unknown` segment's is the mean of 1 − the highest activity (how surely no
-    skill is active)."""
+    skill is active). `rate`: rate_of(time_s), where the caller has it."""
     names = [*skills, UNKNOWN_SKILL]
-    rate = rate_of(time_s)
+    rate = rate_of(time_s) if rate is None else rate
     segments = []
     for state, a, b in runs_of(np.asarray(states)):
         end = float(time_s[b]) if b < len(time_s) else float(time_s[-1]) + (1.0 / rate if rate > 0 else 0.0)
