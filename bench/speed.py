@@ -153,16 +153,20 @@ def search_side_by_side(stream: EventStream, library: SkillLibrary) -> bool:
     return same and gap <= 1e-9
 
 
-def fresh_process_s(command: list[str], cwd: Path) -> float:
-    """Wall-clock seconds of `command` in a fresh process run from `cwd` (that checkout's code)."""
-    start = time.perf_counter()
-    done = subprocess.run(
-        command, capture_output=True, text=True, cwd=cwd, env={**os.environ, "PYTHONPATH": str(cwd)}
-    )
-    wall = time.perf_counter() - start
-    if done.returncode != 0:
-        sys.exit(f"{' '.join(command[2:])} failed in {cwd}: {done.stderr.strip()[-300:]}")
-    return wall
+def fresh_process_s(command: list[str], cwd: Path) -> tuple[float, float]:
+    """Wall-clock and CPU seconds (user + system, all threads: what a busy machine does not inflate) of
+    `command` in a fresh process run from `cwd` (that checkout's code)."""
+    with tempfile.TemporaryFile() as errors:
+        start = time.perf_counter()
+        env = {**os.environ, "PYTHONPATH": str(cwd)}
+        proc = subprocess.Popen(command, cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=errors)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - start
+        proc.returncode = os.waitstatus_to_exitcode(status)  # reaped by wait4: tell Popen
+        if proc.returncode != 0:
+            errors.seek(0)
+            sys.exit(f"{' '.join(command[2:])} failed in {cwd}: {errors.read().decode().strip()[-300:]}")
+    return wall, usage.ru_utime + usage.ru_stime
 
 
 def checkout_of(revision: str, folder: Path) -> Path:
@@ -224,7 +228,7 @@ def segment_end_to_end(stream: EventStream, library: SkillLibrary, before: str |
             f"`segment {big_csv.name} -o out.json`": ["segment", str(big_csv)],
         }
         for what, args_ in runs.items():
-            walls: dict[str, list[float]] = {name: [] for name in checkouts}
+            walls: dict[str, list[tuple[float, float]]] = {name: [] for name in checkouts}
             for _ in range(2):  # taking turns, best of two: the machine is shared
                 for name, cwd in checkouts.items():
                     out = folder / f"{name}-{len(args_)}-{args_[-1].split('/')[-1]}.json"
@@ -232,8 +236,12 @@ def segment_end_to_end(stream: EventStream, library: SkillLibrary, before: str |
                     walls[name].append(
                         fresh_process_s(command + (["-o", str(out)] if len(args_) > 1 else []), cwd)
                     )
-            figures = ", ".join(f"{name} {min(w):.2f} s" for name, w in walls.items())
-            ratio = f" (before/now {min(walls['before']) / min(walls['now']):.2f}x)" if before else ""
+            best = {name: min(w) for name, w in walls.items()}  # the run with the least wall-clock time
+            figures = ", ".join(f"{name} {w:.2f} s (CPU {cpu:.2f} s)" for name, (w, cpu) in best.items())
+            ratio = ""
+            if before:
+                ratio = (f" (before/now {best['before'][0] / best['now'][0]:.2f}x wall, "
+                         f"{best['before'][1] / best['now'][1]:.2f}x CPU)")  # fmt: skip
             print(f"  {what} end to end: {figures}{ratio} ({load_average()})")
             if before and len(args_) > 1:
                 name = args_[-1].split("/")[-1]
