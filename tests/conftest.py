@@ -66,3 +66,22 @@ def compiled_kernels() -> None:
         from brec_inspect.api import analyse_log
 
         analyse_log(SAMPLE_LOGS / "l_demonstration.csv")
+
+
+def assert_documents_close(written, expected, where: str = "") -> None:
+    """The same JSON structure, keys, strings and segment boundaries; numbers within 1e-12: to the last
+    bits only where both processes split their BLAS products alike (a test before may leave this process
+    another thread count than a fresh CLI process gets)."""
+    assert type(written) is type(expected) or {type(written), type(expected)} <= {int, float}, where
+    if isinstance(expected, dict):
+        assert written.keys() == expected.keys(), where
+        for key, value in expected.items():
+            assert_documents_close(written[key], value, f"{where}/{key}")
+    elif isinstance(expected, list):
+        assert len(written) == len(expected), where
+        for i, value in enumerate(expected):
+            assert_documents_close(written[i], value, f"{where}[{i}]")
+    elif isinstance(expected, float | int) and not isinstance(expected, bool):
+        assert abs(written - expected) <= 1e-12, (where, written, expected)
+    else:
+        assert written == expected, where

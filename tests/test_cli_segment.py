@@ -8,7 +8,7 @@ import shutil
 from pathlib import Path
 
 import pytest
-from conftest import REPO, SAMPLE_LOGS, assert_clean_error, run_cli
+from conftest import REPO, SAMPLE_LOGS, assert_clean_error, assert_documents_close, run_cli
 
 L_DEMO = SAMPLE_LOGS / "l_demonstration.csv"
 
@@ -41,7 +41,7 @@ def test_the_json_is_what_the_python_api_returns(tmp_path: Path) -> None:
     out = tmp_path / "aann.json"
     assert run_cli("segment", L_DEMO, "--method", "aann", "-o", out).returncode == 0
     expected = json.loads(json.dumps(bi.analyse_log(L_DEMO, method="aann").to_json()))
-    assert json.loads(out.read_text()) == expected
+    assert_documents_close(json.loads(out.read_text()), expected)
 
 
 def test_labels_beside_the_log_are_carried(tmp_path: Path) -> None:

@@ -9,7 +9,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import SAMPLE_LOGS, run_cli
+from conftest import SAMPLE_LOGS, assert_documents_close, run_cli
 
 from brec_inspect import interpretations
 from brec_inspect.analysis import analyse, load_library
@@ -114,25 +114,8 @@ def test_segment_writes_the_json_of_its_analysis(library, tmp_path) -> None:
     expected = analyse(load_log(log), library).to_json()
     # The same document, every number to 1e-12: to the last bits only where both processes split their
     # BLAS products alike (a test before this one may leave this process another thread count).
-    _assert_documents_close(json.loads(out.read_text()), expected)
+    assert_documents_close(json.loads(out.read_text()), expected)
     assert out.read_text().endswith("}\n")
-
-
-def _assert_documents_close(written, expected, where: str = "") -> None:
-    """The same JSON structure, keys, strings and segment boundaries; numbers within 1e-12."""
-    assert type(written) is type(expected) or {type(written), type(expected)} <= {int, float}, where
-    if isinstance(expected, dict):
-        assert written.keys() == expected.keys(), where
-        for key, value in expected.items():
-            _assert_documents_close(written[key], value, f"{where}/{key}")
-    elif isinstance(expected, list):
-        assert len(written) == len(expected), where
-        for i, value in enumerate(expected):
-            _assert_documents_close(written[i], value, f"{where}[{i}]")
-    elif isinstance(expected, float | int) and not isinstance(expected, bool):
-        assert abs(written - expected) <= 1e-12, (where, written, expected)
-    else:
-        assert written == expected, where
 
 
 def test_chunks_are_written_whole_or_not_at_all(tmp_path) -> None:
