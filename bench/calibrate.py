@@ -10,12 +10,16 @@
    frame accuracy and boundary F1 per log, default vs calibrated.
 2. Our simulator (bench/accuracy.py's reporting draw, the shipped library): calibrated on three of its
    composite tasks, the pooled figures of the others with the defaults and with the calibration.
+3. With --splits N: the same calibration (`BehaviorSegmenter.fit`, as `calibrate` runs it) on N seeded
+   random choices of three of the dev set's logs, each scored on the other eleven: how much of what one
+   choice of three logs gains is that choice's luck.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import random
 import subprocess
 import sys
 import tempfile
@@ -26,13 +30,14 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from bench.devset import read_truth, score_log
+from bench.devset import covered_labels, read_truth, score_log
 from brec_inspect.analysis import analyse, load_library
 from brec_inspect.api import train_library
 from brec_inspect.importers import load_log
+from brec_inspect.results import Segment
 from brec_inspect.segmentation.combine import combine
 from brec_inspect.segmentation.estimator import BehaviorSegmenter
-from brec_inspect.segmentation.metrics import boundary_offsets
+from brec_inspect.segmentation.metrics import boundaries_of, boundary_f1, boundary_offsets, frame_accuracy
 
 CALIBRATION_LOGS = ("L_demo", "task01", "task02")
 
@@ -53,7 +58,8 @@ def truth_csv(truth_json: Path, out: Path) -> Path:
     return out
 
 
-def devset(data: Path, skills: Path | None, work: Path, console: Console) -> None:
+def devset(data: Path, skills: Path | None, work: Path, console: Console) -> Path:
+    """Part 1; the dev set's library (trained into `work` unless given)."""
     manifest = json.loads((data / "manifest.json").read_text(encoding="utf-8"))
     if skills is None:
         skills = work / "dev_csv.brec"
@@ -104,6 +110,47 @@ def devset(data: Path, skills: Path | None, work: Path, console: Console) -> Non
         console.print(f"calibrated, nearest found boundary − true one over {len(offsets)} true boundaries: "
                       f"median {median:+.2f} s, quartiles {q1:+.2f} / {q3:+.2f} s, "
                       f"within ±2 s {np.mean(np.abs(offsets) <= 2):.0%}")  # fmt: skip
+    return skills
+
+
+def split_figures(segments, truth) -> tuple[float, float]:
+    """Frame accuracy and boundary F1 of segments on the log's clock, as bench/devset.py's `score_log`
+    counts them for a CSV log (whose clock is the truth's)."""
+    labels = covered_labels(segments, truth.time_s)
+    accs = [frame_accuracy(labels, r, truth.time_s) for r in truth.readings]
+    k = int(np.argmax(accs))
+    return accs[k], boundary_f1(boundaries_of(segments), boundaries_of(truth.readings[k])).f1
+
+
+def splits(data: Path, skills: Path, n_splits: int, seed: int, console: Console) -> None:
+    manifest = json.loads((data / "manifest.json").read_text(encoding="utf-8"))
+    library = load_library(skills)
+    names = [n for n, e in manifest["tasks"].items() if "csv" in e]
+    truths = {n: read_truth(data / manifest["tasks"][n]["truth"], n) for n in names}
+    segmenter = BehaviorSegmenter(library)
+    streams = [load_log(data / manifest["tasks"][n]["csv"]) for n in names]
+    prepared = dict(zip(names, segmenter.prepare(streams), strict=True))
+    default = {n: split_figures(segmenter.predict(prepared[n]), truths[n]) for n in names}
+    chooser = random.Random(seed)
+    deltas = []
+    for _ in range(n_splits):
+        chosen = sorted(chooser.sample(names, 3))
+        labels = [[Segment(s.start_s, s.end_s, s.skill, 1.0, label=s.skill) for s in truths[n].readings[0]]
+                  for n in chosen]  # fmt: skip
+        fitted = BehaviorSegmenter(library).fit([prepared[n] for n in chosen], labels)
+        rest = [n for n in names if n not in chosen]
+        before = np.mean([default[n] for n in rest], axis=0)
+        after = np.mean([split_figures(fitted.predict(prepared[n]), truths[n]) for n in rest], axis=0)
+        deltas.append(after - before)
+        taken = "taken" if fitted.search_.chosen else "kept the defaults"
+        console.print(f"  calibrated on {', '.join(chosen)} ({taken}): "
+                      f"the other {len(rest)}: frame accuracy {before[0]:.3f} -> {after[0]:.3f}, "
+                      f"boundary F1 {before[1]:.3f} -> {after[1]:.3f}")  # fmt: skip
+    mean = np.mean(deltas, axis=0)
+    gains = np.mean([(d[1] >= 0.10) & (d[0] >= 0) for d in deltas])
+    console.print(f"{n_splits} random choices of three logs: mean change frame accuracy {mean[0]:+.3f}, "
+                  f"boundary F1 {mean[1]:+.3f}; F1 +0.10 with frame accuracy not lower in "
+                  f"{gains:.0%} of them")  # fmt: skip
 
 
 def simulator(n_tasks: int, console: Console) -> None:
@@ -139,10 +186,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--sim-tasks", type=int, default=10, help="composite tasks of our simulator (0: none)"
     )
+    parser.add_argument("--splits", type=int, default=0, help="random choices of three calibration logs")
+    parser.add_argument("--seed", type=int, default=0, help="the seed of those choices")
     args = parser.parse_args(argv)
     console = Console(highlight=False, width=200)
     with tempfile.TemporaryDirectory(prefix="brec-calibrate-") as work:
-        devset(args.data, args.skills, Path(work), console)
+        skills = devset(args.data, args.skills, Path(work), console)
+        if args.splits:
+            splits(args.data, skills, args.splits, args.seed, console)
     if args.sim_tasks:
         simulator(args.sim_tasks, console)
     return 0

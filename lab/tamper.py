@@ -299,6 +299,8 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
         lambda: with_array("context/feature_scale", np.zeros_like(arrays["context/feature_scale"])),
     )
     yield "quiet hold 10^9 s", lambda: with_array("rest/hold_s", np.full_like(arrays["rest/hold_s"], 1e9))
+    yield "segmentation lead_in_s 10^9 s", lambda: with_manifest(segmentation=_segmentation(lead_in_s=1e9))
+    yield "segmentation weight 10^9", lambda: with_manifest(segmentation=_segmentation(context=1e9))
     yield "pattern chain 300,000 deep", lambda: chain(300_000)
     yield "pattern chain 300,000 deep, declared 800", lambda: chain(300_000, declared=800)
     yield "pattern chain 5,000 deep", lambda: chain(5_000)
@@ -335,6 +337,17 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
     yield "10,000 skills", lambda: with_manifest(skills=[f"s{k}" for k in range(10_000)])
     yield "truncated zip", lambda: good[: len(good) // 2]
     yield "empty file", lambda: b""
+
+
+def _segmentation(**changes: float) -> dict:
+    """A calibrated segmentation section with some parameters or weights replaced."""
+    from brec_inspect.segmentation.calibration import Calibration, default_weights
+    from brec_inspect.segmentation.segmenter import SegmentationParams
+
+    section = Calibration(SegmentationParams(), default_weights()).to_dict()
+    for name, value in changes.items():
+        section["params" if name in section["params"] else "weights"][name] = value
+    return section
 
 
 def _spaces_manifest(arrays_npz: bytes, size: int = BOMB_MEMBER_BYTES) -> bytes:

@@ -7,6 +7,7 @@ import io
 import json
 import shutil
 import zipfile
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +24,8 @@ from brec_inspect.results import Segment
 from brec_inspect.segmentation import SegmentationParams
 from brec_inspect.segmentation.calibration import Calibration, CalibrationLog, LogFigures
 from brec_inspect.segmentation.estimator import BehaviorSegmenter, check_labels, leave_one_log_out
+from brec_inspect.segmentation.fitting import Candidate, SettingsSearch, leave_one_log_out_search
+from brec_inspect.segmentation.grid import weight_candidates
 from brec_inspect.segmentation.labelled import labelled_figures
 from lab.simulator import simulate_composite_task
 from tests.conftest import SAMPLE_LOGS, assert_clean_error, run_cli
@@ -56,10 +59,63 @@ def test_the_estimator_has_the_scikit_learn_shape(library, logs) -> None:
     assert copy.get_params()["switch_cost_s"] == 2.0 and not hasattr(copy, "params_")
     assert segmenter.set_params(min_duration_s=4.0) is segmenter and segmenter.min_duration_s == 4.0
     prepared, truths, streams = logs
-    fitted = BehaviorSegmenter(library, grid=SMALL_GRID).fit(prepared, truths)
+    fitted = BehaviorSegmenter(library, grid=SMALL_GRID, refine=False).fit(prepared, truths)
     assert fitted.params_.switch_cost_s in (0.5, 1.5, 3.0)
-    assert len(fitted.search_.candidates) == 1 + 4 + 3  # the starting point, stage 1, stage 2
+    # the starting point, stage 1, stage 2's weighting on the best three of each subset chosen on
+    assert 1 + 4 + 3 <= len(fitted.search_.candidates) <= 1 + 4 + 5
     assert [log.path for log in fitted.calibration_.logs] == [s.source.path for s in streams]
+
+
+def test_the_coordinate_search_goes_on_from_the_grid(library, logs) -> None:
+    prepared, truths, _ = logs
+    seen = []
+    fitted = BehaviorSegmenter(library, grid=SMALL_GRID).fit(
+        prepared, truths, progress=lambda done, total: seen.append((done, total))
+    )
+    search = fitted.search_
+    assert len(search.candidates) > 1 + 4 + 3 and len({c.key for c in search.candidates}) == len(
+        search.candidates
+    )
+    assert all(len(row) == len(prepared) for row in search.figures)  # every candidate on every log
+    objective = [np.mean([f.objective for f in row]) for row in search.figures]
+    grid_best = max(objective[: 1 + 4 + 3])
+    if search.chosen:  # what was taken is at least the grid's best on all logs
+        assert objective[search.chosen] >= grid_best
+    assert seen[-1][0] == seen[-1][1] == len(search.candidates) and all(d <= t for d, t in seen)
+
+
+def test_refinement_finds_a_value_between_the_grid_points() -> None:
+    """Three logs that all peak at a switching cost of 2.25 s (1.5 × 1.5, not a grid point) get it; where
+    two logs peak low and the third high, what the two agree on is not taken: held out, the third
+    log loses by it."""
+    base = Candidate(SegmentationParams(), {"beta": 1.0, "aann": 1.0, "s": 1.0, "context": 1.0})
+    stage1 = [base, *(Candidate(SegmentationParams(switch_cost_s=v), base.weights) for v in (0.5, 3.0, 6.0))]
+
+    def peaked(at: Sequence[float]):
+        def evaluate(candidate: Candidate) -> tuple[LogFigures, ...]:
+            cost = candidate.params.switch_cost_s
+            return tuple(LogFigures(max(0.0, 1 - abs(cost - a) / 10), 0.5) for a in at)
+
+        return evaluate
+
+    found = leave_one_log_out_search(SettingsSearch(peaked([2.25] * 3), 3), stage1, [], refine=True)
+    assert found.candidates[found.chosen].params.switch_cost_s == pytest.approx(2.25)
+    assert found.held_out_choice == (found.chosen,) * 3
+    disagree = leave_one_log_out_search(SettingsSearch(peaked([9.0, 0.2, 0.2]), 3), stage1, [], refine=True)
+    assert disagree.chosen == 0 and disagree.held_out_choice[0] != 0
+
+
+def test_the_default_weightings_try_context_comparison_from_off_to_alone() -> None:
+    weightings = weight_candidates(None)
+    assert {w["context"] / max(w.values()) for w in weightings} >= {0.0, 1.0}
+    assert (
+        any(w["context"] > 1 for w in weightings)
+        and {"beta": 0.0, "aann": 0.0, "s": 0.0, "context": 1.0} in weightings
+    )
+    same = Candidate(SegmentationParams(), {"beta": 2.0, "aann": 2.0, "s": 2.0, "context": 2.0})
+    assert (
+        same.key == Candidate(SegmentationParams(), {"beta": 1.0, "aann": 1.0, "s": 1.0, "context": 1.0}).key
+    )
 
 
 def test_predict_is_what_analyse_finds(library, logs) -> None:
@@ -143,6 +199,9 @@ def test_a_calibrated_library_keeps_its_recognizers_byte_for_byte(library, tmp_p
         (lambda s: s["params"].update(speed=1.0), "unknown segmentation parameter 'speed'"),
         (lambda s: s["weights"].update(beta=0.0, aann=0.0, s=0.0, context=0.0), "at least one > 0"),
         (lambda s: s["logs"][0].pop("sha256"), "needs a path and a sha256"),
+        (lambda s: s["params"].update(min_duration_s=1e7), r"'min_duration_s' is 1e\+07, outside 0 … 3600"),
+        (lambda s: s["params"].update(lead_in_penalty=2.0), "'lead_in_penalty' is 2, outside 0 … 1"),
+        (lambda s: s["weights"].update(context=1e7), r"weight 'context' is 1e\+07, outside 0 … 1e\+06"),
     ],
 )
 def test_a_bad_segmentation_section_is_refused(library, tmp_path, change, needle) -> None:

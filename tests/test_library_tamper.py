@@ -67,6 +67,8 @@ REASONS = {
     "context/settings stride 0.5": "'context/settings' gives stride 0.5, not a whole number",
     "context/feature_scale 0": "'context/feature_scale' must hold positive numbers",
     "quiet hold 10^9 s": "'rest/hold_s' holds 1e+09 s, above 3600 s",
+    "segmentation lead_in_s 10^9 s": "segmentation parameter 'lead_in_s' is 1e+09, outside 0 … 3600",
+    "segmentation weight 10^9": "segmentation weight 'context' is 1e+09, outside 0 … 1e+06",
     "pattern chain 300,000 deep": "'recognizers.s.patterns.FLW' is 300000, outside 0 … 200000",
     "pattern chain 300,000 deep, declared 800": "'FLW' has 300000 patterns; a library holds at most",
     "pattern chain 5,000 deep": "a pattern 2001 or more events long",

@@ -129,11 +129,13 @@ def _changes(calibration) -> str:
 
     from brec_inspect.segmentation import SegmentationParams
     from brec_inspect.segmentation.calibration import default_weights
+    from brec_inspect.segmentation.combine import RECOGNIZER_NAMES
 
     default = dataclasses.asdict(SegmentationParams())
     fitted = dataclasses.asdict(calibration.params)
     changed = [f"{k}={v:.3g}" if not isinstance(v, bool) else f"{k}={v}"
                for k, v in fitted.items() if v != default[k]]  # fmt: skip
     if dict(calibration.weights) != default_weights():
-        changed.append("weights β/AANN/S " + "/".join(f"{w:g}" for w in calibration.weights.values()))
+        weights = calibration.weights.items()
+        changed.append("weights " + ", ".join(f"{RECOGNIZER_NAMES[m]} {w:.3g}" for m, w in weights))
     return ", ".join(changed) or "no parameter changed"

@@ -27,6 +27,19 @@ from brec_inspect.segmentation.combine import COMBINATION_WEIGHTS, RECOGNIZERS
 from brec_inspect.segmentation.grid import REFERENCE_SPAN_S, TIMED
 from brec_inspect.segmentation.segmenter import SegmentationParams
 
+DURATION_RANGE_S = (0.0, 3600.0)
+"""A duration setting's range: the search's work grows with it (a lead-in or a minimum duration in
+frames), so a library cannot ask for hours-long ones."""
+SEGMENTATION_RANGES: Mapping[str, tuple[float, float]] = {
+    "switch_cost_s": (0.0, 1e6), "min_duration_s": DURATION_RANGE_S, "unknown_level": (0.0, 1.0),
+    "unknown_min_duration_s": DURATION_RANGE_S, "lead_in_s": DURATION_RANGE_S, "lead_in_penalty": (0.0, 1.0),
+    "lead_in_min_evidence_s": DURATION_RANGE_S, "quiet_tolerance": (0.0, 1.0),
+    "side_quiet_tolerance": (0.0, 1.0),
+}  # fmt: skip
+"""The range of every numeric segmentation setting a library may hold (read back from its manifest)."""
+WEIGHT_RANGE = (0.0, 1e6)
+"""The range of a combination weight a library may hold."""
+
 SHORTEST_SHARE = 0.25
 """A library's minimum durations are at most this share of its shortest demonstration, so no skill is
 too short for the segmentation to find."""
@@ -117,6 +130,8 @@ class Calibration:
         weights = data.get("weights")
         if not isinstance(weights, Mapping) or not all(_is_number(v) for v in weights.values()):
             raise BrecError(f"{where}: segmentation weights must be numbers per recognizer, got {weights!r}")
+        for method, value in weights.items():
+            _check_range(value, WEIGHT_RANGE, f"segmentation weight {method!r}", where)
         try:
             check_weights(weights)
         except BrecError as err:
@@ -174,8 +189,16 @@ def _params_from(data: object, where: str) -> SegmentationParams:
         wants_bool = isinstance(getattr(SegmentationParams(), name), bool)
         if wants_bool != isinstance(value, bool) or not (wants_bool or _is_number(value)):
             raise BrecError(f"{where}: segmentation parameter {name!r} has a bad value {value!r}")
+        if name in SEGMENTATION_RANGES:
+            _check_range(value, SEGMENTATION_RANGES[name], f"segmentation parameter {name!r}", where)
         values[name] = value
     return SegmentationParams(**values)
+
+
+def _check_range(value: float, bounds: tuple[float, float], name: str, where: str) -> None:
+    low, high = bounds
+    if not low <= float(value) <= high:
+        raise BrecError(f"{where}: {name} is {value:g}, outside {low:g} … {high:g}")
 
 
 def _is_number(value: object) -> bool:

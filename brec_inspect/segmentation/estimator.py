@@ -10,7 +10,7 @@ Where a skill "begins" is a convention, and users differ there; `fit` chooses th
 (switching cost, minimum duration, lead-in, holds) and the combination's weights that reproduce the user's
 labelled spans, by leave-one-log-out, so a setting that only fits one log is not taken. Scoring a log with
 the recognizers is the expensive part and does not depend on these parameters, so every log is scored
-once (`prepare`, a `PreparedLog`) and the grid only re-runs the search.
+once (`prepare`, a `PreparedLog`) and each candidate only re-runs the search.
 """
 
 from __future__ import annotations
@@ -33,6 +33,13 @@ from brec_inspect.segmentation.calibration import (
     default_weights,
 )
 from brec_inspect.segmentation.combine import RECOGNIZERS, combine
+from brec_inspect.segmentation.fitting import (
+    Candidate,
+    LeaveOneOut,
+    SettingsSearch,
+    leave_one_log_out,
+    leave_one_log_out_search,
+)
 from brec_inspect.segmentation.grid import param_candidates, weight_candidates
 from brec_inspect.segmentation.labelled import (
     labelled_boundaries,
@@ -55,8 +62,6 @@ WEIGHT_NAMES: Mapping[str, str] = {f"weight_{m}": m for m in RECOGNIZERS}
 
 MIN_BOUNDARIES = 2
 """The fewest labelled boundaries (in all logs together) calibration accepts."""
-STAGE2_SETTINGS = 3
-"""How many of stage 1's best settings (mean over the logs) get stage 2's weightings."""
 
 Labels = Sequence[Segment]
 """A log's labelled spans (`Segment.label`, or its skill, names the skill)."""
@@ -109,60 +114,16 @@ def segment_prepared(
     return found.segments
 
 
-@dataclass(frozen=True)
-class Candidate:
-    params: SegmentationParams
-    weights: Mapping[str, float]
-
-
-@dataclass(frozen=True)
-class LeaveOneOut:
-    """The grid's figures (candidate × log), which candidate each held-out log got (chosen on the others),
-    and the one chosen on all logs."""
-
-    candidates: tuple[Candidate, ...]
-    figures: tuple[tuple[LogFigures, ...], ...]
-    held_out_choice: tuple[int, ...]
-    chosen: int
-
-    def held_out(self, log: int) -> LogFigures:
-        return self.figures[self.held_out_choice[log]][log]
-
-    def default(self, log: int) -> LogFigures:
-        return self.figures[0][log]
-
-
-def leave_one_log_out(figures: np.ndarray) -> tuple[tuple[int, ...], int]:
-    """For an objective table (candidate × log; candidate 0 = the starting parameters): the candidate
-    each log gets when it is held out (the best mean over the other logs), and the final choice.
-
-    The final choice is the best mean over all logs, but only when the held-out logs gained by it on
-    average (their figures chosen without them beat the starting parameters'); otherwise calibration
-    keeps the starting parameters: what the grid found does not carry from one log to another. Ties go to
-    the earlier candidate, the starting parameters first.
-    """
-    n_logs = figures.shape[1]
-    if n_logs < 2:
-        return (int(np.argmax(figures[:, 0])),) if n_logs else (), int(np.argmax(figures.mean(axis=1)))
-    choices = []
-    for i in range(n_logs):
-        others = np.delete(figures, i, axis=1).mean(axis=1)
-        choices.append(int(np.argmax(others)))
-    held_out = np.mean([figures[c, i] for i, c in enumerate(choices)])
-    default = figures[0].mean()
-    chosen = int(np.argmax(figures.mean(axis=1))) if held_out > default else 0
-    return tuple(choices), chosen
-
-
 class BehaviorSegmenter(BaseEstimator):
     """Segments logs with a skill library; `fit` calibrates the segmentation to labelled logs.
 
     Hyper-parameters are `SegmentationParams`' fields, the combination's weights (`weight_beta`,
     `weight_aann`, `weight_s`, `weight_context`), `grid` (None: the default grid, `segmentation.grid`;
-    `{}`: fit keeps the given parameters, for `GridSearchCV` to search them instead), `tolerance_s`
+    `{}`: fit keeps the given parameters, for `GridSearchCV` to search them instead), `refine` (a
+    coordinate search from the grid's best, `fitting.SettingsSearch.refine`), `tolerance_s`
     (the boundary tolerance of the figures; None: from the labelled spans, `labelled.tolerance_for`) and
     `max_gap_s`, `device` (as `analyse`). What fit learns: `params_`, `weights_`, `calibration_`,
-    `search_` (the grid's figures, a `LeaveOneOut`).
+    `search_` (every candidate's figures, a `LeaveOneOut`).
 
     Logs are EventStreams (raw units) or `PreparedLog`s (`prepare`, scored once and reused); labels are
     sequences of Segments naming skills of the library.
@@ -187,6 +148,7 @@ class BehaviorSegmenter(BaseEstimator):
         weight_s: float = 1.0,
         weight_context: float = 1.0,
         grid: Mapping[str, Sequence] | None = None,
+        refine: bool = True,
         tolerance_s: float | None = None,
         max_gap_s: float = DEFAULT_MAX_GAP_S,
         device: str = "cpu",
@@ -207,6 +169,7 @@ class BehaviorSegmenter(BaseEstimator):
         self.weight_s = weight_s
         self.weight_context = weight_context
         self.grid = grid
+        self.refine = refine
         self.tolerance_s = tolerance_s
         self.max_gap_s = max_gap_s
         self.device = device
@@ -243,8 +206,9 @@ class BehaviorSegmenter(BaseEstimator):
         paths: Sequence[tuple[str, str]] | None = None,
         progress: Callable[[int, int], None] | None = None,
     ) -> BehaviorSegmenter:
-        """Calibrate to labelled logs: every candidate of the grid is scored on every log, and
-        `leave_one_log_out` chooses. `paths`: (path, sha256) per log for the record (default: the
+        """Calibrate to labelled logs: the grid, its weightings and (with `refine`) a coordinate search
+        from the best, each candidate scored on every log; chosen by leave-one-log-out
+        (`fitting.leave_one_log_out_search`). `paths`: (path, sha256) per log for the record (default: the
         streams' paths, no digest); `progress(done, total)` is told as candidates are scored.
 
         Raises:
@@ -263,31 +227,24 @@ class BehaviorSegmenter(BaseEstimator):
         stage1 = [base, *(Candidate(p, base.weights)
                           for p in param_candidates(base.params, self.grid, labelled_median_s(labels))
                           if p != base.params)]  # fmt: skip
-        weightings = [w for w in weight_candidates(self.grid) if w != base.weights]
-        total = len(stage1) + STAGE2_SETTINGS * len(weightings)
-        table: list[tuple[LogFigures, ...]] = []
+        weightings = [w for w in weight_candidates(self.grid) if w != base.weights
+                      and any(v > 0 for m, v in w.items() if m in library.methods)]  # fmt: skip
 
-        def evaluate(candidates: Sequence[Candidate]) -> None:
-            for candidate in candidates:
-                table.append(tuple(
-                    labelled_figures(segment_prepared(log, library, candidate.params, candidate.weights),
-                                     spans, log.time_s, tolerance)
-                    for log, spans in zip(prepared, labels, strict=True)
-                ))  # fmt: skip
-                if progress is not None:
-                    progress(len(table), total)
+        def evaluate(candidate: Candidate) -> tuple[LogFigures, ...]:
+            return tuple(
+                labelled_figures(segment_prepared(log, library, candidate.params, candidate.weights),
+                                 spans, log.time_s, tolerance)
+                for log, spans in zip(prepared, labels, strict=True)
+            )  # fmt: skip
 
-        evaluate(stage1)
-        best = np.argsort(-np.array([[f.objective for f in row] for row in table]).mean(axis=1),
-                          kind="stable")[:STAGE2_SETTINGS]  # fmt: skip
-        stage2 = [Candidate(stage1[i].params, w) for i in best for w in weightings]
-        evaluate(stage2)
-        candidates = stage1 + stage2
-        objective = np.array([[f.objective for f in row] for row in table])
-        choices, chosen = leave_one_log_out(objective)
-        self.search_ = LeaveOneOut(tuple(candidates), tuple(table), choices, chosen)
-        self.params_ = candidates[chosen].params
-        self.weights_ = dict(candidates[chosen].weights)
+        search = SettingsSearch(evaluate, len(prepared), progress)
+        refine = self.refine and self.grid != {}
+        self.search_ = leave_one_log_out_search(search, stage1, weightings, refine)
+        if progress is not None:
+            progress(len(search.candidates), len(search.candidates))
+        chosen = self.search_.candidates[self.search_.chosen]
+        self.params_ = chosen.params
+        self.weights_ = dict(chosen.weights)
         records = paths or [(log.path, "") for log in prepared]
         self.calibration_ = Calibration(self.params_, self.weights_, tuple(
             _record(path, digest, self.search_, i) for i, (path, digest) in enumerate(records)
@@ -360,4 +317,11 @@ def _as_list(items, nested: bool = False) -> list:
     return list(items)
 
 
-__all__ = ["BehaviorSegmenter", "PreparedLog", "check_labels", "default_weights", "prepare"]
+__all__ = [
+    "BehaviorSegmenter",
+    "PreparedLog",
+    "check_labels",
+    "default_weights",
+    "leave_one_log_out",
+    "prepare",
+]

@@ -32,9 +32,14 @@ TIMED = ("switch_cost_s", "min_duration_s", "lead_in_s", "lead_in_min_evidence_s
 
 DEFAULT_WEIGHTS: tuple[tuple[float, ...], ...] = (
     (1.0, 1.0, 1.0, 1.0), (1.0, 0.5, 0.5, 1.0), (0.5, 1.0, 0.5, 1.0), (0.5, 0.5, 1.0, 1.0),
-    (1.0, 1.0, 1.0, 0.0), (0.5, 0.5, 0.5, 1.0), (1.0, 1.0, 1.0, 2.0),
+    (1.0, 1.0, 1.0, 0.0), (1.0, 1.0, 1.0, 1.5), (1.0, 1.0, 1.0, 2.0), (1.0, 1.0, 1.0, 3.0),
+    (0.0, 0.0, 0.0, 1.0),
 )  # fmt: skip
-"""Stage 2: (β, AANN, S, Context) weights tried on the best settings of stage 1."""
+"""Stage 2: (β, AANN, S, Context) weights tried on the best settings of stage 1 (Context-Comparison, the
+recognizer that reads the surroundings over several seconds, from off to alone)."""
+
+DEFAULT_WEIGHT_ORDER = ("beta", "aann", "s", "context")
+"""The recognizers DEFAULT_WEIGHTS' columns are for; any other registered recognizer keeps weight 1."""
 
 WEIGHTS_KEY = "weights"
 """A grid's entry for the combination's weights: a sequence of one weight per registered recognizer."""
@@ -73,9 +78,16 @@ def weight_candidates(grid: Mapping[str, Sequence] | None) -> list[dict[str, flo
     """Stage 2's weightings (none when a given grid has no `weights` entry)."""
     from brec_inspect.segmentation.combine import RECOGNIZERS
 
-    rows = DEFAULT_WEIGHTS if grid is None else grid.get(WEIGHTS_KEY, ())
+    if grid is None:
+        out = []
+        for row in DEFAULT_WEIGHTS:
+            named = dict(zip(DEFAULT_WEIGHT_ORDER, row, strict=True))
+            weights = {m: float(named.get(m, 1.0)) for m in RECOGNIZERS}
+            if any(w > 0 for w in weights.values()):
+                out.append(weights)
+        return out
     out = []
-    for row in rows:
+    for row in grid.get(WEIGHTS_KEY, ()):
         if len(row) != len(RECOGNIZERS):
             raise BrecError(
                 f"a grid weighting needs one weight per recognizer ({', '.join(RECOGNIZERS)}), got {row!r}"
