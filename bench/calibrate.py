@@ -11,13 +11,14 @@
 2. Our simulator (bench/accuracy.py's reporting draw, the shipped library): calibrated on three of its
    composite tasks, the pooled figures of the others with the defaults and with the calibration.
 3. With --splits N: the same calibration (`BehaviorSegmenter.fit`, as `calibrate` runs it) on N seeded
-   random choices of three of the dev set's logs, each scored on the other eleven: how much of what one
-   choice of three logs gains is that choice's luck.
+   random choices of three of the dev set's logs (no choice twice), each scored on the other eleven: how
+   much of what one choice of three logs gains is that choice's luck.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import random
 import subprocess
@@ -131,10 +132,9 @@ def splits(data: Path, skills: Path, n_splits: int, seed: int, console: Console)
     streams = [load_log(data / manifest["tasks"][n]["csv"]) for n in names]
     prepared = dict(zip(names, segmenter.prepare(streams), strict=True))
     default = {n: split_figures(segmenter.predict(prepared[n]), truths[n]) for n in names}
-    chooser = random.Random(seed)
+    choices = random.Random(seed).sample(list(itertools.combinations(names, 3)), n_splits)
     deltas = []
-    for _ in range(n_splits):
-        chosen = sorted(chooser.sample(names, 3))
+    for chosen in choices:
         labels = [[Segment(s.start_s, s.end_s, s.skill, 1.0, label=s.skill) for s in truths[n].readings[0]]
                   for n in chosen]  # fmt: skip
         fitted = BehaviorSegmenter(library).fit([prepared[n] for n in chosen], labels)

@@ -24,9 +24,9 @@ from brec_inspect.results import Segment
 from brec_inspect.segmentation import SegmentationParams
 from brec_inspect.segmentation.calibration import Calibration, CalibrationLog, LogFigures
 from brec_inspect.segmentation.estimator import BehaviorSegmenter, check_labels, leave_one_log_out
-from brec_inspect.segmentation.fitting import Candidate, SettingsSearch, leave_one_log_out_search
+from brec_inspect.segmentation.fitting import Candidate, SettingsSearch, carries, leave_one_log_out_search
 from brec_inspect.segmentation.grid import weight_candidates
-from brec_inspect.segmentation.labelled import labelled_figures
+from brec_inspect.segmentation.labelled import labelled_figures, span_limits
 from lab.simulator import simulate_composite_task
 from tests.conftest import SAMPLE_LOGS, assert_clean_error, run_cli
 
@@ -103,6 +103,28 @@ def test_refinement_finds_a_value_between_the_grid_points() -> None:
     assert found.held_out_choice == (found.chosen,) * 3
     disagree = leave_one_log_out_search(SettingsSearch(peaked([9.0, 0.2, 0.2]), 3), stage1, [], refine=True)
     assert disagree.chosen == 0 and disagree.held_out_choice[0] != 0
+
+
+def test_the_shortest_labelled_span_bounds_durations_and_switching_cost() -> None:
+    spans = [Segment(0, 30, "FLW", 1.0), Segment(30, 34, "FLW", 1.0), Segment(34, 42, "FRW", 1.0)]
+    assert span_limits([spans]) == {"min_duration_s": 2.0, "switch_cost_s": 1.0}  # FRW's 8 s; FLW joined
+    weights = {"beta": 1.0, "aann": 1.0, "s": 1.0, "context": 1.0}
+    stage1 = [Candidate(SegmentationParams(switch_cost_s=v), weights) for v in (0.8, 3.0, 9.0)]
+
+    def evaluate(candidate: Candidate) -> tuple[LogFigures, ...]:  # every log would like 9 s
+        return (LogFigures(max(0.0, 1 - abs(candidate.params.switch_cost_s - 9) / 10), 0.5),) * 3
+
+    search = SettingsSearch(evaluate, 3, limits=lambda logs: {"switch_cost_s": 1.0})
+    found = leave_one_log_out_search(search, stage1, [], refine=True)
+    assert found.candidates[found.chosen].params.switch_cost_s == pytest.approx(0.8 * 1.22)  # ≤ 1.0
+    assert all(found.candidates[c].params.switch_cost_s <= 1.0 for c in found.held_out_choice)
+
+
+def test_a_gain_in_boundaries_bought_with_wrong_frames_does_not_carry() -> None:
+    default = [LogFigures(0.8, 0.5), LogFigures(0.6, 0.4)]
+    assert carries([LogFigures(0.8, 0.6), LogFigures(0.6, 0.4)], default)
+    assert not carries([LogFigures(0.7, 0.9), LogFigures(0.6, 0.4)], default)  # more F1, fewer frames right
+    assert not carries([LogFigures(0.8, 0.5), LogFigures(0.6, 0.4)], default)  # no gain: the defaults stay
 
 
 def test_the_default_weightings_try_context_comparison_from_off_to_alone() -> None:

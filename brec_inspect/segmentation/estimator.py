@@ -46,6 +46,7 @@ from brec_inspect.segmentation.labelled import (
     labelled_figures,
     labelled_median_s,
     skill_of,
+    span_limits,
     tolerance_for,
 )
 from brec_inspect.segmentation.quiet import sensor_tolerances
@@ -237,7 +238,9 @@ class BehaviorSegmenter(BaseEstimator):
                 for log, spans in zip(prepared, labels, strict=True)
             )  # fmt: skip
 
-        search = SettingsSearch(evaluate, len(prepared), progress)
+        search = SettingsSearch(
+            evaluate, len(prepared), progress, lambda chosen: span_limits([labels[i] for i in chosen])
+        )
         refine = self.refine and self.grid != {}
         self.search_ = leave_one_log_out_search(search, stage1, weightings, refine)
         if progress is not None:

@@ -64,23 +64,28 @@ class LeaveOneOut:
         return self.figures[0][log]
 
 
-def carries(held_out: Sequence[float], default: Sequence[float]) -> bool:
-    """Whether a choice carries to logs it was not chosen on: the held-out logs' mean objective (each
-    scored with what was chosen without it) beats the starting parameters' on the same logs."""
-    return bool(len(held_out)) and float(np.mean(held_out)) > float(np.mean(default))
+def carries(held_out: Sequence[LogFigures], default: Sequence[LogFigures]) -> bool:
+    """Whether a choice carries to logs it was not chosen on: the held-out logs (each scored with what
+    was chosen without it) beat the starting parameters on the same logs in mean objective, and lose no
+    frame accuracy on average (a gain in boundaries bought with wrong frames is not taken)."""
+    if not held_out:
+        return False
+    gain = np.mean([h.objective - d.objective for h, d in zip(held_out, default, strict=True)])
+    frames = np.mean([h.frame_accuracy - d.frame_accuracy for h, d in zip(held_out, default, strict=True)])
+    return bool(gain > 0 and frames >= 0)
 
 
 def leave_one_log_out(figures: np.ndarray) -> tuple[tuple[int, ...], int]:
     """For an objective table (candidate × log; candidate 0 = the starting parameters): the candidate
     each log gets when it is held out (the best mean over the other logs), and the final choice: the best
-    mean over all logs where that `carries`, else the starting parameters. Ties go to the earlier
-    candidate, the starting parameters first."""
+    mean over all logs where the held-out logs' mean beats the starting parameters', else the starting
+    parameters. Ties go to the earlier candidate, the starting parameters first."""
     n_logs = figures.shape[1]
     if n_logs < 2:
         return (int(np.argmax(figures[:, 0])),) if n_logs else (), int(np.argmax(figures.mean(axis=1)))
     choices = tuple(int(np.argmax(np.delete(figures, i, axis=1).mean(axis=1))) for i in range(n_logs))
-    held_out = [figures[c, i] for i, c in enumerate(choices)]
-    chosen = int(np.argmax(figures.mean(axis=1))) if carries(held_out, figures[0]) else 0
+    held_out = np.mean([figures[c, i] for i, c in enumerate(choices)])
+    chosen = int(np.argmax(figures.mean(axis=1))) if held_out > figures[0].mean() else 0
     return choices, chosen
 
 
@@ -88,7 +93,9 @@ class SettingsSearch:
     """The candidates tried so far and their figures on every log.
 
     `evaluate(candidate)` scores one candidate on every log; `progress(done, total)` is told as
-    candidates are scored (`total` grows with the coordinate search, which cannot know its length).
+    candidates are scored (`total` grows with the coordinate search, which cannot know its length);
+    `limits(logs)`: the largest value of some settings when choosing on those logs (from their labels
+    only, so a held-out log's labels do not steer its own choice; the starting point is always tried).
     """
 
     def __init__(
@@ -96,10 +103,13 @@ class SettingsSearch:
         evaluate: Callable[[Candidate], tuple[LogFigures, ...]],
         n_logs: int,
         progress: Callable[[int, int], None] | None = None,
+        limits: Callable[[Sequence[int]], Mapping[str, float]] | None = None,
     ) -> None:
         self.evaluate = evaluate
         self.n_logs = n_logs
         self.progress = progress
+        self.limits = limits
+        self._limits: Mapping[str, float] = {}
         self.candidates: list[Candidate] = []
         self.figures: list[tuple[LogFigures, ...]] = []
         self.expected = 0
@@ -117,6 +127,10 @@ class SettingsSearch:
                 self.progress(len(self.candidates), self.expected)
         return self._index[key]
 
+    def allowed(self, candidate: Candidate) -> bool:
+        """Whether the candidate's settings are within the limits of the logs being chosen on."""
+        return all(getattr(candidate.params, name) <= high for name, high in self._limits.items())
+
     def objective(self, index: int, logs: Sequence[int]) -> float:
         """The mean objective (frame accuracy + boundary F1) of a candidate over some logs."""
         return float(np.mean([self.figures[index][i].objective for i in logs]))
@@ -130,7 +144,8 @@ class SettingsSearch:
     ) -> int:
         """The best candidate on `logs`: stage 1 (stage1[0] is the starting point), stage 2 (the
         weightings on stage 1's STAGE2_SETTINGS best), then the coordinate search from the best."""
-        first = [self.score(c) for c in stage1]
+        self._limits = self.limits(logs) if self.limits is not None else {}
+        first = [self.score(c) for c in stage1[:1]] + [self.score(c) for c in stage1[1:] if self.allowed(c)]
         ranked = sorted(first, key=lambda i: -self.objective(i, logs))[:STAGE2_SETTINGS]
         second = [self.score(Candidate(self.candidates[i].params, w)) for i in ranked for w in weightings]
         best = self._best(first + second, logs)
@@ -148,8 +163,11 @@ class SettingsSearch:
                     for f in (factor, 1 / factor):
                         moved = False
                         for _ in range(MAX_LINE_STEPS):
+                            move = moved_by(self.candidates[current], coordinate, f)
+                            if not self.allowed(move):
+                                break
                             self.expected = max(self.expected, len(self.candidates) + 1)
-                            j = self.score(moved_by(self.candidates[current], coordinate, f))
+                            j = self.score(move)
                             if not self.objective(j, logs) > self.objective(current, logs) + MIN_GAIN:
                                 break
                             current, moved = j, True
@@ -187,7 +205,7 @@ def leave_one_log_out_search(
     refine: bool = True,
 ) -> LeaveOneOut:
     """The whole choice made once per held-out log (on the others) and once on all logs; the latter is
-    taken where it `carries`, else the starting point (stage1[0])."""
+    taken where the held-out logs show that it `carries`, else the starting point (stage1[0])."""
     every = list(range(search.n_logs))
     search.expected = len(stage1) + STAGE2_SETTINGS * len(weightings)
     start = search.score(stage1[0])
@@ -199,7 +217,7 @@ def leave_one_log_out_search(
             search.choose([j for j in every if j != i], stage1, weightings, refine) for i in every
         )
         chosen = search.choose(every, stage1, weightings, refine)
-        held_out = [search.figures[c][i].objective for i, c in enumerate(choices)]
-        if not carries(held_out, [search.figures[start][i].objective for i in every]):
+        held_out = [search.figures[c][i] for i, c in enumerate(choices)]
+        if not carries(held_out, [search.figures[start][i] for i in every]):
             chosen = start
     return LeaveOneOut(tuple(search.candidates), tuple(search.figures), choices, chosen)

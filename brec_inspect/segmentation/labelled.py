@@ -53,6 +53,37 @@ def labelled_median_s(labels: Sequence[Sequence[Segment]]) -> float:
     return float(np.median(durations)) if durations else 0.0
 
 
+SHORTEST_SPAN_SHARE = 0.25
+"""Calibration's minimum durations stay within this share of the shortest labelled span."""
+SHORTEST_SPAN_ADVANTAGE = 0.25
+"""The activity margin (on the combination's 0–1 scale) a span as short as the shortest labelled one is
+assumed to have over its neighbours: its two switches may cost at most that margin × its duration."""
+
+
+def span_limits(labels: Sequence[Sequence[Segment]]) -> dict[str, float]:
+    """The largest minimum duration and switching cost calibration may choose for these labels, so that
+    the shortest labelled span can still be found: a minimum duration of SHORTEST_SPAN_SHARE of it, a
+    switching cost that SHORTEST_SPAN_ADVANTAGE over it pays twice (entering and leaving). Logs other
+    than the labelled ones may hold short spans too, which no figure on the labelled ones shows."""
+    durations = [s.end_s - s.start_s for spans in labels for s in _joined(spans)]
+    if not durations:
+        return {}
+    shortest = min(durations)
+    return {"min_duration_s": SHORTEST_SPAN_SHARE * shortest,
+            "switch_cost_s": SHORTEST_SPAN_ADVANTAGE * shortest / 2}  # fmt: skip
+
+
+def _joined(spans: Sequence[Segment]) -> list[Segment]:
+    """The labelled spans with touching spans of one skill joined."""
+    out: list[Segment] = []
+    for s in sorted(spans, key=lambda s: s.start_s):
+        if out and abs(s.start_s - out[-1].end_s) <= TOUCH_S and skill_of(s) == skill_of(out[-1]):
+            out[-1] = Segment(out[-1].start_s, s.end_s, out[-1].skill, out[-1].score, label=out[-1].label)
+        else:
+            out.append(s)
+    return out
+
+
 def tolerance_for(labels: Sequence[Sequence[Segment]]) -> float:
     """The boundary tolerance for these labels: the dev set's ±2 s, or less for short skills."""
     median = labelled_median_s(labels)
