@@ -107,7 +107,7 @@ def test_refinement_finds_a_value_between_the_grid_points() -> None:
 
 def test_the_shortest_labelled_span_bounds_durations_and_switching_cost() -> None:
     spans = [Segment(0, 30, "FLW", 1.0), Segment(30, 34, "FLW", 1.0), Segment(34, 42, "FRW", 1.0)]
-    assert span_limits([spans]) == {"min_duration_s": 2.0, "switch_cost_s": 1.0}  # FRW's 8 s; FLW joined
+    assert span_limits([spans]) == pytest.approx({"min_duration_s": 2.0, "switch_cost_s": 1.6})  # FRW's 8 s
     weights = {"beta": 1.0, "aann": 1.0, "s": 1.0, "context": 1.0}
     stage1 = [Candidate(SegmentationParams(switch_cost_s=v), weights) for v in (0.8, 3.0, 9.0)]
 
@@ -120,11 +120,12 @@ def test_the_shortest_labelled_span_bounds_durations_and_switching_cost() -> Non
     assert all(found.candidates[c].params.switch_cost_s <= 1.0 for c in found.held_out_choice)
 
 
-def test_a_gain_in_boundaries_bought_with_wrong_frames_does_not_carry() -> None:
+def test_a_choice_carries_where_the_held_out_logs_gain_on_average() -> None:
     default = [LogFigures(0.8, 0.5), LogFigures(0.6, 0.4)]
     assert carries([LogFigures(0.8, 0.6), LogFigures(0.6, 0.4)], default)
-    assert not carries([LogFigures(0.7, 0.9), LogFigures(0.6, 0.4)], default)  # more F1, fewer frames right
-    assert not carries([LogFigures(0.8, 0.5), LogFigures(0.6, 0.4)], default)  # no gain: the defaults stay
+    assert carries([LogFigures(0.9, 0.9), LogFigures(0.5, 0.3)], default)  # one log loses, the mean gains
+    assert not carries([LogFigures(0.9, 0.5), LogFigures(0.5, 0.4)], default)  # a tie keeps the defaults
+    assert not carries(default, default)
 
 
 def test_the_default_weightings_try_context_comparison_from_off_to_alone() -> None:

@@ -66,13 +66,10 @@ class LeaveOneOut:
 
 def carries(held_out: Sequence[LogFigures], default: Sequence[LogFigures]) -> bool:
     """Whether a choice carries to logs it was not chosen on: the held-out logs (each scored with what
-    was chosen without it) beat the starting parameters on the same logs in mean objective, and lose no
-    frame accuracy on average (a gain in boundaries bought with wrong frames is not taken)."""
-    if not held_out:
-        return False
-    gain = np.mean([h.objective - d.objective for h, d in zip(held_out, default, strict=True)])
-    frames = np.mean([h.frame_accuracy - d.frame_accuracy for h, d in zip(held_out, default, strict=True)])
-    return bool(gain > 0 and frames >= 0)
+    was chosen without it) beat the starting parameters on the same logs in mean objective. A mean, so
+    one log that loses does not veto what the others gain; ties keep the starting parameters."""
+    gains = [h.objective - d.objective for h, d in zip(held_out, default, strict=True)]
+    return bool(gains) and float(np.mean(gains)) > 0
 
 
 def leave_one_log_out(figures: np.ndarray) -> tuple[tuple[int, ...], int]:

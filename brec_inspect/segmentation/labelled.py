@@ -55,9 +55,10 @@ def labelled_median_s(labels: Sequence[Sequence[Segment]]) -> float:
 
 SHORTEST_SPAN_SHARE = 0.25
 """Calibration's minimum durations stay within this share of the shortest labelled span."""
-SHORTEST_SPAN_ADVANTAGE = 0.25
+SHORTEST_SPAN_ADVANTAGE = 0.4
 """The activity margin (on the combination's 0–1 scale) a span as short as the shortest labelled one is
-assumed to have over its neighbours: its two switches may cost at most that margin × its duration."""
+assumed to have over its neighbours: its two switches may cost at most that margin × its duration. The
+defaults assume as much: their switching cost of 1.5 s keeps our L-demonstration's 7.5-s FRW."""
 
 
 def span_limits(labels: Sequence[Sequence[Segment]]) -> dict[str, float]:
