@@ -114,10 +114,24 @@ def test_the_shortest_labelled_span_bounds_durations_and_switching_cost() -> Non
     def evaluate(candidate: Candidate) -> tuple[LogFigures, ...]:  # every log would like 9 s
         return (LogFigures(max(0.0, 1 - abs(candidate.params.switch_cost_s - 9) / 10), 0.5),) * 3
 
+    wide = SettingsSearch(evaluate, 3)  # only the ranges a library may hold: 9 s is reached
+    assert wide.candidates[wide.choose([0, 1, 2], stage1, [])].params.switch_cost_s == 9.0
     search = SettingsSearch(evaluate, 3, limits=lambda logs: {"switch_cost_s": 1.0})
     found = leave_one_log_out_search(search, stage1, [], refine=True)
     assert found.candidates[found.chosen].params.switch_cost_s == pytest.approx(0.8 * 1.22)  # ≤ 1.0
     assert all(found.candidates[c].params.switch_cost_s <= 1.0 for c in found.held_out_choice)
+
+
+def test_the_search_stays_within_the_ranges_a_library_may_hold() -> None:
+    stage1 = [Candidate(SegmentationParams(lead_in_s=1000.0), {"beta": 1.0, "aann": 1.0, "s": 1.0})]
+
+    def evaluate(candidate: Candidate) -> tuple[LogFigures, ...]:  # longer lead-ins and more β: better
+        score = min(1.0, candidate.params.lead_in_s / 1e5 + candidate.weights["beta"] / 1e8)
+        return (LogFigures(score, 0.0),) * 2
+
+    found = leave_one_log_out_search(SettingsSearch(evaluate, 2), stage1, [], refine=True)
+    assert all(c.params.lead_in_s <= 3600 and max(c.weights.values()) <= 1e6 for c in found.candidates)
+    assert found.candidates[found.chosen].params.lead_in_s > 1000.0
 
 
 def test_a_choice_carries_where_the_held_out_logs_gain_on_average() -> None:

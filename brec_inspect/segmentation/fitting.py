@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from brec_inspect.segmentation.calibration import LogFigures, with_values
+from brec_inspect.segmentation.calibration import SEGMENTATION_RANGES, WEIGHT_RANGE, LogFigures, with_values
 from brec_inspect.segmentation.segmenter import SegmentationParams
 
 STAGE2_SETTINGS = 3
@@ -125,8 +125,14 @@ class SettingsSearch:
         return self._index[key]
 
     def allowed(self, candidate: Candidate) -> bool:
-        """Whether the candidate's settings are within the limits of the logs being chosen on."""
-        return all(getattr(candidate.params, name) <= high for name, high in self._limits.items())
+        """Whether the candidate's settings are within the limits of the logs being chosen on, and
+        within the ranges a library may hold (`calibration.SEGMENTATION_RANGES`, `WEIGHT_RANGE`)."""
+        params = candidate.params
+        return (
+            all(getattr(params, name) <= high for name, high in self._limits.items())
+            and all(low <= getattr(params, name) <= high for name, (low, high) in SEGMENTATION_RANGES.items())
+            and all(WEIGHT_RANGE[0] <= w <= WEIGHT_RANGE[1] for w in candidate.weights.values())
+        )
 
     def objective(self, index: int, logs: Sequence[int]) -> float:
         """The mean objective (frame accuracy + boundary F1) of a candidate over some logs."""
