@@ -580,3 +580,23 @@ def test_an_older_library_still_loads_and_scores_as_it_was_trained(library, logs
     span = older.scaler.high - older.scaler.low
     expected = np.clip((_probe(logs).events - older.scaler.low) / np.where(span > 0, span, 1), 0, 1)
     np.testing.assert_allclose(scaled.events, expected)
+
+
+def test_a_library_written_before_the_sight_features_loads_and_scores_as_it_was_trained(
+    library, logs, tmp_path
+):
+    from brec_inspect.models.context import ContextComparison
+
+    demos = {"LEFT": [load_log(logs["left1"])], "RIGHT": [load_log(logs["right"])]}
+    trained = SkillLibrary.train(demos, library.params)
+    assert trained.recognizers["context"].sight_levels  # the default has them
+    scaled = {k: [trained.prepared(s) for s in v] for k, v in demos.items()}
+    before = ContextComparison(epochs=3, copies=1, sight_levels=()).fit(scaled)
+    trained.recognizers["context"] = before
+    path = _save(trained, tmp_path / "before_sight.brec")
+    with zipfile.ZipFile(path) as z, np.load(io.BytesIO(z.read("arrays.npz")), allow_pickle=False) as npz:
+        assert not any(k in npz.files for k in ("context/sight_levels", "context/sensor_rest"))
+    loaded = SkillLibrary.load(path)
+    assert loaded.recognizers["context"].sight_levels == ()
+    probe = _probe(logs)
+    np.testing.assert_array_equal(loaded.score(probe)["context"], trained.score(probe)["context"])

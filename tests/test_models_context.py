@@ -70,3 +70,51 @@ def test_state_round_trips_and_is_checked(model):
         )
     with pytest.raises(BrecError, match="does not fit"):
         ContextComparison.from_state(("A", "B", "C"), arrays)
+
+
+def sighting_stream(n: int, seed: int, gain: float, offset: float) -> EventStream:
+    """Sensor 0 sees something in 3 of every 10 s (its reading rises from rest), the others never; the
+    sensor's gain and offset stand for another robot's."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / RATE
+    seen = (t % 10.0) < 3.0
+    x = 0.05 + rng.normal(0, 0.005, (n, 3))
+    x[:, 0] += np.where(seen, 0.5 * gain, 0.0) + offset
+    y = np.full((n, 2), 0.5) + rng.normal(0, 0.01, (n, 2))
+    return EventStream(t, np.clip(x, 0, 1), np.clip(y, 0, 1), ("a", "b", "c"), ("left", "right"),
+                       StreamSource("hand-made", "test"))  # fmt: skip
+
+
+def test_sight_features_are_each_sensors_share_of_frames_away_from_rest():
+    median = np.array([0.5, 0.5, 0.0])
+    rest = np.full(3, 0.05)
+    for gain, offset in ((1.0, 0.0), (0.6, 0.02)):  # another gain and offset: the same shares
+        stream = sighting_stream(1000, 8, gain, offset)
+        z = window_features(stream.x, stream.y, RATE, (10.0,), median, rest, (0.1, 0.2))
+        sight = z[:, 2 * 5 + 2 * 3 :]  # after the means, spreads, flip rates and mean signs
+        assert sight.shape == (1000, 6)
+        inner = slice(100, 900)
+        np.testing.assert_allclose(sight[inner, 0], 0.3, atol=0.02)  # sensor 0, level 0.1
+        np.testing.assert_allclose(sight[inner, 3], 0.3, atol=0.02)  # sensor 0, level 0.2
+        assert np.all(sight[:, [1, 2, 4, 5]] == 0.0)  # the sensors that never see anything
+
+
+def test_a_model_with_sight_levels_round_trips_and_one_without_them_still_loads():
+    demos = {"ALTERNATE": [turning_stream(1000, 4.0, 1)], "STEADY": [turning_stream(1000, None, 2)]}
+    sighted = ContextComparison(epochs=3, copies=1, sight_levels=(0.05, 0.15)).fit(demos)
+    model = ContextComparison(epochs=3, copies=1, sight_levels=()).fit(demos)
+    arrays = sighted.state_arrays()
+    assert {"context/sight_levels", "context/sensor_rest"} <= set(arrays)
+    probe = turning_stream(300, 3.0, 7)
+    from_library = ContextComparison.from_library_state(sighted.skills_, ("left", "right"), arrays, None)
+    for restored in (ContextComparison.from_state(sighted.skills_, arrays), from_library):
+        assert restored.sight_levels == (0.05, 0.15)
+        np.testing.assert_allclose(restored.activity(probe), sighted.activity(probe))
+    # written before sight features: no such arrays, features without them, scored as trained
+    assert "context/sight_levels" not in model.state_arrays()
+    older = ContextComparison.from_library_state(model.skills_, ("left", "right"), model.state_arrays(), None)
+    assert older.sight_levels == ()
+    np.testing.assert_allclose(older.activity(probe), model.activity(probe))
+    bad = {**arrays, "context/sensor_rest": arrays["context/sensor_rest"][:2]}
+    with pytest.raises(BrecError, match="rest levels"):
+        ContextComparison.from_library_state(sighted.skills_, ("left", "right"), bad, None)

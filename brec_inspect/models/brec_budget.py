@@ -49,6 +49,8 @@ STRIDE_RANGE = (1, 1024)
 SEED_RANGE = (0, 2**64 - 1)
 SCALE_S_RANGE = (0.01, 3600.0)
 """Context-Comparison's window lengths (s): the feature windows are scale × rate samples long."""
+SIGHT_LEVEL_RANGE = (0.0, 1.0)
+"""Context-Comparison's sight levels: distances from a sensor's rest level, in scaled units."""
 HOLD_S_RANGE = (0.0, 3600.0)
 """A skill's quiet hold (s; `rest/hold_s`, checked where it is read)."""
 RECOGNIZER_RANGES: dict[str, tuple[float, float]] = {
@@ -56,10 +58,12 @@ RECOGNIZER_RANGES: dict[str, tuple[float, float]] = {
     "learning_rate": LEARNING_RATE_RANGE, "error_scale_quantile": QUANTILE_RANGE,
     "creation_threshold": CREATION_THRESHOLD_RANGE, "error_tolerance": ERROR_TOLERANCE_RANGE,
     "copies": COPIES_RANGE, "stride": STRIDE_RANGE, "scales_s": SCALE_S_RANGE,
+    "sight_levels": SIGHT_LEVEL_RANGE,
 }  # fmt: skip
 """The numbers of each recognizer's manifest entry (`recognizers.<name>.<key>`, lists element-wise)."""
 STATE_RANGES: dict[str, tuple[float, float]] = {
     "context/rate_hz": RATE_HZ_RANGE, "context/scales_s": SCALE_S_RANGE,
+    "context/sight_levels": SIGHT_LEVEL_RANGE,
 }  # fmt: skip
 """Arrays whose every value is a setting with a range of its own (beyond ±MAX_ABS_VALUE)."""
 CONTEXT_SETTINGS = (("epochs", EPOCHS_RANGE), ("copies", COPIES_RANGE), ("seed", SEED_RANGE),

@@ -3,7 +3,8 @@
 Not in the paper. β and AANN judge one event e_t, S short patterns of recent events; none sees that a slalom
 alternates its turns over several seconds while a wall follower keeps one side. This recognizer scores each
 skill on windows of events around t at several time scales (brec_inspect.models.window_features: means,
-spread, turn alternation and side balance of every channel) with one small classifier for all skills:
+spread, turn alternation and side balance of every channel, and how much of the window each sensor sees
+something) with one small classifier for all skills:
 
     α_t(β) = softmax(W2 · tanh(W1 · z_t + b1) + b2)_β,   z_t the standardised window features,
 
@@ -52,11 +53,21 @@ DEFAULT_SCALES_S = (1.0, 4.0, 12.0)
 (its turns change side every 4–8 s)."""
 
 
+DEFAULT_SIGHT_LEVELS = (0.05, 0.15, 0.3)
+"""How far from its rest level a sensor reads when something is faintly, clearly or closely in sight
+(scaled units): each window's share of such frames per sensor is a feature (window_features). A gain,
+a response curve or an ambient offset of another robot moves a sensor's mean level; whether it sees
+something at all moves far less. Measured on random domains of our simulator (docs/experiments.md,
+"Context-Comparison on random domains")."""
+
+
 class ContextComparison:
     """Context-Comparison for all skills: fit(demonstrations) → self, activity(stream) → (T, K)."""
 
     name = "context"
     training_group = "context"
+    later_arrays: tuple[str, ...] = ("context/sight_levels", "context/sensor_rest")
+    """Arrays that files written before the sight features lack: those load and score without them."""
 
     def __init__(
         self,
@@ -70,8 +81,12 @@ class ContextComparison:
         augmentation: Augmentation | None = None,
         batch_size: int = 512,
         rate_hz: float | None = None,
+        sight_levels: Sequence[float] = DEFAULT_SIGHT_LEVELS,
     ) -> None:
         self.scales_s = tuple(float(s) for s in scales_s)
+        self.sight_levels = tuple(float(v) for v in sight_levels)
+        """How far from its rest level a sensor must read to count as seeing something (scaled units;
+        window_features); none: no such features (libraries written before them)."""
         self.rate_hz = rate_hz
         """The clock the demonstrations are on (the library's); None: their median rate."""
         self.hidden = hidden
@@ -86,7 +101,7 @@ class ContextComparison:
     @classmethod
     def from_params(cls, params: TrainingParams) -> ContextComparison:
         """Untrained, seeded from the library's seed, on the library's clock; its other settings are its
-        own (epochs, copies, scales: the defaults above), stored with its state."""
+        own (epochs, copies, scales, sight levels: the defaults above), stored with its state."""
         return cls(seed=params.seed, rate_hz=params.rate_hz)
 
     @classmethod
@@ -114,6 +129,7 @@ class ContextComparison:
         rate = self.rate_hz or streams[0][0].rate_hz or DEFAULT_RATE_HZ
         self.rate_hz_ = rate
         self.turn_median_ = np.median(turn_signals(np.vstack([s.y for s, _ in streams])), axis=0)
+        self.sensor_rest_ = np.median(np.vstack([s.x for s, _ in streams]), axis=0)
         rng = np.random.default_rng(self.seed)
         features, labels = [], []
         for copy in range(self.copies + 1):
@@ -122,7 +138,7 @@ class ContextComparison:
                 x, y = (s.x, s.y) if copy == 0 else augmented(s.x, s.y, rate, self.augmentation, rng)
                 pieces.append((x, y, k))
             x, y, skill = spliced(pieces, rate, self.piece_s, rng)
-            z = window_features(x, y, rate, self.scales_s, self.turn_median_)
+            z = window_features(x, y, rate, self.scales_s, self.turn_median_, *self._sight())
             start = int(rng.integers(0, self.stride))
             features.append(z[start :: self.stride])
             labels.append(skill[start :: self.stride])
@@ -174,12 +190,18 @@ class ContextComparison:
         `device` says)."""
         if stream.n_samples == 0:
             return np.zeros((0, len(self.skills_)))
-        features = WindowFeatures(stream.x, stream.y, self.rate_hz_, self.scales_s, self.turn_median_)
+        features = WindowFeatures(
+            stream.x, stream.y, self.rate_hz_, self.scales_s, self.turn_median_, *self._sight()
+        )
         out = np.empty((stream.n_samples, len(self.skills_)))
         for start in range(0, stream.n_samples, SCORING_BLOCK):
             stop = min(start + SCORING_BLOCK, stream.n_samples)
             out[start:stop] = self._classify(features.rows(start, stop))
         return out
+
+    def _sight(self) -> tuple[np.ndarray | None, tuple[float, ...]]:
+        """The sensors' rest levels and the sight levels, as window_features takes them."""
+        return (self.sensor_rest_, self.sight_levels) if self.sight_levels else (None, ())
 
     def _classify(self, z: np.ndarray) -> np.ndarray:
         """The softmax of the classifier for window features z (n, n_features), row by row."""
@@ -194,7 +216,8 @@ class ContextComparison:
 
     def hyper_parameters(self) -> dict[str, float | int | list[float]]:
         return {"scales_s": list(self.scales_s), "hidden": self.hidden, "epochs": self.epochs,
-                "copies": self.copies, "seed": self.seed, "stride": self.stride}  # fmt: skip
+                "copies": self.copies, "seed": self.seed, "stride": self.stride,
+                "sight_levels": list(self.sight_levels)}  # fmt: skip
 
     def manifest_entry(self) -> dict:
         return self.hyper_parameters()
@@ -208,6 +231,9 @@ class ContextComparison:
             "context/feature_scale": self.feature_scale_,
             "context/settings": np.asarray([self.epochs, self.copies, self.seed, self.stride], float),
         }
+        if self.sight_levels:
+            arrays["context/sight_levels"] = np.asarray(self.sight_levels, dtype=np.float64)
+            arrays["context/sensor_rest"] = self.sensor_rest_
         for i, (w, b) in enumerate(self.weights_):
             arrays[f"context/w{i}"] = w
             arrays[f"context/b{i}"] = b
@@ -217,14 +243,16 @@ class ContextComparison:
     def array_shapes(
         cls, skills: Sequence[str], n_sensors: int, n_actions: int, params: TrainingParams
     ) -> dict[str, tuple[int | None, ...]]:
-        """The arrays of one trained as `from_params` builds it (one hidden layer); the feature width
-        depends on its scales (stored with it) and is checked by `from_library_state`."""
+        """The arrays of one trained as `from_params` builds it (one hidden layer, sight levels); the
+        feature width depends on its scales and sight levels (stored with it) and is checked by
+        `from_library_state`."""
         k = len(skills)
         n_turn = n_actions + n_actions * (n_actions - 1) // 2
         return {
             "context/scales_s": (None,), "context/rate_hz": (1,), "context/turn_median": (n_turn,),
             "context/feature_mean": (None,), "context/feature_scale": (None,), "context/settings": (4,),
             "context/w0": (None, None), "context/b0": (None,), "context/w1": (None, k), "context/b1": (k,),
+            "context/sight_levels": (None,), "context/sensor_rest": (n_sensors,),
         }  # fmt: skip
 
     @classmethod
@@ -242,9 +270,15 @@ class ContextComparison:
                 f"Context-Comparison state: {len(model.turn_median_)} turn signals, expected {n_turn}"
             )
         per_scale, rest = divmod(len(model.feature_mean_), max(len(model.scales_s), 1))
-        channels = (per_scale - 2 * n_turn) / 2
-        if rest or not model.scales_s or channels <= n_actions or channels != int(channels):
+        levels = len(model.sight_levels)
+        sensors = (per_scale - 2 * n_turn - 2 * n_actions) / (2 + levels)
+        if rest or not model.scales_s or sensors < 1 or sensors != int(sensors):
             raise BrecError("Context-Comparison state: its features do not fit the library's channels")
+        if levels and model.sensor_rest_.shape != (int(sensors),):
+            raise BrecError(
+                f"Context-Comparison state: {model.sensor_rest_.size} sensor rest levels, expected "
+                f"{int(sensors)}"
+            )
         return model
 
     @classmethod
@@ -255,7 +289,13 @@ class ContextComparison:
             BrecError: an array is missing or its shape does not fit the others.
         """
         try:
-            model = cls(scales_s=tuple(float(v) for v in arrays["context/scales_s"]))
+            levels = arrays.get("context/sight_levels", np.zeros(0))  # none before sight features
+            model = cls(
+                scales_s=tuple(float(v) for v in arrays["context/scales_s"]),
+                sight_levels=tuple(float(v) for v in np.asarray(levels).reshape(-1)),
+            )
+            if model.sight_levels:
+                model.sensor_rest_ = np.asarray(arrays["context/sensor_rest"], dtype=np.float64).reshape(-1)
             model.skills_ = tuple(skills)
             model.rate_hz_ = float(np.asarray(arrays["context/rate_hz"]).reshape(-1)[0])
             model.turn_median_ = np.asarray(arrays["context/turn_median"], dtype=np.float64)

@@ -116,6 +116,12 @@ def array_shapes(
     return shapes
 
 
+def later_arrays(names: Sequence[str] = NAMES) -> frozenset[str]:
+    """Arrays of the recognizers `names` that files written before them lack (a recognizer's
+    `later_arrays`): such a file loads, and the recognizer goes without what they hold."""
+    return frozenset(a for e in ENTRIES if e.name in names for a in getattr(e.load(), "later_arrays", ()))
+
+
 def restored(
     skills: Sequence[str],
     action_names: Sequence[str],

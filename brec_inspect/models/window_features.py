@@ -5,6 +5,9 @@ and differ only over several seconds (the slalom alternates its turns, the wall 
 For every frame and every time scale w (seconds) the features summarise the centred window of w seconds:
 
 - the mean and the spread (standard deviation) of every sensor and action channel;
+- for every sensor and every *sight level* L, the share of the window's frames in which the sensor is
+  more than L from its rest level (its training median), either way: whether something is in sight, a
+  level that a sensor's gain, response curve or unit moves far less than its mean;
 - for every *turn signal* (each action channel and each difference of two action channels, centred on its
   median over the training demonstrations: with a differential drive's two wheels the difference is the
   turning rate, with a Twist the angular channel already is one), how often its sign changes per second
@@ -70,6 +73,8 @@ class WindowFeatures:
         rate_hz: float,
         scales_s: Sequence[float],
         turn_median: np.ndarray,
+        sensor_rest: np.ndarray | None = None,
+        sight_levels: Sequence[float] = (),
     ) -> None:
         x = np.asarray(x, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
@@ -91,10 +96,12 @@ class WindowFeatures:
         self._squares = cumulative(channels**2)
         self._flips = cumulative(flips)
         self._signs = cumulative(sign)
+        self._sight = sight_counts(x, sensor_rest, sight_levels) if sight_levels else None
 
     @property
     def n_features(self) -> int:
-        return len(self.frames) * (2 * self._sums.shape[1] + 2 * self._signs.shape[1])
+        sight = 0 if self._sight is None else self._sight.shape[1]
+        return len(self.frames) * (2 * self._sums.shape[1] + 2 * self._signs.shape[1] + sight)
 
     def rows(self, start: int, stop: int) -> np.ndarray:
         """(stop − start, n_features): the features of frames [start, stop)."""
@@ -119,7 +126,21 @@ class WindowFeatures:
             put(np.sqrt(np.maximum(square - mean**2, 0.0)))
             put((self._flips[hi] - self._flips[lo]) / count * self.rate_hz)
             put((self._signs[hi] - self._signs[lo]) / count)
+            if self._sight is not None:
+                put((self._sight[hi] - self._sight[lo]) / count)
         return out
+
+
+def sight_counts(x: np.ndarray, sensor_rest: np.ndarray, sight_levels: Sequence[float]) -> np.ndarray:
+    """(T + 1, n_sensors × n_levels) running counts of the frames each sensor reads more than each level
+    from its rest level (level by level, sensors within), a row of zeros first: whole numbers, kept as
+    32-bit integers (exact, a quarter of the memory of float sums)."""
+    away = np.abs(x - np.asarray(sensor_rest, dtype=np.float64))
+    n, n_sensors = away.shape
+    counts = np.zeros((n + 1, n_sensors * len(sight_levels)), dtype=np.int32)
+    for i, level in enumerate(sight_levels):
+        np.cumsum(away > level, axis=0, dtype=np.int32, out=counts[1:, i * n_sensors : (i + 1) * n_sensors])
+    return counts
 
 
 def clipped_rows(n_rows: int, first: int, stop: int) -> slice | np.ndarray:
@@ -136,9 +157,12 @@ def window_features(
     rate_hz: float,
     scales_s: Sequence[float],
     turn_median: np.ndarray,
+    sensor_rest: np.ndarray | None = None,
+    sight_levels: Sequence[float] = (),
 ) -> np.ndarray:
     """(T, n_features): for every scale, means and spreads of all channels, sign-change rate and mean
-    sign of every turn signal (see the module docstring). `turn_median`: the training median of each
-    turn signal (`turn_signals`)."""
-    features = WindowFeatures(x, y, rate_hz, scales_s, turn_median)
+    sign of every turn signal, and (with `sight_levels`) each sensor's share of frames more than each level
+    from `sensor_rest` (see the module docstring). `turn_median`: the training median of each turn signal
+    (`turn_signals`)."""
+    features = WindowFeatures(x, y, rate_hz, scales_s, turn_median, sensor_rest, sight_levels)
     return features.rows(0, features.n_frames)
