@@ -27,8 +27,9 @@ COMBINED = "combined"
 
 COMBINATION_WEIGHTS: Mapping[str, float] = dict.fromkeys(RECOGNIZERS, 1.0)
 """How much each recognizer counts in the combination: equally. Chosen with `python -m bench.accuracy
---tune` on tuning draws and checked on two further draws: no other weighting was better beyond the
-spread between draws (docs/experiments.md, "Combination and search settings")."""
+--tune` on tuning draws and checked on two further draws, and measured again with Context-Comparison on
+three random-domain tuning draws (36 weightings): no other weighting was better beyond the spread between
+draws (docs/experiments.md, "Combination and search settings", "Context-Comparison on random domains")."""
 
 MIN_SPREAD = 0.05
 """The smallest on − off gap a column is divided by (a model that tells its skill apart by less than this
