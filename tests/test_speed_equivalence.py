@@ -42,7 +42,10 @@ def long_scaled(library) -> EventStream:
 def whole_log_context_activity(model: context.ContextComparison, stream: EventStream) -> np.ndarray:
     """Context-Comparison as a formula over the whole log at once: every feature of every frame, then
     the classifier on all of them."""
-    z = window_features(stream.x, stream.y, model.rate_hz_, model.scales_s, model.turn_median_)
+    rest = model.sensor_rest_ if model.sight_levels else None
+    z = window_features(
+        stream.x, stream.y, model.rate_hz_, model.scales_s, model.turn_median_, rest, model.sight_levels
+    )
     h = (z - model.feature_mean_) / model.feature_scale_
     for i, (w, b) in enumerate(model.weights_):
         h = h @ w + b
