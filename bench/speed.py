@@ -27,6 +27,7 @@ Run: .venv/bin/python -m bench.speed [--reference-samples N] [--segment-only] [-
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import subprocess
@@ -213,8 +214,12 @@ def segment_end_to_end(stream: EventStream, library: SkillLibrary, before: str |
         write_csv(stream, big_csv)
         read, read_s = timed(load_log, big_csv)
         analysis, analyse_s = timed(analyse, read, library)
-        chunks = (piece.encode() for piece in (*analysis.json_chunks(), "\n"))
-        _, write_s = timed(atomic_write_chunks, folder / "inproc.json", chunks)
+
+        def write_json() -> None:  # the formatting happens as the chunks are drawn, inside the timing
+            pieces = itertools.chain(analysis.json_chunks(), ["\n"])
+            atomic_write_chunks(folder / "inproc.json", (piece.encode() for piece in pieces))
+
+        _, write_s = timed(write_json)
         print(f"  {N_STREAM:,}-sample CSV in one process: read {read_s:.2f} s, analyse {analyse_s:.2f} s, "
               f"write the JSON {write_s:.2f} s ({load_average()})")  # fmt: skip
         checkouts = {"now": ROOT}

@@ -34,6 +34,11 @@ def _arrays() -> dict[str, np.ndarray]:
                 np.nextafter(1e9, [0.0, 2e9]).repeat(N // 8),
             ]
         ),
+        "below 1e-4, subnormals too": 10.0 ** rng.uniform(-324, -4, N) * rng.choice([-1.0, 1.0], N),
+        "where repr's exponent changes": np.nextafter(
+            np.array([1e-4, 1e-5, 1e-6, 1e-7, 1e-10]).repeat(N // 5), np.tile([0.0, 1.0], N // 2)
+        ),
+        "softmax levels": np.exp(-rng.uniform(0, 60, N)),
         "integral values": np.round(10.0 ** rng.uniform(0, 18, N)) * rng.choice([-1.0, 1.0], N),
         "few digits": np.round(rng.random(N) * 1e6) / 10.0 ** rng.integers(0, 9, N),
         "powers of two": 2.0 ** rng.integers(-80, 80, N).astype(np.float64),
