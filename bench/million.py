@@ -19,47 +19,19 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
+from bench.processes import REPO, checkout_of, fresh_process
 from bench.view import concatenated_log
 
-REPO = Path(__file__).resolve().parents[1]
 TARGET_S, TARGET_GB = 45.0, 2.0
 
 
 def load_average() -> str:
     one, five, fifteen = os.getloadavg()
     return f"load {one:.1f} {five:.1f} {fifteen:.1f}"
-
-
-def measured(command: list[str], checkout: Path = REPO) -> tuple[float, float, float]:
-    """Wall-clock seconds, CPU seconds and peak resident memory (GB) of one fresh process of `checkout`."""
-    with tempfile.TemporaryFile() as errors:
-        start = time.perf_counter()
-        env = {**os.environ, "PYTHONPATH": str(checkout)}
-        proc = subprocess.Popen(command, cwd=checkout, env=env, stdout=subprocess.DEVNULL, stderr=errors)
-        _, status, usage = os.wait4(proc.pid, 0)
-        wall = time.perf_counter() - start
-        proc.returncode = os.waitstatus_to_exitcode(status)  # reaped by wait4: tell Popen
-        if proc.returncode != 0:
-            errors.seek(0)
-            message = errors.read().decode(errors="replace").strip()[-2000:]
-            sys.exit(f"{' '.join(command[2:])} failed ({proc.returncode}): {message}")
-    return wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1e6  # ru_maxrss: KiB on Linux
-
-
-def checkout_of(revision: str, folder: Path) -> Path:
-    """The files of `revision` (git archive) under `folder`, to run as it was."""
-    archive = subprocess.run(["git", "archive", revision], cwd=REPO, capture_output=True)
-    if archive.returncode != 0:
-        sys.exit(f"--before {revision}: {archive.stderr.decode().strip()}")
-    folder.mkdir(parents=True)
-    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
-    return folder
 
 
 def main() -> None:
@@ -76,7 +48,7 @@ def main() -> None:
         if args.before:
             checkouts = {f"before ({args.before})": checkout_of(args.before, folder / "before"), "now": REPO}
             warm = [sys.executable, "-m", "brec_inspect", "segment", "sample_logs/l_demonstration.csv"]
-            measured([*warm, "-o", str(folder / "warm.json")], checkouts[f"before ({args.before})"])
+            fresh_process([*warm, "-o", str(folder / "warm.json")], checkouts[f"before ({args.before})"])
         for n in sizes:
             log = folder / f"log{n}.csv"
             rows = concatenated_log(log, n)
@@ -87,7 +59,8 @@ def main() -> None:
                 commands.append(("LOG --save out.rrd ", [str(log), "--save", str(folder / f"view{n}.rrd")]))
             for name, args_ in commands:
                 for which, checkout in checkouts.items():
-                    wall, cpu, peak = measured([*py, *args_], checkout)
+                    cost = fresh_process([*py, *args_], checkout)
+                    wall, cpu, peak = cost.wall_s, cost.cpu_s, cost.peak_gb
                     verdict = ""
                     if name.startswith("segment") and rows >= 1_000_000:
                         met = wall <= TARGET_S and peak <= TARGET_GB

@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bench.processes import checkout_of, fresh_process
 from brec_inspect.importers import load_log
 from brec_inspect.models.library import SkillLibrary, default_library_path
 from brec_inspect.models.s_comparison import SComparison, activity_from_similarity
@@ -154,32 +155,6 @@ def search_side_by_side(stream: EventStream, library: SkillLibrary) -> bool:
     return same and gap <= 1e-9
 
 
-def fresh_process_s(command: list[str], cwd: Path) -> tuple[float, float]:
-    """Wall-clock and CPU seconds (user + system, all threads: what a busy machine does not inflate) of
-    `command` in a fresh process run from `cwd` (that checkout's code)."""
-    with tempfile.TemporaryFile() as errors:
-        start = time.perf_counter()
-        env = {**os.environ, "PYTHONPATH": str(cwd)}
-        proc = subprocess.Popen(command, cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=errors)
-        _, status, usage = os.wait4(proc.pid, 0)
-        wall = time.perf_counter() - start
-        proc.returncode = os.waitstatus_to_exitcode(status)  # reaped by wait4: tell Popen
-        if proc.returncode != 0:
-            errors.seek(0)
-            sys.exit(f"{' '.join(command[2:])} failed in {cwd}: {errors.read().decode().strip()[-300:]}")
-    return wall, usage.ru_utime + usage.ru_stime
-
-
-def checkout_of(revision: str, folder: Path) -> Path:
-    """The files of `revision` (git archive) under `folder`, to run as it was."""
-    archive = subprocess.run(["git", "archive", revision], cwd=ROOT, capture_output=True)
-    if archive.returncode != 0:
-        sys.exit(f"--before {revision}: {archive.stderr.decode().strip()}")
-    folder.mkdir(parents=True)
-    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive.stdout, check=True)
-    return folder
-
-
 def compare_outputs(before: Path, now: Path) -> str:
     """Whether two segment JSON files are the same bytes, else how far apart they are."""
     if before.read_bytes() == now.read_bytes():
@@ -226,7 +201,7 @@ def segment_end_to_end(stream: EventStream, library: SkillLibrary, before: str |
         if before:
             checkouts = {"before": checkout_of(before, folder / "before"), "now": ROOT}
             py = [sys.executable, "-m", "brec_inspect"]
-            fresh_process_s([*py, "segment", str(SAMPLES / "l_demonstration.csv")], checkouts["before"])
+            fresh_process([*py, "segment", str(SAMPLES / "l_demonstration.csv")], checkouts["before"])
         runs = {
             "start-up: `brec-inspect --version`": ["--version"],
             "`segment l_demonstration.csv -o out.json`": ["segment", str(SAMPLES / "l_demonstration.csv")],
@@ -238,9 +213,8 @@ def segment_end_to_end(stream: EventStream, library: SkillLibrary, before: str |
                 for name, cwd in checkouts.items():
                     out = folder / f"{name}-{len(args_)}-{args_[-1].split('/')[-1]}.json"
                     command = [sys.executable, "-m", "brec_inspect", *args_]
-                    walls[name].append(
-                        fresh_process_s(command + (["-o", str(out)] if len(args_) > 1 else []), cwd)
-                    )
+                    cost = fresh_process(command + (["-o", str(out)] if len(args_) > 1 else []), cwd)
+                    walls[name].append((cost.wall_s, cost.cpu_s))
             best = {name: min(w) for name, w in walls.items()}  # the run with the least wall-clock time
             figures = ", ".join(f"{name} {w:.2f} s (CPU {cpu:.2f} s)" for name, (w, cpu) in best.items())
             ratio = ""
