@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from brec_inspect.json_floats import float_array_json
+from brec_inspect.json_floats import float_arrays_json
 from brec_inspect.stream import EventStream
 
 UNKNOWN_SKILL = "unknown"
@@ -172,8 +172,10 @@ class Analysis:
             return f"{token}{len(arrays) - 1}@"
 
         text = json.dumps(self._json_document(placeholder))
-        for i, piece in enumerate(re.split(f'"{re.escape(token)}([0-9]+)@"', text)):
-            yield float_array_json(arrays[int(piece)]) if i % 2 else piece
+        pieces = re.split(f'"{re.escape(token)}([0-9]+)@"', text)
+        formatted = float_arrays_json([arrays[int(piece)] for piece in pieces[1::2]])
+        for i, piece in enumerate(pieces):
+            yield next(formatted) if i % 2 else piece
 
     def _json_document(self, array: Callable[[np.ndarray], object]) -> dict:
         """The JSON document, each long array as `array(values)` makes it."""

@@ -11,7 +11,7 @@ from conftest import SAMPLE_LOGS
 
 from brec_inspect.analysis import analyse, load_library
 from brec_inspect.importers import load_log
-from brec_inspect.json_floats import BULK_MIN_VALUES, float_array_json
+from brec_inspect.json_floats import BULK_MIN_VALUES, float_array_json, float_arrays_json
 from brec_inspect.stream import EventStream
 
 N = 200_000
@@ -72,3 +72,12 @@ def test_a_long_logs_json_in_pieces_is_the_json_text() -> None:
     analysis = analyse(stream, library)
     assert len(analysis.time_s) >= BULK_MIN_VALUES
     assert "".join(analysis.json_chunks()) == json.dumps(analysis.to_json())
+
+
+def test_arrays_formatted_ahead_come_in_order_and_unchanged() -> None:
+    rng = np.random.default_rng(5)
+    arrays = [rng.random(BULK_MIN_VALUES * (1 + i % 3)) * 10.0 ** -(i % 9) for i in range(9)]
+    arrays.insert(4, np.array([0.5, 1e-7]))  # a short one among them
+    expected = [json.dumps(a.tolist()) for a in arrays]
+    for ahead in (0, 1, 2, 4):
+        assert list(float_arrays_json(arrays, ahead=ahead)) == expected
