@@ -129,10 +129,7 @@ class TopicCollector:
             )
         if self.stamp is not None:
             self._check_stamps(times)
-        self.aligner.add(self.slot, times, values)
-        self.flushed += len(self.times)
-        if self.progress is not None:
-            self.progress(len(self.times))
+        self.add_values(times, values)
         self.times.clear()
         self.rows.clear()
 
@@ -147,21 +144,19 @@ class TopicCollector:
         if self.stamp is not None or not len(raws):
             return None
         extraction = self.plan.extraction
+        generic = decode if self.fast is None else self.fast[1]
         if self.fast is not None:
-            batch, decode = self.fast
-            fast = batch(raws)
+            fast = self.fast[0](raws)
             if fast is not None:
                 try:
-                    expected = extraction.to_matrix([extraction.row(decode(_raw_bytes(raws[0])))])
-                    values = extraction.to_matrix(fast)
+                    if self._fast_agrees(fast, generic(_raw_bytes(raws[0]))):
+                        return extraction.to_matrix(fast)
                 except Exception:
                     return None
-                if np.array_equal(values[:1], expected, equal_nan=True):
-                    return values
-        if decode is None:
+        if generic is None:
             return None
         try:
-            return extraction.to_matrix([extraction.row(decode(_raw_bytes(raw))) for raw in raws])
+            return extraction.to_matrix([extraction.row(generic(_raw_bytes(raw))) for raw in raws])
         except Exception:  # the reader's path names the message and the reason
             return None
 
@@ -181,8 +176,7 @@ class TopicCollector:
         extraction = self.plan.extraction
         fast = batch(raws)
         if fast is not None:
-            expected = extraction.to_matrix([extraction.row(self._decode_one(decode, raws[0], 0))])
-            if np.array_equal(extraction.to_matrix(fast[:1]), expected, equal_nan=True):
+            if self._fast_agrees(fast, self._decode_one(decode, raws[0], 0)):
                 return fast
             # A type that only shares the name: the generic decoder from now on (the rows stay raw bytes).
             self.fast = (_no_fast_path, decode)
@@ -197,6 +191,13 @@ class TopicCollector:
                     f"{', '.join(extraction.fields)}: {type(err).__name__}: {err}"
                 ) from err
         return rows
+
+    def _fast_agrees(self, fast: Any, first_message: Any) -> bool:
+        """Whether the fast batch decoder's first row is the generic decoder's row of the first message (a
+        type that only shares the name with the one the fast decoder knows gives other values)."""
+        extraction = self.plan.extraction
+        expected = extraction.to_matrix([extraction.row(first_message)])
+        return np.array_equal(extraction.to_matrix(fast[:1]), expected, equal_nan=True)
 
     def _decode_one(self, decode: Callable, raw: bytes, i: int) -> Any:
         try:
