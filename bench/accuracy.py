@@ -8,6 +8,9 @@
                                                   a family of robots: a library trained on
                                                   demonstrations of one random domain (lab.simulator.domain),
                                                   every task from a never-seen domain of its own
+    .venv/bin/python -m bench.accuracy --randomized 9001 --ros-units
+                                                  the same logs as a ROS driver publishes them (ranges in
+                                                  metres, a twist): units must not change the figures
 
 Tasks: the L- and Slalom-demonstrations, and composite tasks from lab.simulator
 (random sequences of skills, 1500–3000 samples, new geometry, a new demonstrator and new noise; never used
@@ -68,6 +71,7 @@ from lab.simulator import (
     simulate_slalom_demonstration,
 )
 from lab.simulator.domain import Domain
+from lab.simulator.ros_units import in_ros_units
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -112,15 +116,18 @@ def random_domain(seed: int) -> Domain:
     return Domain.sample(np.random.default_rng([seed, 0xD0]))
 
 
-def randomized_library(seed: int, quantile: bool = False):
+def randomized_library(seed: int, quantile: bool = False, ros_units: bool = False, rest_anchor: bool = False):
     """A library trained on the five skills demonstrated in the random domain of `seed` (`quantile`: with
-    the quantile scaler instead of min–max, for comparison)."""
+    the quantile scaler instead of min–max, `rest_anchor`: sensors anchored at rest, for comparison;
+    `ros_units`: from the demonstrations as ranges in metres and a twist, lab.simulator.ros_units)."""
     from brec_inspect.models.library import TrainingParams
     from brec_inspect.training import train_skill_library
 
     domain = random_domain(seed)
     demos = {skill: [simulate_skill_demo(skill, seed, domain=domain).to_stream()] for skill in SKILLS}
-    return train_skill_library(demos, TrainingParams(), quantile_scaling=quantile)
+    if ros_units:
+        demos = {skill: [in_ros_units(s) for s in streams] for skill, streams in demos.items()}
+    return train_skill_library(demos, TrainingParams(), quantile_scaling=quantile, rest_anchoring=rest_anchor)
 
 
 def paper_tasks(paper_seeds: Sequence[int] | None, randomized: bool = False) -> list[Task]:
@@ -484,7 +491,17 @@ def main(argv: list[str] | None = None) -> int:
         "never-seen random domain (robot, operator, arena) of its own",
     )
     parser.add_argument("--quantile", action="store_true", help="with --randomized: the quantile scaler")
+    parser.add_argument(
+        "--rest-anchor", action="store_true", help="with --randomized: sensors anchored at rest"
+    )
+    parser.add_argument(
+        "--ros-units",
+        action="store_true",
+        help="with --randomized: every log as a ROS driver publishes it (ranges in metres, a twist)",
+    )
     args = parser.parse_args(argv)
+    if (args.quantile or args.rest_anchor or args.ros_units) and args.randomized is None:
+        parser.error("--quantile, --rest-anchor and --ros-units go with --randomized")
     if args.randomized is not None and (args.draw is not None or args.tune):
         parser.error("--randomized draws its own tasks: leave out --draw and --tune")
     if args.randomized is not None:
@@ -498,7 +515,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--draw {args.draw} would reuse the tuning seeds {TUNE_PAPER_SEEDS}")
     started = time.perf_counter()
     if args.randomized is not None:
-        library = randomized_library(args.randomized, args.quantile)
+        library = randomized_library(args.randomized, args.quantile, args.ros_units, args.rest_anchor)
         console.print(f"library trained in the random domain of {args.randomized} in "
                       f"{time.perf_counter() - started:.1f} s")  # fmt: skip
     else:
@@ -511,6 +528,8 @@ def main(argv: list[str] | None = None) -> int:
     else:
         tasks = build_tasks(args.draw, args.tasks, paper_seeds=[args.draw + i for i in (1, 2, 3)],
                             randomized=args.randomized is not None)  # fmt: skip
+    if args.ros_units:
+        tasks = [dataclasses.replace(t, stream=in_ros_units(t.stream)) for t in tasks]
     scored = score_tasks(tasks, library)
     console.print(f"{len(tasks)} tasks simulated and scored in {time.perf_counter() - started:.1f} s")
     calibrated = "calibrated on the library's training activity" if training_activity(library) else "raw"

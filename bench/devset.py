@@ -195,13 +195,16 @@ class FormatScore:
 
 
 def score_format(
-    data: Path, manifest: Mapping, fmt: str, console: Console, quantile: bool = False
-) -> FormatScore:
+    data: Path, manifest: Mapping, fmt: str, console: Console, quantile: bool = False,
+    rest_anchor: bool = False,
+) -> FormatScore:  # fmt: skip
     started = time.perf_counter()
     demos = {skill: [data / entry[fmt]] for skill, entry in manifest["demos"].items() if fmt in entry}
-    if quantile:  # the unit-free scaler, for comparison with the default
+    if quantile or rest_anchor:  # another scaler, for comparison with the default
         streams = {skill: [load_log(p) for p in paths] for skill, paths in demos.items()}
-        library = train_skill_library(streams, TrainingParams(), quantile_scaling=True)
+        library = train_skill_library(
+            streams, TrainingParams(), quantile_scaling=quantile, rest_anchoring=rest_anchor
+        )
     else:
         library = train_library(demos)
     trained = time.perf_counter()
@@ -277,6 +280,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--formats", default=",".join(FORMATS), help="comma-separated (default all three)")
     parser.add_argument("--per-log", action="store_true", help="also print every log's figures")
     parser.add_argument("--quantile", action="store_true", help="train with the quantile scaler, to compare")
+    parser.add_argument(
+        "--rest-anchor", action="store_true", help="train with sensors anchored at rest, to compare"
+    )
     args = parser.parse_args(argv)
     console = Console(highlight=False, width=220)
     manifest_path = args.data / "manifest.json"
@@ -289,7 +295,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"unknown formats {unknown}; choose from {list(FORMATS)}")
     results = []
     for fmt in formats:  # each format's tables as soon as it is scored
-        results.append(score_format(args.data, manifest, fmt, console, args.quantile))
+        results.append(score_format(args.data, manifest, fmt, console, args.quantile, args.rest_anchor))
         if args.per_log:
             console.print(log_table(results[-1]))
         console.print(skill_table(results[-1]))

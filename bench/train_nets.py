@@ -32,7 +32,8 @@ from brec_inspect.importers import load_log
 from brec_inspect.models import defaults, nets
 from brec_inspect.models.aann import AANNComparison
 from brec_inspect.models.beta import BetaComparison
-from brec_inspect.stream import DEFAULT_RATE_HZ, ChannelScaler, resample
+from brec_inspect.scaling import ChannelScaler
+from brec_inspect.stream import DEFAULT_RATE_HZ, resample
 from lab.default_library import build, sample_skill_paths
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -23,8 +23,9 @@ from bench.accuracy import TUNE_SEED, build_tasks
 from brec_inspect.importers import load_log
 from brec_inspect.models.aann import AANNComparison
 from brec_inspect.models.s_comparison import SComparison
+from brec_inspect.scaling import ChannelScaler
 from brec_inspect.segmentation.metrics import boundaries_of, frame_labels, near_boundaries
-from brec_inspect.stream import ChannelScaler, resample
+from brec_inspect.stream import resample
 from lab.default_library import SKILLS, sample_skill_paths
 
 ROOT = Path(__file__).resolve().parents[1]

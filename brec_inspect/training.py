@@ -14,8 +14,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from brec_inspect.scaling import ChannelScaler
 from brec_inspect.segmentation.quiet import quiet_statistics
-from brec_inspect.stream import ChannelScaler, EventStream
+from brec_inspect.stream import EventStream
 
 if TYPE_CHECKING:
     from brec_inspect.models.base import TrainingProgress
@@ -30,11 +31,12 @@ def train_skill_library(
     side_sensors: Sequence[str] | None = None,
     quantile_scaling: bool | None = None,
     methods: Sequence[str] | None = None,
+    rest_anchoring: bool | None = None,
 ) -> SkillLibrary:
     """A library of every skill in `demos` (raw units, each on its own clock), with its quiet statistics.
 
-    `params`, `progress`, `scaler`, `methods`: as `SkillLibrary.train`; `quantile_scaling` too (None: its
-    default, min–max). `side_sensors`: the sensors that look
+    `params`, `progress`, `scaler`, `methods`: as `SkillLibrary.train`; `quantile_scaling` and
+    `rest_anchoring` too (None: its defaults, min–max, not anchored). `side_sensors`: the sensors that look
     sideways; None: learned from the scaled demonstrations (`side_sensor_mask`).
 
     Raises:
@@ -44,7 +46,9 @@ def train_skill_library(
 
     options = {} if quantile_scaling is None else {"quantile_scaling": quantile_scaling}
     named = () if side_sensors is None else side_sensors
-    library = SkillLibrary.train(demos, params, progress, scaler, named, methods=methods, **options)
+    library = SkillLibrary.train(
+        demos, params, progress, scaler, named, methods=methods, rest_anchoring=rest_anchoring, **options
+    )
     scaled = {skill: [library.prepared(stream) for stream in demos[skill]] for skill in library.skills}
     statistics = quiet_statistics(
         scaled, None if side_sensors is None else library.side_mask, library.params.rate_hz

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from brec_inspect.errors import BrecError, LogReadError
-from brec_inspect.stream import ChannelScaler, EventStream, StreamSource, resample, validate, with_lags
+from brec_inspect.scaling import ChannelScaler
+from brec_inspect.stream import EventStream, StreamSource, resample, validate, with_lags
 
 
 def make_stream(time_s, x, y=None, names=None) -> EventStream:

@@ -3,9 +3,10 @@
 A `.brec` is a zip holding exactly two members: `manifest.json` (format version, skills, channels and their
 roles, the fitted scaler and its kind, the rate, hyper-parameters, every training file with its sha256, the
 brec-inspect version) and `arrays.npz` (the learned numbers: network weights, pattern trees, and what the
-library stores for the calibration and the quiet frames, and a quantile scaler's knots). The arrays of an
-optional recognizer (brec_inspect.models.registry) may be absent, as in files written before it existed:
-the library then goes without it; a file without knots scales min–max, as it was trained. Member dates
+library stores for the calibration and the quiet frames, a quantile scaler's knots and a scaler's rest
+anchor). The arrays of an optional recognizer (brec_inspect.models.registry) may be absent, as in files
+written before it existed: the library then goes without it; a file without knots scales min–max, and one
+without an anchor reads every channel as it is, as it was trained. Member dates
 are fixed, so the same library always gives the same bytes.
 
 What reading a `.brec` from anyone guarantees (`read_library`; the limits are in `brec_budget`):
@@ -51,8 +52,8 @@ from brec_inspect.errors import BrecError, LibraryError
 from brec_inspect.models import brec_budget as budget_of
 from brec_inspect.models import registry
 from brec_inspect.models.training_params import TrainingParams
+from brec_inspect.scaling import ChannelScaler
 from brec_inspect.segmentation.calibration import Calibration
-from brec_inspect.stream import ChannelScaler
 
 if TYPE_CHECKING:
     from brec_inspect.models.base import Recognizer
@@ -79,6 +80,9 @@ SEGMENTATION = "segmentation"
 a library without it is not calibrated). The recognizers' arrays do not change with it."""
 SCALER_KNOTS = "scaler/knots"
 """Array: the quantile scaler's knots (n_channels × knots); libraries without it scale min–max."""
+SCALER_ANCHOR = "scaler/anchor"
+"""Array: the scaler's rest anchor (3 × n_channels: orientation, rest, band; `ChannelScaler.anchor`);
+libraries without it scale every channel as it is."""
 SENSOR_NOISE = "rest/noise"
 """Array: the sensors' noise level round their rest, `SkillLibrary.sensor_noise` (optional)."""
 SIDE_SENSORS = "rest/side"
@@ -156,6 +160,8 @@ def library_bytes(library: SkillLibrary) -> bytes:
         arrays[SENSOR_NOISE] = library.sensor_noise
     if library.scaler.knots is not None:
         arrays[SCALER_KNOTS] = library.scaler.knots
+    if library.scaler.anchor is not None:
+        arrays[SCALER_ANCHOR] = library.scaler.anchor
     manifest["arrays"] = sorted(arrays)
     if library.calibration is not None:
         manifest[SEGMENTATION] = library.calibration.to_dict()
@@ -335,10 +341,12 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
 def _read_scaler(
     entry: Mapping, arrays: Mapping[str, np.ndarray], channels: tuple[str, ...], where: str
 ) -> ChannelScaler:
-    """The scaler: min–max from the manifest's low and high, quantile where the knots are stored."""
+    """The scaler: min–max from the manifest's low and high, quantile where the knots are stored,
+    anchored at rest where the anchor is."""
     knots = arrays.get(SCALER_KNOTS)
     if knots is not None and (knots.ndim != 2 or knots.shape[0] != len(channels) or knots.shape[1] < 2):
         raise LibraryError(f"{where}: array {SCALER_KNOTS!r} has shape {knots.shape}, not (channels, knots)")
+    anchor = arrays.get(SCALER_ANCHOR)
     kind = "min-max" if knots is None else "quantile"
     if entry.get("kind", kind) != kind:  # older files do not say; the knots decide
         raise LibraryError(
@@ -350,6 +358,7 @@ def _read_scaler(
             np.asarray(entry["low"], dtype=np.float64),
             np.asarray(entry["high"], dtype=np.float64),
             None if knots is None else np.asarray(knots, dtype=np.float64),
+            None if anchor is None else np.asarray(anchor, dtype=np.float64),
         )
     except BrecError as err:
         raise LibraryError(f"{where}: {err}") from err

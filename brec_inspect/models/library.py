@@ -30,14 +30,18 @@ from brec_inspect.models.brec_format import SKILL_NAME
 from brec_inspect.models.channels import align_channels, roles_in_order
 from brec_inspect.models.training_params import TrainingParams
 from brec_inspect.results import LibrarySummary
+from brec_inspect.scaling import ChannelScaler, rest_anchor
 from brec_inspect.segmentation.calibration import Calibration  # the value type only (module docstring)
-from brec_inspect.stream import ChannelScaler, EventStream, resample
+from brec_inspect.stream import EventStream, resample
 
 __all__ = ["METHODS", "SkillLibrary", "TrainingParams", "default_library_path"]
 
 METHODS: tuple[str, ...] = registry.NAMES
 """Every recognizer a library may hold, in the order `score` returns them; `SkillLibrary.methods` says
 which one library holds."""
+
+REST_ANCHORING = False
+"""Whether `train` anchors every sensor's scaling at its rest level (brec_inspect.scaling.rest_anchor)."""
 
 QUANTILE_SCALING = False
 """Whether `train` fits the quantile scaler (brec_inspect.stream.ChannelScaler: unit-free, the same for
@@ -144,6 +148,7 @@ class SkillLibrary:
         side_sensors: Sequence[str] = (),
         quantile_scaling: bool = QUANTILE_SCALING,
         methods: Sequence[str] | None = None,
+        rest_anchoring: bool | None = None,
     ) -> SkillLibrary:
         """Learn every skill from its demonstrations (raw units, each on its own clock).
 
@@ -174,7 +179,10 @@ class SkillLibrary:
         on_clock = {skill: [resample(s, params.rate_hz) for s in streams] for skill, streams in demos.items()}
         if scaler is None:
             streams = [s for items in on_clock.values() for s in items]
-            scaler = ChannelScaler.fit(streams, quantile=quantile_scaling)
+            anchor = REST_ANCHORING if rest_anchoring is None else rest_anchoring
+            scaler = ChannelScaler.fit(
+                streams, quantile=quantile_scaling, anchor=rest_anchor(on_clock) if anchor else None
+            )
         scaled = {skill: [scaler.transform(s)[0] for s in streams] for skill, streams in on_clock.items()}
         first = next(iter(demos.values()))[0]
         sides = _side_sensors_among(first.sensor_names, side_sensors)  # before hours of training, not after
@@ -234,12 +242,7 @@ class SkillLibrary:
                 f"cannot merge skill libraries with different channels: {list(self.channel_names)} vs "
                 f"{list(other.channel_names)}"
             )
-        if not (
-            np.array_equal(self.scaler.low, other.scaler.low)
-            and np.array_equal(self.scaler.high, other.scaler.high)
-            and (self.scaler.knots is None) == (other.scaler.knots is None)
-            and (self.scaler.knots is None or np.array_equal(self.scaler.knots, other.scaler.knots))
-        ):
+        if not self.scaler.same_as(other.scaler):
             raise LibraryError("cannot merge skill libraries scaled differently (train the new skills with "
                                "scaler=base.scaler)")  # fmt: skip
         mine = dataclasses.replace(self.params, device="cpu")
