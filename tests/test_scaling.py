@@ -110,3 +110,14 @@ def test_a_tampered_anchor_is_refused_with_a_clear_message(demos, tmp_path, row,
         z.writestr("arrays.npz", buffer.getvalue())
     with pytest.raises((LibraryError, BrecError), match=r"scaler's rest anchor|NaN|not finite"):
         SkillLibrary.load(path)
+
+
+def test_the_ros_driver_units_of_our_simulator_fall_with_nearness_and_clip_at_max_range():
+    from lab.simulator.ros_units import MAX_RANGE_M, body_twist
+
+    counts = np.tile(np.array([[0.0], [15.0], [100.0], [500.0], [1023.0]]), (1, 8))
+    metres = ranges_m(counts)
+    assert np.all(np.diff(metres, axis=0) <= 0) and np.all(metres[0] == MAX_RANGE_M)
+    assert np.all((metres > 0) & (metres <= MAX_RANGE_M))
+    np.testing.assert_allclose(body_twist(np.array([[10.0, 10.0], [-5.0, 5.0]])),
+                               [[0.08, 0.0], [0.0, 10 * 0.008 / 0.053]])  # fmt: skip
