@@ -12,7 +12,7 @@ the messages are put in the order the reader yields them (by log time, stable wi
 follow each other in time); and each topic's share of the chunk goes to its decoder at once (cdr_fast's
 batch decoders where they fit, else the generic decoder message by message).
 
-Not covered, so the caller reads the bag the usual way, nothing having been handed on (which gives
+Not covered, so the caller discards what was handed on and reads the bag the usual way (which gives
 today's result, or today's error for a damaged file): plain .mcap files (mcap_file.py, the `mcap`
 package), .db3 storage, several storage files, per-message compression, a file without chunk indexes,
 chunks whose time ranges overlap (their messages interleave), header-stamp times, a topic whose
@@ -166,25 +166,28 @@ def _chunk_data(f: Any, chunk: Any) -> bytes | None:
 
 
 def read_chunked(
-    storage: ChunkedStorage, topics: Sequence[str], decoders: Sequence[Decode]
-) -> list[list[tuple[np.ndarray, np.ndarray]]] | None:
-    """Per topic (in `topics` order), its (log times ns, values) batches in the reader's message order,
-    values from `decoders`; None where anything does not fit (nothing read is kept)."""
+    storage: ChunkedStorage,
+    topics: Sequence[str],
+    decoders: Sequence[Decode],
+    deliver: Callable[[int, np.ndarray, np.ndarray], None],
+) -> bool:
+    """Each topic's (log times ns, values) share of each chunk, in the reader's message order, values from
+    `decoders`, handed to `deliver(topic index, times, values)` as soon as it is decoded, so no more than a
+    chunk is held here. False where anything does not fit: what was delivered must then be discarded."""
     index = {topic: k for k, topic in enumerate(topics)}
     lookup = np.full(1 << 16, -1, np.int64)
     for cid, topic in storage.topic_of_channel.items():
         if topic in index:
             lookup[cid] = index[topic]
-    batches: list[list[tuple[np.ndarray, np.ndarray]]] = [[] for _ in topics]
     with open(storage.path, "rb") as f:
         for chunk in storage.chunks:
             data = _chunk_data(f, chunk)
             if data is None:
-                return None
+                return False
             buf = np.frombuffer(data, dtype=np.uint8)
             parsed, channel, log_time, start, length = walk_records(buf)
             if not parsed:
-                return None
+                return False
             which = lookup[channel]
             keep = np.flatnonzero(
                 (which >= 0) & (log_time >= chunk.message_start_time) & (log_time <= chunk.message_end_time)
@@ -201,6 +204,6 @@ def read_chunked(
                     raws = [data[s : s + n] for s, n in spans]
                 values = decoders[k](raws)
                 if values is None or not np.isfinite(values).all():
-                    return None
-                batches[k].append((log_time[picked], values))
-    return batches
+                    return False
+                deliver(k, log_time[picked], values)
+    return True

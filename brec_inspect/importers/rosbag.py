@@ -287,9 +287,9 @@ class RosbagSource:
             ) from err
 
     def stream_chunks(self, collectors: Mapping[str, TopicCollector]) -> bool:
-        """Every message of the collectors' topics from whole MCAP chunks (mcap_chunks), when the bag's
-        storage and every message fit that path; False, with nothing handed on, otherwise (`stream` then
-        reads the bag)."""
+        """Every message of the collectors' topics from whole MCAP chunks (mcap_chunks), chunk by chunk,
+        when the bag's storage and every message fit that path; False otherwise, after which what was
+        handed on is discarded (new collectors) and `stream` reads the bag."""
         if self.ros1 or any(c.stamp is not None for c in collectors.values()):
             return False
         # numba: imported (and its cached code loaded) only when a bag is read this way
@@ -303,13 +303,8 @@ class RosbagSource:
         if storage is None:
             return False
         decoders = [partial(collectors[t].decode_rows, decode=generic.get(t)) for t in topics]
-        batches = read_chunked(storage, topics, decoders)
-        if batches is None:
-            return False
-        for topic, parts in zip(topics, batches, strict=True):
-            for times, values in parts:
-                collectors[topic].add_values(times, values)
-        return True
+        by_index = [collectors[t] for t in topics]
+        return read_chunked(storage, topics, decoders, lambda k, t, v: by_index[k].add_values(t, v))
 
     def close(self) -> None:
         # Closing a reader that failed half-way must not hide the real error.

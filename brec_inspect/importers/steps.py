@@ -25,9 +25,16 @@ from brec_inspect.importers.alignment import Aligned, Slot, _merge, _stale_runs
 
 SAME_STEP = 0.25
 """Messages closer than this fraction of the median period belong to one step."""
-_BLOCK = 1 << 16
+_BLOCK = 1 << 14
 CLOCK_RATE_RATIO = 1.5
 """Sensor topics within this factor of the slowest one's period are clock topics."""
+GROWTH = 1.125
+"""Buffers grow by this factor (in place), so they end at most this much larger than their messages."""
+FIRST_ROWS = 1024
+SPILL_RATIO = 1.5
+SPILL_SLACK = 4096
+"""A topic whose messages outnumber SPILL_RATIO × the slowest clock-like topic's + SPILL_SLACK (rows a
+batch or an MCAP chunk apart) keeps its values apart rather than growing every matrix's rows."""
 
 
 class StepAligner:
@@ -38,35 +45,80 @@ class StepAligner:
         self.slots = list(slots)
         self.widths = dict(widths)
         self.max_gap_ns = max_gap_s * 1e9
-        self._times: list[list[np.ndarray]] = [[] for _ in self.slots]
-        self._values: list[list[np.ndarray]] = [[] for _ in self.slots]
+        self._rows = {m: np.zeros((0, w), dtype=np.float64) for m, w in self.widths.items()}
+        """Per matrix, the values as they came: a topic's k-th message in row k of its columns."""
+        self._own: list[np.ndarray | None] = [None] * len(self.slots)
+        """The values of a topic much faster than the clock, kept apart (else None)."""
+        self._times = [np.zeros(0, dtype=np.int64) for _ in self.slots]
+        self._counts = [0] * len(self.slots)
+        self._in_order = [True] * len(self.slots)
+        required = [i for i, s in enumerate(self.slots) if s.required]
+        self._clock_like = [i for i in required if self.slots[i].matrix == "x"] or required
         self.period_ns = 0.0
         """The clock topics' median period (set by `finish`)."""
 
     def add(self, slot_index: int, t_ns: np.ndarray, values: np.ndarray) -> None:
         """One batch of a topic's messages: times (int64 ns, any order) and an (n, width) value matrix."""
-        if len(t_ns):
-            self._times[slot_index].append(np.asarray(t_ns, dtype=np.int64))
-            self._values[slot_index].append(np.asarray(values, dtype=np.float64))
+        n = len(t_ns)
+        if not n:
+            return
+        i = slot_index
+        slot = self.slots[i]
+        t_ns = np.asarray(t_ns, dtype=np.int64)
+        k = self._counts[i]
+        end = k + n
+        times = self._times[i] = _room(self._times[i], end)
+        if self._in_order[i] and (
+            (k and t_ns[0] < times[k - 1]) or (n > 1 and not bool(np.all(t_ns[1:] >= t_ns[:-1])))
+        ):
+            self._in_order[i] = False
+        times[k:end] = t_ns
+        cols = slice(slot.column, slot.column + slot.width)
+        rows = self._rows[slot.matrix]
+        if self._own[i] is None and end > len(rows) and end > self._row_limit(i):
+            self._own[i] = rows[:k, cols].copy()
+        own = self._own[i]
+        if own is None:
+            self._rows[slot.matrix] = _room(rows, end)
+            self._rows[slot.matrix][k:end, cols] = values
+        else:
+            self._own[i] = _room(own, end)
+            self._own[i][k:end] = values
+        self._counts[i] = end
 
-    def _topic(self, i: int) -> tuple[np.ndarray, np.ndarray]:
-        """A topic's messages sorted by time (stable: of equal times, the one that came last is last)."""
-        times = np.concatenate(self._times[i]) if self._times[i] else np.zeros(0, np.int64)
-        values = np.concatenate(self._values[i]) if self._values[i] else np.zeros((0, self.slots[i].width))
-        self._times[i], self._values[i] = [], []
-        if len(times) > 1 and not bool(np.all(times[1:] >= times[:-1])):
-            order = np.argsort(times, kind="stable")
-            times, values = times[order], values[order]
-        return times, values
+    def _row_limit(self, i: int) -> float:
+        """How far a topic's messages may grow the shared rows: SPILL_RATIO times the message count of the
+        slowest clock-like topic (sensors, else actions) that has started, plus room for the batches of
+        topics at one rate arriving a chunk apart; beyond it, its values are kept apart."""
+        started = [self._counts[j] for j in self._clock_like if j != i and self._counts[j]]
+        return SPILL_RATIO * min(started) + SPILL_SLACK if started else float("inf")
+
+    def _topic(self, i: int) -> tuple[np.ndarray, np.ndarray | None]:
+        """A topic's message times sorted (stable: of equal times, the one that came last is last), and
+        where each sorted message's values are (its arrival row; None when they came in order)."""
+        times = self._times[i]
+        self._times[i] = np.zeros(0, dtype=np.int64)
+        times.resize(self._counts[i], refcheck=False)  # the growth room back before the temporaries
+        if self._in_order[i]:
+            return times, None
+        order = np.argsort(times, kind="stable")
+        return times[order], order
 
     def finish(self) -> Aligned:
         """The events, trimmed to the steps where every required topic has a value."""
         required = [i for i, s in enumerate(self.slots) if s.required]
-        missing = [self.slots[i].topic for i in required if not self._times[i]]
+        missing = [self.slots[i].topic for i in required if not self._counts[i]]
         if missing:
             raise LogReadError(f"{self.where}: no messages on {', '.join(missing)}")
         if not required:
             raise LogReadError(f"{self.where}: no messages to build an event stream from")
+        for i, own in enumerate(self._own):
+            if own is not None:
+                own.resize((self._counts[i], own.shape[1]), refcheck=False)
+        shared = [i for i in range(len(self.slots)) if self._own[i] is None]
+        for m, rows in self._rows.items():
+            used = max([self._counts[i] for i in shared if self.slots[i].matrix == m], default=0)
+            rows.resize((min(len(rows), used), rows.shape[1]), refcheck=False)
         topics = {i: self._topic(i) for i in range(len(self.slots))}
         clock = _clock_topics(self.slots, required, {i: t for i, (t, _) in topics.items()})
         self.period_ns = float(np.median([_period(topics[i][0]) for i in clock]))
@@ -75,6 +127,7 @@ class StepAligner:
         never = np.iinfo(np.int64).max
         after = ends + int(self.period_ns / 2) if np.isfinite(self.period_ns) else np.full_like(ends, never)
         reach = np.minimum(after, np.r_[starts[1:] - 1, never])
+        del after
         limits = {i: ends if i in clock else reach for i in topics}
         # The first step at which a topic has a value: the first whose limit reaches its first message.
         first = max(int(np.searchsorted(limits[i], topics[i][0][0], side="left")) for i in required)
@@ -82,25 +135,42 @@ class StepAligner:
             raise LogReadError(f"{self.where}: no moment when every selected topic has a value")
         starts = starts[first:]
         t0 = int(starts[0])
-        matrices = {m: np.zeros((len(starts), w), dtype=np.float64) for m, w in self.widths.items()}
+        n_events = len(starts)
+        for m in self._rows:
+            if len(self._rows[m]) < n_events:
+                self._rows[m].resize((n_events, self._rows[m].shape[1]), refcheck=False)
         gaps = []
         stale: dict[str, int] = {}
         present = set()
         for i, slot in enumerate(self.slots):
-            times, values = topics.pop(i)
+            times, order = topics.pop(i)
             if not len(times):
                 continue
             present.add(slot.topic)
             idx = np.searchsorted(times, limits.pop(i)[first:], side="right") - 1
             if not slot.required:
                 idx[idx < 0] = 0  # the pose before its first message: its first value
-            matrices[slot.matrix][:, slot.column : slot.column + slot.width] = values[idx]
             if slot.required:
                 held_since = times[idx]
                 is_stale = (starts - held_since) > self.max_gap_ns
                 stale[slot.topic] = int(np.count_nonzero(is_stale))
                 gaps.extend(_stale_runs(is_stale, held_since, starts, t0))
-            del times, values, idx
+                del held_since, is_stale
+            del times
+            arrival = idx if order is None else order[idx]
+            del idx, order
+            cols = slice(slot.column, slot.column + slot.width)
+            own = self._own[i]
+            values = own[arrival] if own is not None else self._rows[slot.matrix][arrival, cols]
+            self._own[i] = None
+            del own, arrival
+            self._rows[slot.matrix][:n_events, cols] = values  # the topic's rows are read: overwritten
+            del values
+        del limits, ends, reach
+        matrices = self._rows
+        self._rows = {}
+        for rows in matrices.values():
+            rows.resize((n_events, rows.shape[1]), refcheck=False)
         return Aligned(
             time_s=(starts - t0) / 1e9,
             matrices=matrices,
@@ -109,6 +179,15 @@ class StepAligner:
             stale=stale,
             present=frozenset(present),
         )
+
+
+def _room(buffer: np.ndarray, rows: int) -> np.ndarray:
+    """`buffer` with room for `rows` rows, grown in place by GROWTH at least (realloc: no second copy is
+    held). No view of a buffer outlives the statement that made it, so the resize cannot strand one."""
+    if rows > len(buffer):
+        grown = max(rows, int(len(buffer) * GROWTH), FIRST_ROWS)
+        buffer.resize((grown, *buffer.shape[1:]), refcheck=False)
+    return buffer
 
 
 def _period(times: np.ndarray) -> float:
@@ -130,33 +209,45 @@ def _clock_topics(slots: Sequence[Slot], required: list[int], times: dict[int, n
     return [i for i, p in finite.items() if p * CLOCK_RATE_RATIO >= slowest]
 
 
+def _runs(times: Sequence[np.ndarray], window: float) -> tuple[np.ndarray, np.ndarray]:
+    """(first, last) time of each run of the topics' merged sorted times where neighbours are less than
+    `window` apart. Merged a block of the longest topic's span at a time, so no temporary holds every
+    clock message (eight /ir topics of a 1M-message bag)."""
+    lead = max(times, key=len)
+    cuts = lead[_BLOCK::_BLOCK].tolist()
+    lo = [0] * len(times)
+    starts: list[np.ndarray] = []
+    ends: list[np.ndarray] = []
+    previous: np.ndarray | None = None  # the last time before the block, as a one-element array
+    for cut in [*cuts, None]:
+        hi = [len(x) if cut is None else int(np.searchsorted(x, cut, side="left")) for x in times]
+        block = np.concatenate([x[a:b] for x, a, b in zip(times, lo, hi, strict=True)])
+        lo = hi
+        if not len(block):
+            continue
+        block.sort()
+        if previous is None:
+            starts.append(block[:1])
+        else:
+            block = np.concatenate([previous, block])
+        new = np.flatnonzero((block[1:] - block[:-1]) >= window) + 1
+        starts.append(block[new])
+        ends.append(block[new - 1])
+        previous = block[-1:]
+    assert previous is not None
+    ends.append(previous)
+    return np.concatenate(starts), np.concatenate(ends)
+
+
 def _steps(times: Sequence[np.ndarray], period_ns: float) -> tuple[np.ndarray, np.ndarray]:
     """(first, last) message time of each step, from the clock topics' sorted message times.
 
     Messages less than SAME_STEP periods apart form one step, except that a topic's second message at
     another time starts a new step (one message per topic and step); equal times of one topic are one
-    message logged twice. Temporaries stay one clock-message array long (a 1M-message bag).
+    message logged twice.
     """
-    if len(times) == 1:
-        t = times[0]
-    else:
-        t = np.concatenate(times)
-        t.sort()
     window = SAME_STEP * period_ns if np.isfinite(period_ns) else 0.0
-    # Step boundaries block by block, so no temporary is as long as the messages.
-    last = len(t) - 1
-    first = np.concatenate(
-        [np.zeros(0, np.int64)]
-        + [
-            np.flatnonzero((t[j + 1 : min(j + _BLOCK, last) + 1] - t[j : min(j + _BLOCK, last)]) >= window)
-            + j
-            + 1
-            for j in range(0, last, _BLOCK)
-        ]
-    )
-    starts = np.r_[t[0], t[first]]
-    ends = np.r_[t[first - 1], t[-1]]
-    del t, first
+    starts, ends = _runs(times, window)
     # Steps where a topic has two messages at different times are split message by message.
     flagged: set[int] = set()
     for x in times:

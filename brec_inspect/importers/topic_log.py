@@ -231,36 +231,40 @@ def read_topics(source: TopicSource, options: ImportOptions) -> EventStream:
             f"TOPIC or TOPIC:FIELD (topics: {shown}{', ...' if len(info.topics) > 6 else ''})"
         )
     slots, widths = _layout(plan)
-    aligner: Aligner | StepAligner
-    if options.rate_hz is None:
-        aligner = StepAligner(where, slots, widths, options.max_gap_s)
-    else:  # resampled onto the clock the user asked for
-        aligner = Aligner(
-            where,
-            slots,
-            widths,
-            options.rate_hz,
-            options.max_gap_s,
-            origin_ns=info.start_ns if options.time_source == "log" else None,
-            end_ns=info.end_ns if options.time_source == "log" else None,
-        )
     header_time = options.time_source == "header"
-    t0 = info.start_ns or 0
-    collectors = {}
-    for i, p in enumerate(plan.streamed):
-        fast = FAST_TYPES.get(p.extraction.fast or "") if not header_time else None
-        decode = source.raw_decoder(p.topic) if fast else None
-        collectors[p.topic] = TopicCollector(
-            where,
-            p,
-            i,
-            aligner,
-            first.get(p.topic),
-            header_time,
-            t0,
-            (fast, decode) if fast and decode else None,
-        )
-    raw = [topic for topic, c in collectors.items() if c.fast is not None]
+
+    def start() -> tuple[Aligner | StepAligner, dict[str, TopicCollector]]:
+        """An empty aligner and a collector per streamed topic feeding it."""
+        aligner: Aligner | StepAligner
+        if options.rate_hz is None:
+            aligner = StepAligner(where, slots, widths, options.max_gap_s)
+        else:  # resampled onto the clock the user asked for
+            aligner = Aligner(
+                where,
+                slots,
+                widths,
+                options.rate_hz,
+                options.max_gap_s,
+                origin_ns=info.start_ns if options.time_source == "log" else None,
+                end_ns=info.end_ns if options.time_source == "log" else None,
+            )
+        collectors = {}
+        for i, p in enumerate(plan.streamed):
+            fast = FAST_TYPES.get(p.extraction.fast or "") if not header_time else None
+            decode = source.raw_decoder(p.topic) if fast else None
+            collectors[p.topic] = TopicCollector(
+                where,
+                p,
+                i,
+                aligner,
+                first.get(p.topic),
+                header_time,
+                info.start_ns or 0,
+                (fast, decode) if fast and decode else None,
+            )
+        return aligner, collectors
+
+    aligner, collectors = start()
     counts = [t.count for t in info.topics if t.name in collectors]
     total = None if any(c is None for c in counts) else sum(counts)  # type: ignore[misc]
     with _import_progress(where, total) as advance:
@@ -268,6 +272,14 @@ def read_topics(source: TopicSource, options: ImportOptions) -> EventStream:
             c.progress = advance
         chunked = getattr(source, "stream_chunks", None)  # whole MCAP chunks, where the source can
         if chunked is None or not chunked(collectors):
+            handed = sum(c.seen for c in collectors.values())
+            if handed:  # the chunk path stopped part-way: what it handed on goes, the reader starts over
+                if advance is not None:
+                    advance(-handed)
+                aligner, collectors = start()
+                for c in collectors.values():
+                    c.progress = advance
+            raw = [topic for topic, c in collectors.items() if c.fast is not None]
             source.stream({topic: c.add for topic, c in collectors.items()}, raw)
         for c in collectors.values():
             c.flush()
