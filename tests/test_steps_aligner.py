@@ -82,8 +82,10 @@ def _irregular(seed: int) -> tuple[list[Slot], dict[str, int], Batches]:
     return slots, columns, batches
 
 
-def _outcome(make: Callable, slots: list[Slot], columns: dict[str, int], batches: Batches) -> tuple:
-    aligner = make("log", slots, columns, 0.35)
+def _outcome(
+    make: Callable, slots: list[Slot], columns: dict[str, int], batches: Batches, *expected: int | None
+) -> tuple:
+    aligner = make("log", slots, columns, 0.35, *([list(expected)] if expected else []))
     for i, t, v in batches:
         aligner.add(i, t.copy(), v.copy())
     try:
@@ -103,8 +105,16 @@ def _outcome(make: Callable, slots: list[Slot], columns: dict[str, int], batches
 
 @pytest.mark.parametrize("seed", range(300))
 def test_irregular_logs_give_what_the_holding_aligner_gives(seed: int) -> None:
+    """Also with the index's message counts as capacity hints: right, wrong (a damaged index) or none."""
     slots, columns, batches = _irregular(seed)
-    assert _outcome(StepAligner, slots, columns, batches) == _outcome(
+    counts = [sum(len(t) for j, t, _ in batches if j == i) for i in range(len(slots))]
+    rng = np.random.default_rng(seed)
+    hints = {
+        0: counts,
+        1: [int(c * rng.choice([0.5, 0.9, 1.1, 3.0, 1e6])) for c in counts],
+        2: [None if rng.random() < 0.5 else c for c in counts],
+    }[seed % 3]
+    assert _outcome(StepAligner, slots, columns, batches, *hints) == _outcome(
         HoldingStepAligner, slots, columns, batches
     )
 

@@ -12,6 +12,13 @@ at or before the step's end; every other topic the latest message at or before t
 median period (an action stamped a few ms after its sensors belongs to them), never one from the next
 step. A value older than the gap limit at its step is counted as stale and reported as a gap. Messages
 may come in any order (MCAP files need not be sorted by log time); a duplicated message is one event.
+
+Memory: the rule needs the whole clock (its median period decides which messages form one step), so no
+event is final before the last message. The aligner keeps every message's time (8 bytes) and writes its
+values straight into the final matrices, a topic's k-th message in row k of its columns, moving them to
+their steps' rows in `finish` one topic at a time: the final arrays, the times and one topic's column
+block, not every value beside the final arrays. A topic much faster than the clock keeps its values in an
+array of its own instead of growing every matrix's rows.
 """
 
 from __future__ import annotations
@@ -40,7 +47,17 @@ batch or an MCAP chunk apart) keeps its values apart rather than growing every m
 class StepAligner:
     """Collects batches of (time, values) per topic, then builds one event per step; see the docstring."""
 
-    def __init__(self, where: str, slots: Sequence[Slot], widths: dict[str, int], max_gap_s: float) -> None:
+    def __init__(
+        self,
+        where: str,
+        slots: Sequence[Slot],
+        widths: dict[str, int],
+        max_gap_s: float,
+        expected: Sequence[int | None] = (),
+    ) -> None:
+        """`expected`: per slot, the message count the log's index lists (None where it lists none): a
+        buffer grows to it and no further while it holds the messages, so a right count leaves no growth
+        room and a wrong one costs nothing."""
         self.where = where
         self.slots = list(slots)
         self.widths = dict(widths)
@@ -51,6 +68,7 @@ class StepAligner:
         """The values of a topic much faster than the clock, kept apart (else None)."""
         self._times = [np.zeros(0, dtype=np.int64) for _ in self.slots]
         self._counts = [0] * len(self.slots)
+        self._expected = [c if c is not None and c > 0 else None for c in expected] or [None] * len(slots)
         self._in_order = [True] * len(self.slots)
         required = [i for i, s in enumerate(self.slots) if s.required]
         self._clock_like = [i for i in required if self.slots[i].matrix == "x"] or required
@@ -67,7 +85,7 @@ class StepAligner:
         t_ns = np.asarray(t_ns, dtype=np.int64)
         k = self._counts[i]
         end = k + n
-        times = self._times[i] = _room(self._times[i], end)
+        times = self._times[i] = _room(self._times[i], end, self._expected[i])
         if self._in_order[i] and (
             (k and t_ns[0] < times[k - 1]) or (n > 1 and not bool(np.all(t_ns[1:] >= t_ns[:-1])))
         ):
@@ -76,13 +94,14 @@ class StepAligner:
         cols = slice(slot.column, slot.column + slot.width)
         rows = self._rows[slot.matrix]
         if self._own[i] is None and end > len(rows) and end > self._row_limit(i):
-            self._own[i] = rows[:k, cols].copy()
+            self._keep_apart(i)
         own = self._own[i]
         if own is None:
-            self._rows[slot.matrix] = _room(rows, end)
-            self._rows[slot.matrix][k:end, cols] = values
+            if end > len(rows):
+                rows = self._rows[slot.matrix] = _room(rows, end, self._rows_expected(slot.matrix))
+            rows[k:end, cols] = values
         else:
-            self._own[i] = _room(own, end)
+            self._own[i] = _room(own, end, self._expected[i])
             self._own[i][k:end] = values
         self._counts[i] = end
 
@@ -92,6 +111,25 @@ class StepAligner:
         topics at one rate arriving a chunk apart; beyond it, its values are kept apart."""
         started = [self._counts[j] for j in self._clock_like if j != i and self._counts[j]]
         return SPILL_RATIO * min(started) + SPILL_SLACK if started else float("inf")
+
+    def _keep_apart(self, i: int) -> None:
+        """Moves a topic's values out of the shared rows into an array of its own, and gives the rows
+        back that no other topic of the matrix fills."""
+        slot = self.slots[i]
+        rows = self._rows[slot.matrix]
+        self._own[i] = rows[: self._counts[i], slot.column : slot.column + slot.width].copy()
+        used = [self._counts[j] for j in self._shared(slot.matrix)]
+        if max(used, default=0) < len(rows):
+            rows.resize((max(used, default=0), rows.shape[1]), refcheck=False)
+
+    def _shared(self, matrix: str) -> list[int]:
+        """The topics whose values are in `matrix`'s shared rows."""
+        return [i for i, s in enumerate(self.slots) if s.matrix == matrix and self._own[i] is None]
+
+    def _rows_expected(self, matrix: str) -> int | None:
+        """The most messages the index lists for a topic whose values are in `matrix`'s shared rows."""
+        counts = [self._expected[i] for i in self._shared(matrix)]
+        return None if not counts or None in counts else max(c for c in counts if c is not None)
 
     def _topic(self, i: int) -> tuple[np.ndarray, np.ndarray | None]:
         """A topic's message times sorted (stable: of equal times, the one that came last is last), and
@@ -115,9 +153,8 @@ class StepAligner:
         for i, own in enumerate(self._own):
             if own is not None:
                 own.resize((self._counts[i], own.shape[1]), refcheck=False)
-        shared = [i for i in range(len(self.slots)) if self._own[i] is None]
         for m, rows in self._rows.items():
-            used = max([self._counts[i] for i in shared if self.slots[i].matrix == m], default=0)
+            used = max([self._counts[i] for i in self._shared(m)], default=0)
             rows.resize((min(len(rows), used), rows.shape[1]), refcheck=False)
         topics = {i: self._topic(i) for i in range(len(self.slots))}
         clock = _clock_topics(self.slots, required, {i: t for i, (t, _) in topics.items()})
@@ -181,11 +218,14 @@ class StepAligner:
         )
 
 
-def _room(buffer: np.ndarray, rows: int) -> np.ndarray:
+def _room(buffer: np.ndarray, rows: int, expected: int | None = None) -> np.ndarray:
     """`buffer` with room for `rows` rows, grown in place by GROWTH at least (realloc: no second copy is
-    held). No view of a buffer outlives the statement that made it, so the resize cannot strand one."""
+    held) but not past `expected` rows while they suffice. No view of a buffer outlives the statement that
+    made it, so the resize cannot strand one."""
     if rows > len(buffer):
         grown = max(rows, int(len(buffer) * GROWTH), FIRST_ROWS)
+        if expected is not None and expected >= rows:
+            grown = min(grown, expected)
         buffer.resize((grown, *buffer.shape[1:]), refcheck=False)
     return buffer
 

@@ -237,7 +237,9 @@ def read_topics(source: TopicSource, options: ImportOptions) -> EventStream:
         """An empty aligner and a collector per streamed topic feeding it."""
         aligner: Aligner | StepAligner
         if options.rate_hz is None:
-            aligner = StepAligner(where, slots, widths, options.max_gap_s)
+            listed = {t.name: t.count for t in info.topics}
+            expected = [listed.get(p.topic) for p in plan.streamed]
+            aligner = StepAligner(where, slots, widths, options.max_gap_s, expected)
         else:  # resampled onto the clock the user asked for
             aligner = Aligner(
                 where,
