@@ -147,35 +147,41 @@ def test_edge_cases_give_what_the_holding_aligner_gives(case: str) -> None:
     )
 
 
-def _peak_and_final(make: Callable, n_steps: int) -> tuple[int, int, int]:
+def _peak_and_final(make: Callable, n_steps: int, stops_early: bool = False) -> tuple[int, int, int]:
     """(traced peak, final arrays' bytes, message times' bytes) of aligning eight 4-wide sensor topics
-    and a 2-wide action, n_steps messages each, fed in 1024-message batches in log-time order."""
+    and a 2-wide action, n_steps messages each (the first sensor only a tenth of them where
+    `stops_early`), fed in 1024-message batches in log-time order."""
     slots, columns = _layout([("x", 4)] * 8 + [("y", 2)])
     rng = np.random.default_rng(0)
     batch = 1024
+    messages = 0
     tracemalloc.start()
     try:
         aligner = make("log", slots, columns, 0.35)
         for start in range(0, n_steps, batch):
             k = np.arange(start, min(start + batch, n_steps))
             for i, slot in enumerate(slots):
+                if stops_early and i == 0 and start >= n_steps // 10:
+                    continue
                 t = T0 + k * PERIOD + 400_000 * i + rng.integers(-2_000_000, 2_000_000, len(k))
                 aligner.add(i, t, rng.normal(size=(len(k), slot.width)))
+                messages += len(k)
         out = aligner.finish()
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
     final = out.time_s.nbytes + sum(a.nbytes for a in out.matrices.values())
     assert len(out.time_s) == n_steps
-    return peak, final, 8 * n_steps * len(slots)
+    return peak, final, 8 * messages
 
 
-def test_peak_memory_is_the_final_arrays_and_the_times_not_every_value() -> None:
+@pytest.mark.parametrize("stops_early", [False, True], ids=["every topic", "a sensor stops early"])
+def test_peak_memory_is_the_final_arrays_and_the_times_not_every_value(stops_early: bool) -> None:
     """The old aligner held every message's values beside the final arrays (about 2 × final + times);
     this one writes them into the final rows: final + times + one topic's block, well under 1.6 × final
-    + times."""
-    n_steps = 20_000
-    peak, final, times = _peak_and_final(StepAligner, n_steps)
+    + times, also where a sensor topic stops early (the others still share the final rows)."""
+    n_steps = 40_000
+    peak, final, times = _peak_and_final(StepAligner, n_steps, stops_early)
     assert peak <= 1.6 * final + times, (peak, final, times)
-    held, _, _ = _peak_and_final(HoldingStepAligner, n_steps)
+    held, _, _ = _peak_and_final(HoldingStepAligner, n_steps, stops_early)
     assert held > 1.6 * final + times, (held, final, times)  # the bound tells the two apart

@@ -32,7 +32,7 @@ from brec_inspect.importers.alignment import Aligned, Slot, _merge, _stale_runs
 
 SAME_STEP = 0.25
 """Messages closer than this fraction of the median period belong to one step."""
-_BLOCK = 1 << 14
+_BLOCK = 1 << 12
 CLOCK_RATE_RATIO = 1.5
 """Sensor topics within this factor of the slowest one's period are clock topics."""
 GROWTH = 1.125
@@ -40,8 +40,8 @@ GROWTH = 1.125
 FIRST_ROWS = 1024
 SPILL_RATIO = 1.5
 SPILL_SLACK = 4096
-"""A topic whose messages outnumber SPILL_RATIO × the slowest clock-like topic's + SPILL_SLACK (rows a
-batch or an MCAP chunk apart) keeps its values apart rather than growing every matrix's rows."""
+"""A topic whose messages outnumber SPILL_RATIO × a typical clock-like topic's + SPILL_SLACK (rows a batch
+or an MCAP chunk apart) keeps its values apart rather than growing every matrix's rows."""
 
 
 class StepAligner:
@@ -106,11 +106,12 @@ class StepAligner:
         self._counts[i] = end
 
     def _row_limit(self, i: int) -> float:
-        """How far a topic's messages may grow the shared rows: SPILL_RATIO times the message count of the
-        slowest clock-like topic (sensors, else actions) that has started, plus room for the batches of
-        topics at one rate arriving a chunk apart; beyond it, its values are kept apart."""
-        started = [self._counts[j] for j in self._clock_like if j != i and self._counts[j]]
-        return SPILL_RATIO * min(started) + SPILL_SLACK if started else float("inf")
+        """How far a topic's messages may grow the shared rows: SPILL_RATIO times the message count of a
+        typical clock-like topic (sensors, else actions; the lower median of those that have started, so
+        neither one that stopped early nor a fast one sets it), plus room for the batches of topics at one
+        rate arriving a chunk apart; beyond it, its values are kept apart."""
+        started = sorted(self._counts[j] for j in self._clock_like if j != i and self._counts[j])
+        return SPILL_RATIO * started[(len(started) - 1) // 2] + SPILL_SLACK if started else float("inf")
 
     def _keep_apart(self, i: int) -> None:
         """Moves a topic's values out of the shared rows into an array of its own, and gives the rows
