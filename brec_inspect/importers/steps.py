@@ -195,15 +195,8 @@ class StepAligner:
                 gaps.extend(_stale_runs(is_stale, held_since, starts, t0))
                 del held_since, is_stale
             del times
-            arrival = idx if order is None else order[idx]
+            self._to_events(i, idx if order is None else order[idx], n_events)
             del idx, order
-            cols = slice(slot.column, slot.column + slot.width)
-            own = self._own[i]
-            values = own[arrival] if own is not None else self._rows[slot.matrix][arrival, cols]
-            self._own[i] = None
-            del own, arrival
-            self._rows[slot.matrix][:n_events, cols] = values  # the topic's rows are read: overwritten
-            del values
         del limits, ends, reach
         matrices = self._rows
         self._rows = {}
@@ -217,6 +210,17 @@ class StepAligner:
             stale=stale,
             present=frozenset(present),
         )
+
+    def _to_events(self, i: int, arrival: np.ndarray, n_events: int) -> None:
+        """Topic i's value at each event (the rows `arrival` where its messages came) into the first
+        n_events rows of its columns: read out whole before those rows are overwritten."""
+        slot = self.slots[i]
+        cols = slice(slot.column, slot.column + slot.width)
+        own = self._own[i]
+        values = own[arrival] if own is not None else self._rows[slot.matrix][arrival, cols]
+        self._own[i] = None
+        del own
+        self._rows[slot.matrix][:n_events, cols] = values
 
 
 def _room(buffer: np.ndarray, rows: int, expected: int | None = None) -> np.ndarray:
