@@ -287,6 +287,7 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
     yield "recognizers.context.scales_s 1e9", lambda: with_manifest(recognizers__context__scales_s=[1e9])
     yield "recognizers.context.copies 10^6", lambda: with_manifest(recognizers__context__copies=10**6)
     yield "recognizers.context.stride 0", lambda: with_manifest(recognizers__context__stride=0)
+    yield "recognizers.context.members 0", lambda: with_manifest(recognizers__context__members=0)
     yield "context/rate_hz 10^6", lambda: with_array("context/rate_hz", np.full(1, 1e6))
     yield (
         "context/scales_s 1e9",

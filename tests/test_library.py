@@ -600,3 +600,36 @@ def test_a_library_written_before_the_sight_features_loads_and_scores_as_it_was_
     assert loaded.recognizers["context"].sight_levels == ()
     probe = _probe(logs)
     np.testing.assert_array_equal(loaded.score(probe)["context"], trained.score(probe)["context"])
+
+
+def test_an_ensemble_library_and_a_one_net_library_of_the_older_layout_load_and_score_as_trained(
+    library, logs, tmp_path
+):
+    import copy
+
+    from brec_inspect.models.context import EXTRA_MEMBERS as EXTRA
+    from brec_inspect.models.context import ContextComparison
+
+    demos = {"LEFT": [load_log(logs["left1"])], "RIGHT": [load_log(logs["right"])]}
+    scaled = {k: [library.prepared(s) for s in v] for k, v in demos.items()}
+    probe = _probe(logs)
+    for members in (1, 3):
+        with_context = copy.copy(library)
+        model = ContextComparison(epochs=3, copies=1, members=members, rate_hz=library.params.rate_hz)
+        with_context.recognizers = {**library.recognizers, "context": model.fit(scaled)}
+        path = _save(with_context, tmp_path / f"members{members}.brec")
+        with zipfile.ZipFile(path) as z:
+            manifest = json.loads(z.read("manifest.json"))
+            with np.load(io.BytesIO(z.read("arrays.npz")), allow_pickle=False) as npz:
+                layers = sorted(k for k in npz.files if k.startswith(("context/w", "context/b", EXTRA)))
+        if members == 1:  # exactly the arrays and the manifest entry of a file written before ensembles
+            assert layers == ["context/b0", "context/b1", "context/w0", "context/w1"]
+            assert "members" not in manifest["recognizers"]["context"]
+        else:
+            assert len(layers) == 8 and manifest["recognizers"]["context"]["members"] == 3
+        loaded = SkillLibrary.load(path)
+        assert loaded.recognizers["context"].members == members
+        np.testing.assert_array_equal(loaded.score(probe)["context"], with_context.score(probe)["context"])
+        assert loaded.to_bytes() == with_context.to_bytes()
+    narrower = _with_arrays(with_context, lambda a: a.update({f"{EXTRA}b0": a[f"{EXTRA}b0"][:, :-1]}))
+    _refused(_write_zip(tmp_path / "tampered.brec", narrower), "ensemble member's layer")

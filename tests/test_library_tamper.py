@@ -61,6 +61,7 @@ REASONS = {
     "recognizers.context.scales_s 1e9": "'recognizers.context.scales_s' is 1e+09, outside 0.01 … 3600",
     "recognizers.context.copies 10^6": "'recognizers.context.copies' is 1e+06, outside 1 … 1024",
     "recognizers.context.stride 0": "'recognizers.context.stride' is 0, outside 1 … 1024",
+    "recognizers.context.members 0": "'recognizers.context.members' is 0, outside 1 … 1024",
     "context/rate_hz 10^6": "'context/rate_hz' holds 1e+06, outside 0.1 … 1000",
     "context/scales_s 1e9": "'context/scales_s' holds 1e+09, outside 0.01 … 3600",
     "context/settings copies 10^6": "'context/settings' gives copies 1e+06, not a whole number in 1 … 1024",

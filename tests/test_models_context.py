@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from brec_inspect.errors import BrecError
-from brec_inspect.models.context import ContextComparison
+from brec_inspect.models.context import EXTRA_MEMBERS, ContextComparison, member_seed
 from brec_inspect.models.window_features import window_features
 from brec_inspect.stream import EventStream, StreamSource
 
@@ -118,3 +118,83 @@ def test_a_model_with_sight_levels_round_trips_and_one_without_them_still_loads(
     bad = {**arrays, "context/sensor_rest": arrays["context/sensor_rest"][:2]}
     with pytest.raises(BrecError, match="rest levels"):
         ContextComparison.from_library_state(sighted.skills_, ("left", "right"), bad, None)
+
+
+@pytest.fixture(scope="module")
+def ensemble() -> ContextComparison:
+    demos = {"ALTERNATE": [turning_stream(1000, 4.0, 1)], "STEADY": [turning_stream(1000, None, 2)]}
+    return ContextComparison(epochs=3, copies=1, members=3, seed=5).fit(demos)
+
+
+def one_net(model: ContextComparison, member: int) -> ContextComparison:
+    """One member of an ensemble alone, built from the arrays: its layers as a one-net recognizer's."""
+    arrays = {k: v for k, v in model.state_arrays().items() if not k.startswith(EXTRA_MEMBERS)}
+    for i, (w, b) in enumerate(model.members_[member]):
+        arrays[f"context/w{i}"], arrays[f"context/b{i}"] = w, b
+    return ContextComparison.from_state(model.skills_, arrays)
+
+
+def test_an_ensembles_members_differ_and_its_activity_is_their_mean(ensemble):
+    assert len(ensemble.members_) == 3
+    firsts = [layers[0][0] for layers in ensemble.members_]
+    assert not np.allclose(firsts[0], firsts[1]) and not np.allclose(firsts[1], firsts[2])
+    probe = turning_stream(300, 3.0, 7)
+    members = [one_net(ensemble, j).activity(probe) for j in range(3)]
+    assert not np.allclose(members[0], members[1], atol=1e-3)  # they read the probe differently
+    np.testing.assert_allclose(ensemble.activity(probe), np.mean(members, axis=0), rtol=0, atol=1e-12)
+    for j in range(3):
+        assert np.array_equal(ensemble.member(j).activity(probe), members[j])
+        assert ensemble.member(j).seed == member_seed(5, j) and ensemble.member(j).members == 1
+    np.testing.assert_allclose(ensemble.activity(probe).sum(axis=1), 1.0)
+    # its first member is the one net of its seed; its others are no other seed's first member
+    demos = {"ALTERNATE": [turning_stream(1000, 4.0, 1)], "STEADY": [turning_stream(1000, None, 2)]}
+    single = ContextComparison(epochs=3, copies=1, seed=5).fit(demos)
+    for (w, b), (w_single, b_single) in zip(ensemble.members_[0], single.members_[0], strict=True):
+        assert np.array_equal(w, w_single) and np.array_equal(b, b_single)
+    seeds = {member_seed(s, j) for s in range(50) for j in range(5)}
+    assert len(seeds) == 250 and member_seed(5, 0) == 5
+
+
+def test_an_ensemble_round_trips_through_its_arrays_and_the_library_check(ensemble):
+    arrays = ensemble.state_arrays()
+    assert arrays[f"{EXTRA_MEMBERS}w0"].shape == (2, *arrays["context/w0"].shape)
+    assert arrays[f"{EXTRA_MEMBERS}b1"].shape == (2, 2)
+    probe = turning_stream(300, 3.0, 7)
+    from_library = ContextComparison.from_library_state(ensemble.skills_, ("left", "right"), arrays, None)
+    for restored in (ContextComparison.from_state(ensemble.skills_, arrays), from_library):
+        assert restored.members == 3 and restored.hyper_parameters()["members"] == 3
+        assert np.array_equal(restored.activity(probe), ensemble.activity(probe))
+
+
+def test_a_one_net_recognizer_keeps_the_arrays_of_one_written_before_ensembles(model):
+    arrays = model.state_arrays()
+    assert sorted(k for k in arrays if k.startswith(("context/w", "context/b"))) == [
+        "context/b0", "context/b1", "context/w0", "context/w1"
+    ]  # fmt: skip
+    assert not any(k.startswith(EXTRA_MEMBERS) for k in arrays)
+    probe = turning_stream(300, 3.0, 7)
+    restored = ContextComparison.from_state(model.skills_, arrays)
+    assert restored.members == 1 and np.array_equal(restored.activity(probe), model.activity(probe))
+    # the one net's formula, as scored before ensembles: softmax(W2 · tanh(W1 · z + b1) + b2)
+    z = window_features(probe.x, probe.y, model.rate_hz_, model.scales_s, model.turn_median_,
+                        model.sensor_rest_, model.sight_levels)  # fmt: skip
+    standardised = (z - arrays["context/feature_mean"]) / arrays["context/feature_scale"]
+    h = np.tanh(standardised @ arrays["context/w0"] + arrays["context/b0"]) @ arrays["context/w1"]
+    h = h + arrays["context/b1"]
+    e = np.exp(h - h.max(axis=1, keepdims=True))
+    np.testing.assert_allclose(model.activity(probe), e / e.sum(axis=1, keepdims=True), rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda a: {**a, f"{EXTRA_MEMBERS}w0": a[f"{EXTRA_MEMBERS}w0"][:, :-1]}, "member's layer is"),
+        (lambda a: {**a, f"{EXTRA_MEMBERS}b0": a[f"{EXTRA_MEMBERS}b0"][:1]}, "for 2 members"),
+        (lambda a: {**a, f"{EXTRA_MEMBERS}w1": a[f"{EXTRA_MEMBERS}w1"][0]}, "member's layer is"),
+        (lambda a: {k: v for k, v in a.items() if k != f"{EXTRA_MEMBERS}b1"}, "members hold"),
+        (lambda a: {**a, f"{EXTRA_MEMBERS}w2": a[f"{EXTRA_MEMBERS}w1"]}, "members hold"),
+    ],
+)
+def test_a_tampered_ensemble_is_refused_naming_its_members(ensemble, change, message):
+    with pytest.raises(BrecError, match=message):
+        ContextComparison.from_state(ensemble.skills_, change(ensemble.state_arrays()))

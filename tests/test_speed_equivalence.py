@@ -46,13 +46,16 @@ def whole_log_context_activity(model: context.ContextComparison, stream: EventSt
     z = window_features(
         stream.x, stream.y, model.rate_hz_, model.scales_s, model.turn_median_, rest, model.sight_levels
     )
-    h = (z - model.feature_mean_) / model.feature_scale_
-    for i, (w, b) in enumerate(model.weights_):
-        h = h @ w + b
-        if i < len(model.weights_) - 1:
-            h = np.tanh(h)
-    e = np.exp(h - h.max(axis=1, keepdims=True))
-    return e / e.sum(axis=1, keepdims=True)
+    softmax = []
+    for layers in model.members_:  # the mean of the members' softmax
+        h = (z - model.feature_mean_) / model.feature_scale_
+        for i, (w, b) in enumerate(layers):
+            h = h @ w + b
+            if i < len(layers) - 1:
+                h = np.tanh(h)
+        e = np.exp(h - h.max(axis=1, keepdims=True))
+        softmax.append(e / e.sum(axis=1, keepdims=True))
+    return sum(softmax[1:], softmax[0]) / len(softmax)
 
 
 @pytest.mark.parametrize("block", [1, 97, 1024, context.SCORING_BLOCK])

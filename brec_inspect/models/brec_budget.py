@@ -46,6 +46,8 @@ LEARNING_RATE_RANGE = (1e-12, 10.0)
 QUANTILE_RANGE = (0.0, 1.0)
 COPIES_RANGE = (1, 1024)
 STRIDE_RANGE = (1, 1024)
+MEMBERS_RANGE = (1, 1024)
+"""Nets in Context-Comparison's seed ensemble (the manifest's record; the arrays hold the members)."""
 SEED_RANGE = (0, 2**64 - 1)
 SCALE_S_RANGE = (0.01, 3600.0)
 """Context-Comparison's window lengths (s): the feature windows are scale × rate samples long."""
@@ -58,7 +60,7 @@ RECOGNIZER_RANGES: dict[str, tuple[float, float]] = {
     "learning_rate": LEARNING_RATE_RANGE, "error_scale_quantile": QUANTILE_RANGE,
     "creation_threshold": CREATION_THRESHOLD_RANGE, "error_tolerance": ERROR_TOLERANCE_RANGE,
     "copies": COPIES_RANGE, "stride": STRIDE_RANGE, "scales_s": SCALE_S_RANGE,
-    "sight_levels": SIGHT_LEVEL_RANGE,
+    "sight_levels": SIGHT_LEVEL_RANGE, "members": MEMBERS_RANGE,
 }  # fmt: skip
 """The numbers of each recognizer's manifest entry (`recognizers.<name>.<key>`, lists element-wise)."""
 STATE_RANGES: dict[str, tuple[float, float]] = {

@@ -18,6 +18,11 @@ in random order, so the classifier also sees windows that span two skills, as ev
 has them. The net is trained with torch, already this package's network library (a multinomial logistic
 model is the same code with `hidden=0`). Its state is plain arrays, stored in the library file.
 
+With `members` > 1 it is a seed ensemble: each member is such a net with its own start and its own
+augmentation and splice draws (`member_seed`), all on the first member's feature standardisation, and
+α_t is the mean of the members' softmax. The window features, the costly part of scoring, are computed
+once for all members.
+
 A library may go without it (registry entry "context": optional, not mergeable): files written before it
 existed, and libraries merged from two (`SkillLibrary.merged`, e.g. a base library extended with labelled
 skills), since one classifier over all skills cannot be joined from two classifiers.
@@ -25,6 +30,7 @@ skills), since one classifier over all skills cannot be joined from two classifi
 
 from __future__ import annotations
 
+import copy as copying
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
@@ -52,6 +58,11 @@ DEFAULT_SCALES_S = (1.0, 4.0, 12.0)
 (its turns change side every 4–8 s)."""
 
 
+EXTRA_MEMBERS = "context/extra_members/"
+"""Where the layers of an ensemble's members after the first are stored, stacked along a first axis
+(`context/extra_members/w0` is (members - 1, features, hidden)); the first member's are `context/w0` …,
+so a one-net library has exactly the arrays of one written before ensembles."""
+
 DEFAULT_SIGHT_LEVELS = (0.05, 0.15, 0.3)
 """How far from its rest level a sensor reads when something is faintly, clearly or closely in sight
 (scaled units): each window's share of such frames per sensor is a feature (window_features). A gain,
@@ -60,13 +71,30 @@ something at all moves far less. Measured on random domains of our simulator (do
 "Context-Comparison on random domains")."""
 
 
+Layers = list[tuple[np.ndarray, np.ndarray]]
+"""One net: (weights (inputs, outputs), bias (outputs,)) per layer, input first."""
+
+
+def member_seed(seed: int, member: int) -> int:
+    """The seed of an ensemble's member: the recognizer's own for the first (so a one-net recognizer is
+    the one `seed` always trained), one derived from both for the others (distinct for every seed and
+    member, and never another seed's first member)."""
+    if member == 0:
+        return seed
+    return int(np.random.SeedSequence([seed, member]).generate_state(1, np.uint64)[0] >> np.uint64(1))
+
+
 class ContextComparison:
     """Context-Comparison for all skills: fit(demonstrations) → self, activity(stream) → (T, K)."""
 
     name = "context"
     training_group = "context"
-    later_arrays: tuple[str, ...] = ("context/sight_levels", "context/sensor_rest")
-    """Arrays that files written before the sight features lack: those load and score without them."""
+    later_arrays: tuple[str, ...] = (
+        "context/sight_levels", "context/sensor_rest",
+        *(f"{EXTRA_MEMBERS}{kind}{i}" for i in (0, 1) for kind in "wb"),
+    )  # fmt: skip
+    """Arrays that files written before the sight features lack (those load and score without them), and
+    the further members' layers, which a one-net recognizer (and every file before ensembles) lacks."""
 
     def __init__(
         self,
@@ -81,6 +109,7 @@ class ContextComparison:
         batch_size: int = 512,
         rate_hz: float | None = None,
         sight_levels: Sequence[float] = DEFAULT_SIGHT_LEVELS,
+        members: int = 1,
     ) -> None:
         self.scales_s = tuple(float(s) for s in scales_s)
         self.sight_levels = tuple(float(v) for v in sight_levels)
@@ -96,6 +125,8 @@ class ContextComparison:
         self.stride = stride
         self.augmentation = augmentation or Augmentation()
         self.batch_size = batch_size
+        self.members = members
+        """Nets in the seed ensemble (1: one net); `epochs` and `copies` are each member's."""
 
     @classmethod
     def from_params(cls, params: TrainingParams) -> ContextComparison:
@@ -121,36 +152,52 @@ class ContextComparison:
         """Learn the classifier from varied, spliced copies of every skill's scaled demonstrations."""
         if not demonstrations or any(not streams for streams in demonstrations.values()):
             raise BrecError("Context-Comparison needs at least one demonstration of every skill")
+        if self.members < 1:
+            raise BrecError(f"Context-Comparison needs at least one member, got {self.members}")
         self.skills_ = tuple(demonstrations)
         streams = [(s, k) for k, items in enumerate(demonstrations.values()) for s in items]
         # The library's clock, not a rate estimated from the times: those are the log's own, a step's
         # jitter and all (brec_inspect.stream.resample).
-        rate = self.rate_hz or streams[0][0].rate_hz or DEFAULT_RATE_HZ
-        self.rate_hz_ = rate
+        self.rate_hz_ = self.rate_hz or streams[0][0].rate_hz or DEFAULT_RATE_HZ
         self.turn_median_ = np.median(turn_signals(np.vstack([s.y for s, _ in streams])), axis=0)
         self.sensor_rest_ = np.median(np.vstack([s.x for s, _ in streams]), axis=0)
-        rng = np.random.default_rng(self.seed)
+        self.members_: list[Layers] = []
+        for member in range(self.members):
+            seed = member_seed(self.seed, member)
+            z, labels = self._training_set(streams, np.random.default_rng(seed))
+            if member == 0:  # every member's inputs on the first one's standardisation
+                self.feature_mean_ = z.mean(axis=0)
+                self.feature_scale_ = np.maximum(z.std(axis=0), 1e-6)
+            z = (z - self.feature_mean_) / self.feature_scale_
+            done = member * self.epochs
+            member_progress = None if progress is None else (
+                lambda epoch, _total, done=done: progress(done + epoch, self.members * self.epochs)
+            )  # fmt: skip
+            self.members_.append(self._train(z, labels, seed, member_progress))
+        return self
+
+    def _training_set(
+        self, streams: Sequence[tuple[EventStream, int]], rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Window features and skill labels of the demonstrations and `copies` varied, spliced copies."""
         features, labels = [], []
         for copy in range(self.copies + 1):
             pieces = []
             for s, k in streams:
-                x, y = (s.x, s.y) if copy == 0 else augmented(s.x, s.y, rate, self.augmentation, rng)
+                x, y = (s.x, s.y) if copy == 0 else augmented(s.x, s.y, self.rate_hz_, self.augmentation, rng)
                 pieces.append((x, y, k))
-            x, y, skill = spliced(pieces, rate, self.piece_s, rng)
-            z = window_features(x, y, rate, self.scales_s, self.turn_median_, *self._sight())
+            x, y, skill = spliced(pieces, self.rate_hz_, self.piece_s, rng)
+            z = window_features(x, y, self.rate_hz_, self.scales_s, self.turn_median_, *self._sight())
             start = int(rng.integers(0, self.stride))
             features.append(z[start :: self.stride])
             labels.append(skill[start :: self.stride])
-        z_all, k_all = np.vstack(features), np.concatenate(labels)
-        self.feature_mean_ = z_all.mean(axis=0)
-        self.feature_scale_ = np.maximum(z_all.std(axis=0), 1e-6)
-        self._train(((z_all - self.feature_mean_) / self.feature_scale_), k_all, progress)
-        return self
+        return np.vstack(features), np.concatenate(labels)
 
-    def _train(self, z: np.ndarray, labels: np.ndarray, progress: ProgressFn | None) -> None:
+    def _train(self, z: np.ndarray, labels: np.ndarray, seed: int, progress: ProgressFn | None) -> Layers:
+        """One net trained on standardised features z with its own start and batch order (`seed`)."""
         import torch  # only training needs it: scoring (`_classify`) is NumPy
 
-        torch.manual_seed(self.seed)
+        torch.manual_seed(seed)
         inputs = torch.as_tensor(z, dtype=torch.float32)
         targets = torch.as_tensor(labels, dtype=torch.int64)
         k = len(self.skills_)
@@ -165,7 +212,7 @@ class ContextComparison:
         weight = torch.as_tensor(len(labels) / (k * np.maximum(counts, 1.0)), dtype=torch.float32)
         loss_fn = torch.nn.CrossEntropyLoss(weight=weight)
         optimiser = torch.optim.Adam(model.parameters(), lr=0.01, weight_decay=1e-4)
-        generator = torch.Generator().manual_seed(self.seed)
+        generator = torch.Generator().manual_seed(seed)
         before = torch.get_num_threads()
         torch.set_num_threads(1)  # a small model: more threads only wait on each other on a busy machine
         try:
@@ -180,7 +227,7 @@ class ContextComparison:
         finally:
             torch.set_num_threads(before)
         layers = [m for m in model if isinstance(m, torch.nn.Linear)]
-        self.weights_ = [
+        return [
             (m.weight.detach().numpy().T.astype(np.float64), m.bias.detach().numpy().astype(np.float64))
             for m in layers
         ]
@@ -200,28 +247,45 @@ class ContextComparison:
             out[start:stop] = self._classify(features.rows(start, stop))
         return out
 
+    def member(self, j: int) -> ContextComparison:
+        """Member j of the ensemble alone: a one-net recognizer with the same features and
+        standardisation, seeded as that member was."""
+        alone = copying.copy(self)
+        alone.members_, alone.members, alone.seed = [self.members_[j]], 1, member_seed(self.seed, j)
+        return alone
+
     def _sight(self) -> tuple[np.ndarray | None, tuple[float, ...]]:
         """The sensors' rest levels and the sight levels, as window_features takes them."""
         return (self.sensor_rest_, self.sight_levels) if self.sight_levels else (None, ())
 
     def _classify(self, z: np.ndarray) -> np.ndarray:
-        """The softmax of the classifier for window features z (n, n_features), row by row."""
-        h = (z - self.feature_mean_) / self.feature_scale_
-        for i, (w, b) in enumerate(self.weights_):
-            h = h @ w + b
-            if i < len(self.weights_) - 1:
-                h = np.tanh(h)
-        h = h - h.max(axis=1, keepdims=True)
-        e = np.exp(h)
-        return e / e.sum(axis=1, keepdims=True)
+        """The mean of the members' softmax for window features z (n, n_features), row by row."""
+        standardised = (z - self.feature_mean_) / self.feature_scale_
+        total = None
+        for layers in self.members_:
+            h = standardised
+            for i, (w, b) in enumerate(layers):
+                h = h @ w + b
+                if i < len(layers) - 1:
+                    h = np.tanh(h)
+            h = h - h.max(axis=1, keepdims=True)
+            e = np.exp(h)
+            p = e / e.sum(axis=1, keepdims=True)
+            total = p if total is None else total + p
+        return total / len(self.members_)
 
     def hyper_parameters(self) -> dict[str, float | int | list[float]]:
         return {"scales_s": list(self.scales_s), "hidden": self.hidden, "epochs": self.epochs,
                 "copies": self.copies, "seed": self.seed, "stride": self.stride,
-                "sight_levels": list(self.sight_levels)}  # fmt: skip
+                "sight_levels": list(self.sight_levels), "members": self.members}  # fmt: skip
 
     def manifest_entry(self) -> dict:
-        return self.hyper_parameters()
+        """The settings, less `members` for one net: a one-net library writes the file it wrote before
+        ensembles, byte for byte."""
+        entry = self.hyper_parameters()
+        if self.members == 1:
+            del entry["members"]
+        return entry
 
     def state_arrays(self) -> dict[str, np.ndarray]:
         arrays = {
@@ -235,18 +299,23 @@ class ContextComparison:
         if self.sight_levels:
             arrays["context/sight_levels"] = np.asarray(self.sight_levels, dtype=np.float64)
             arrays["context/sensor_rest"] = self.sensor_rest_
-        for i, (w, b) in enumerate(self.weights_):
+        first, others = self.members_[0], self.members_[1:]
+        for i, (w, b) in enumerate(first):
             arrays[f"context/w{i}"] = w
             arrays[f"context/b{i}"] = b
+            if others:
+                arrays[f"{EXTRA_MEMBERS}w{i}"] = np.stack([layers[i][0] for layers in others])
+                arrays[f"{EXTRA_MEMBERS}b{i}"] = np.stack([layers[i][1] for layers in others])
         return arrays
 
     @classmethod
     def array_shapes(
         cls, skills: Sequence[str], n_sensors: int, n_actions: int, params: TrainingParams
     ) -> dict[str, tuple[int | None, ...]]:
-        """The arrays of one trained as `from_params` builds it (one hidden layer, sight levels); the
-        feature width depends on its scales and sight levels (stored with it) and is checked by
-        `from_library_state`."""
+        """The arrays of one trained as `from_params` builds it (one hidden layer, sight levels; the
+        further members' layers where it is an ensemble); the feature width depends on its scales and
+        sight levels (stored with it) and the members' layers on the first one's: `from_state` checks
+        both."""
         k = len(skills)
         n_turn = n_actions + n_actions * (n_actions - 1) // 2
         return {
@@ -254,6 +323,8 @@ class ContextComparison:
             "context/feature_mean": (None,), "context/feature_scale": (None,), "context/settings": (4,),
             "context/w0": (None, None), "context/b0": (None,), "context/w1": (None, k), "context/b1": (k,),
             "context/sight_levels": (None,), "context/sensor_rest": (n_sensors,),
+            f"{EXTRA_MEMBERS}w0": (None, None, None), f"{EXTRA_MEMBERS}b0": (None, None),
+            f"{EXTRA_MEMBERS}w1": (None, None, k), f"{EXTRA_MEMBERS}b1": (None, k),
         }  # fmt: skip
 
     @classmethod
@@ -309,6 +380,7 @@ class ContextComparison:
                 layers.append((np.asarray(arrays[f"context/w{i}"], dtype=np.float64),
                                np.asarray(arrays[f"context/b{i}"], dtype=np.float64)))  # fmt: skip
                 i += 1
+            others = _extra_members(arrays, layers)
         except KeyError as err:
             raise BrecError(f"Context-Comparison state lacks {err}") from err
         except ValueError as err:
@@ -321,5 +393,36 @@ class ContextComparison:
         if not layers or width != len(skills) or model.feature_scale_.shape != model.feature_mean_.shape:
             raise BrecError(f"Context-Comparison state does not fit {len(skills)} skills")
         model.hidden = layers[0][0].shape[1] if len(layers) > 1 else 0
-        model.weights_ = layers
+        model.members_ = [layers, *others]
+        model.members = len(model.members_)
         return model
+
+
+def _extra_members(arrays: Mapping[str, np.ndarray], first: Layers) -> list[Layers]:
+    """The layers of an ensemble's members after the first (none for one net), each shaped as the
+    first member's.
+
+    Raises:
+        BrecError: their arrays are not exactly the first member's layers, stacked once per member.
+    """
+    names = sorted(k for k in arrays if k.startswith(EXTRA_MEMBERS))
+    if not names:
+        return []
+    expected = sorted(f"{EXTRA_MEMBERS}{kind}{i}" for i in range(len(first)) for kind in "wb")
+    if names != expected:
+        raise BrecError(
+            f"Context-Comparison state: the ensemble's members hold {', '.join(names)}; expected "
+            f"{', '.join(expected)} (one weight and one bias per layer of the first member)"
+        )
+    stacked = [
+        tuple(np.asarray(arrays[f"{EXTRA_MEMBERS}{kind}{i}"], dtype=np.float64) for kind in "wb")
+        for i in range(len(first))
+    ]
+    count = stacked[0][0].shape[0] if stacked[0][0].ndim == 3 else 0
+    for (w, b), (w_first, b_first) in zip(stacked, first, strict=True):
+        if count < 1 or w.shape != (count, *w_first.shape) or b.shape != (count, *b_first.shape):
+            raise BrecError(
+                f"Context-Comparison state: an ensemble member's layer is {w.shape[1:]} + {b.shape[1:]} "
+                f"for {count} members, expected {w_first.shape} + {b_first.shape} per member (the first's)"
+            )
+    return [[(w[j], b[j]) for w, b in stacked] for j in range(count)]
