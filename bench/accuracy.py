@@ -112,15 +112,20 @@ def random_domain(seed: int) -> Domain:
     return Domain.sample(np.random.default_rng([seed, 0xD0]))
 
 
+def randomized_demos(seed: int) -> dict[str, list[EventStream]]:
+    """SKILL -> its demonstration in the random domain of `seed` (raw units), what `randomized_library`
+    trains on."""
+    domain = random_domain(seed)
+    return {skill: [simulate_skill_demo(skill, seed, domain=domain).to_stream()] for skill in SKILLS}
+
+
 def randomized_library(seed: int, quantile: bool = False):
     """A library trained on the five skills demonstrated in the random domain of `seed` (`quantile`: with
     the quantile scaler instead of min–max, for comparison)."""
     from brec_inspect.models.library import TrainingParams
     from brec_inspect.training import train_skill_library
 
-    domain = random_domain(seed)
-    demos = {skill: [simulate_skill_demo(skill, seed, domain=domain).to_stream()] for skill in SKILLS}
-    return train_skill_library(demos, TrainingParams(), quantile_scaling=quantile)
+    return train_skill_library(randomized_demos(seed), TrainingParams(), quantile_scaling=quantile)
 
 
 def paper_tasks(paper_seeds: Sequence[int] | None, randomized: bool = False) -> list[Task]:
@@ -285,6 +290,23 @@ def reading_rank(ranked, truth: Sequence[Segment], time_s: np.ndarray) -> int | 
     return None
 
 
+def default_reading(s: Scored) -> tuple[dict[str, np.ndarray], tuple]:
+    """The recognizers' activity with their default combination ("combined"), and the ranked
+    interpretations of the combination: exactly what `analyse` does ([0] is the default segmentation)."""
+    activity = {**s.activity, "combined": combine(s.activity, training=s.training)}
+    ranked = interpret_activity(
+        activity, "combined", s.skills, s.time_s, quiet=quiet_at(s, SegmentationParams()), hold_s=s.hold_s
+    )
+    return activity, ranked
+
+
+def argmax_frames(activity: np.ndarray, s: Scored, counted: int) -> tuple[int, int]:
+    """(frames right, frames counted) of the frame-wise arg-max of `activity` on task `s`, counted as its
+    frame accuracy counts them (±1 s around true boundaries ignored); pooled over tasks as sums."""
+    accuracy = frame_accuracy(argmax_labels(activity, s.skills), s.task.readings[0][1], s.time_s)
+    return round(accuracy * counted), counted
+
+
 def report(scored: Sequence[Scored], console: Console) -> None:
     """The per-task table, the overall figures and the slalom's interpretations, for the defaults."""
     table = Table(
@@ -303,11 +325,8 @@ def report(scored: Sequence[Scored], console: Console) -> None:
         if s.task.kind == "slalom":
             continue
         truth = s.task.readings[0][1]
-        activity = {**s.activity, "combined": combine(s.activity, training=s.training)}
+        activity, ranked = default_reading(s)
         quiet = quiet_at(s, SegmentationParams())
-        ranked = interpret_activity(  # exactly what `analyse` does
-            activity, "combined", s.skills, s.time_s, quiet=quiet, hold_s=s.hold_s
-        )
         row = figures(ranked[0].segments, truth, s.time_s)
         composite_rows.append(row)
         offsets += boundary_offsets(ranked[0].segments, truth)
@@ -315,9 +334,9 @@ def report(scored: Sequence[Scored], console: Console) -> None:
         best_offered.append(offered)
         cells = [f"{offered.accuracy:.1%}"]
         for m in (*methods, "combined"):
-            acc = frame_accuracy(argmax_labels(activity[m], s.skills), truth, s.time_s)
-            argmax_right[m].append((round(acc * row.frames_counted), row.frames_counted))
-            cells.append(f"{acc:.1%}")
+            right, counted = argmax_frames(activity[m], s, row.frames_counted)
+            argmax_right[m].append((right, counted))
+            cells.append(f"{right / max(counted, 1):.1%}")
         for m in methods:
             alone = figures(
                 segment_activity(activity[m], s.skills, s.time_s, quiet=quiet, hold_s=s.hold_s).segments,
