@@ -38,8 +38,11 @@ def test_the_registry_lists_every_array_a_library_keeps(library: SkillLibrary) -
     arrays = library.state_arrays()
     shapes = registry.array_shapes(library.skills, len(library.sensor_names), len(library.action_names),
                                    library.params)  # fmt: skip
-    assert sorted(shapes) == sorted(arrays)
+    # every array it keeps; beyond them only arrays a library may go without (an ensemble's further members)
+    assert set(arrays) <= set(shapes) and set(shapes) - set(arrays) <= registry.later_arrays()
     for name, shape in shapes.items():
+        if name not in arrays:
+            continue
         assert len(shape) == arrays[name].ndim
         assert all(w is None or w == g for w, g in zip(shape, arrays[name].shape, strict=True)), name
 
