@@ -23,11 +23,11 @@ the cores, and the load changes between fits; `--training` times them one after 
 `--members-alone`: also every ensemble's members scored
 alone ("MxE alone"), one-net fits of as many seeds as there are members, at no extra training.
 
-`--training`: each variant's training on the default library's sample demonstrations, one after another
-in one process, against one net's. `--scoring`: ContextComparison.activity on a 100,000-sample stream
-(`bench.speed.long_stream`, scaled for the default library) for the default library's recognizer and for
-ensembles of 3 and 5 members trained on the sample skill demonstrations, taking turns, best of
-`--repeats`; the ratio to one net.
+`--training`: each variant's training on the default library's sample demonstrations, taking turns in
+one process, best of `--repeats`, against one net's. `--scoring`: ContextComparison.activity on a
+100,000-sample stream (`bench.speed.long_stream`, scaled for the default library) for the default
+library's recognizer and for ensembles of 3 and 5 members trained on the sample skill demonstrations,
+taking turns, best of `--repeats`; the ratio to one net.
 """
 
 from __future__ import annotations
@@ -249,20 +249,25 @@ def default_demos():
     return library, demos
 
 
-def training_cost(variants: Sequence[str]) -> None:
-    """Context-Comparison's training on the default library's demonstrations, per variant, one after
-    another in one process; the ratio to one net of 30 epochs (the default library's other recognizers
-    take the rest of `python -m lab.default_library`'s time, unchanged)."""
+def training_cost(variants: Sequence[str], repeats: int) -> None:
+    """Context-Comparison's training on the default library's demonstrations, per variant, taking turns
+    in one process after a warm-up fit (torch's import), best of `repeats`; the ratio to one net of 30
+    epochs (the default library's other recognizers take the rest of `python -m lab.default_library`'s
+    time, unchanged)."""
     library, demos = default_demos()
     rate = library.params.rate_hz
-    seconds = {}
-    for variant in dict.fromkeys(["1x30", *variants]):
-        members, epochs = parse_variant(variant)
-        started = time.perf_counter()
-        ContextComparison(rate_hz=rate, members=members, epochs=epochs).fit(demos)
-        seconds[variant] = time.perf_counter() - started
-        ratio = seconds[variant] / seconds["1x30"]
-        print(f"  {variant:>5}: {seconds[variant]:.1f} s  ({ratio:.2f}x one net)", flush=True)
+    ContextComparison(rate_hz=rate, epochs=1, copies=1).fit(demos)
+    names = list(dict.fromkeys(["1x30", *variants]))
+    best = {name: np.inf for name in names}
+    for _ in range(repeats):
+        for variant in names:
+            members, epochs = parse_variant(variant)
+            started = time.perf_counter()
+            ContextComparison(rate_hz=rate, members=members, epochs=epochs).fit(demos)
+            best[variant] = min(best[variant], time.perf_counter() - started)
+    print(f"Context-Comparison's training on the sample skill demonstrations, best of {repeats}:")
+    for variant, seconds in best.items():
+        print(f"  {variant:>5}: {seconds:.1f} s  ({seconds / best['1x30']:.2f}x one net)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -274,7 +279,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=1, help="draws measured at once (processes)")
     parser.add_argument("--members-alone", action="store_true", help="also each ensemble member alone")
     parser.add_argument("--scoring", action="store_true", help="only the scoring cost on 100,000 samples")
-    parser.add_argument("--repeats", type=int, default=5, help="with --scoring: timings per model")
+    parser.add_argument("--repeats", type=int, default=5, help="with --scoring or --training: timings each")
     parser.add_argument("--training", action="store_true", help="only each variant's training time")
     args = parser.parse_args(argv)
     for v in args.variants:
@@ -283,7 +288,7 @@ def main(argv: list[str] | None = None) -> int:
         scoring_cost(args.repeats)
         return 0
     if args.training:
-        training_cost(args.variants)
+        training_cost(args.variants, args.repeats)
         return 0
     work = [(d, args.tasks, args.seeds, args.variants, args.members_alone) for d in args.draws]
     if args.jobs > 1:
