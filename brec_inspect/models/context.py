@@ -77,8 +77,8 @@ Layers = list[tuple[np.ndarray, np.ndarray]]
 
 def member_seed(seed: int, member: int) -> int:
     """The seed of an ensemble's member: the recognizer's own for the first (so a one-net recognizer is
-    the one `seed` always trained), one derived from both for the others (distinct for every seed and
-    member, and never another seed's first member)."""
+    the one `seed` always trained), one drawn from both for the others (NumPy's SeedSequence, so not
+    another small seed's first member, as `seed + member` would be)."""
     if member == 0:
         return seed
     return int(np.random.SeedSequence([seed, member]).generate_state(1, np.uint64)[0] >> np.uint64(1))
@@ -131,7 +131,7 @@ class ContextComparison:
     @classmethod
     def from_params(cls, params: TrainingParams) -> ContextComparison:
         """Untrained, seeded from the library's seed, on the library's clock; its other settings are its
-        own (epochs, copies, scales, sight levels: the defaults above), stored with its state."""
+        own (epochs, copies, scales, sight levels, members: the defaults above), stored with its state."""
         return cls(seed=params.seed, rate_hz=params.rate_hz)
 
     @classmethod
