@@ -25,11 +25,11 @@ import numpy as np
 
 from brec_inspect.errors import LogReadError
 from brec_inspect.importers.alignment import Aligned, Slot, _merge, _stale_runs
+from brec_inspect.importers.steps import _clock_topics, _period  # the clock rule, which did not change
 
 SAME_STEP = 0.25
 """Messages closer than this fraction of the median period belong to one step."""
 _BLOCK = 1 << 16
-CLOCK_RATE_RATIO = 1.5
 """Sensor topics within this factor of the slowest one's period are clock topics."""
 
 
@@ -112,25 +112,6 @@ class HoldingStepAligner:
             stale=stale,
             present=frozenset(present),
         )
-
-
-def _period(times: np.ndarray) -> float:
-    """A topic's median step between distinct message times, in ns (inf with fewer than two)."""
-    steps = np.diff(times)
-    steps = steps[steps > 0]
-    return float(np.median(steps)) if steps.size else float("inf")
-
-
-def _clock_topics(slots: Sequence[Slot], required: list[int], times: dict[int, np.ndarray]) -> list[int]:
-    """The required sensor topics (else action topics) whose period is within CLOCK_RATE_RATIO of the
-    slowest one's, ignoring topics with fewer than two distinct times where others have more."""
-    sensors = [i for i in required if slots[i].matrix == "x"] or required
-    periods = {i: _period(times[i]) for i in sensors}
-    finite = {i: p for i, p in periods.items() if np.isfinite(p)}
-    if not finite:
-        return sensors
-    slowest = max(finite.values())
-    return [i for i, p in finite.items() if p * CLOCK_RATE_RATIO >= slowest]
 
 
 def _steps(times: Sequence[np.ndarray], period_ns: float) -> tuple[np.ndarray, np.ndarray]:
