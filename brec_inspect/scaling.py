@@ -15,6 +15,20 @@ import numpy as np
 from brec_inspect.errors import BrecError
 from brec_inspect.stream import EventStream
 
+REST_ANCHORING = False
+"""Whether `train` anchors every sensor's scaling at its rest level (`rest_anchor`; measured and not
+made the default, docs/experiments.md "Ranges in metres on our own random domains")."""
+
+QUANTILE_SCALING = False
+"""Whether `train` fits the quantile scaler (`ChannelScaler` with knots: unit-free, the same for
+counts and metres) rather than the paper's min–max. Measured (`bench.accuracy`, `bench.devset`, README):
+with the recognizers' settings chosen for min–max scaling, quantile scaling with Context-Comparison lost
+against min–max with the paper's three on our own draws (tuning tasks 97.8 % / F1 0.90 → 93.6 % / 0.70;
+a library and tasks from random domains, draw 9001, 62.1 % / 0.47 → 44.6 % / 0.35; S-Comparison's σ
+drowns in the noise floor, which the quantiles spread over most of [0, 1], and no frame stays quiet),
+while it made the three formats of the independent set agree (frame accuracy spread 0.125 → 0.024). So
+min–max stays the default until the recognizers and the quiet frames are tuned for quantile units."""
+
 SCALER_KNOTS = 1025
 """How many quantiles of each channel's training values a ChannelScaler keeps: with fewer distinct values
 than this (a Khepera's integer IR counts, keyboard wheel commands) every value the demonstrations held is

@@ -45,10 +45,10 @@ def train_skill_library(
     from brec_inspect.models.library import SkillLibrary  # torch: only when a library is trained
 
     options = {} if quantile_scaling is None else {"quantile_scaling": quantile_scaling}
+    if rest_anchoring is not None:
+        options["rest_anchoring"] = rest_anchoring
     named = () if side_sensors is None else side_sensors
-    library = SkillLibrary.train(
-        demos, params, progress, scaler, named, methods=methods, rest_anchoring=rest_anchoring, **options
-    )
+    library = SkillLibrary.train(demos, params, progress, scaler, named, methods=methods, **options)
     scaled = {skill: [library.prepared(stream) for stream in demos[skill]] for skill in library.skills}
     statistics = quiet_statistics(
         scaled, None if side_sensors is None else library.side_mask, library.params.rate_hz

@@ -30,7 +30,7 @@ from brec_inspect.models.brec_format import SKILL_NAME
 from brec_inspect.models.channels import align_channels, roles_in_order
 from brec_inspect.models.training_params import TrainingParams
 from brec_inspect.results import LibrarySummary
-from brec_inspect.scaling import ChannelScaler, rest_anchor
+from brec_inspect.scaling import QUANTILE_SCALING, REST_ANCHORING, ChannelScaler, rest_anchor
 from brec_inspect.segmentation.calibration import Calibration  # the value type only (module docstring)
 from brec_inspect.stream import EventStream, resample
 
@@ -39,19 +39,6 @@ __all__ = ["METHODS", "SkillLibrary", "TrainingParams", "default_library_path"]
 METHODS: tuple[str, ...] = registry.NAMES
 """Every recognizer a library may hold, in the order `score` returns them; `SkillLibrary.methods` says
 which one library holds."""
-
-REST_ANCHORING = False
-"""Whether `train` anchors every sensor's scaling at its rest level (brec_inspect.scaling.rest_anchor)."""
-
-QUANTILE_SCALING = False
-"""Whether `train` fits the quantile scaler (brec_inspect.stream.ChannelScaler: unit-free, the same for
-counts and metres) rather than the paper's min–max. Measured (`bench.accuracy`, `bench.devset`, README):
-with the recognizers' settings chosen for min–max scaling, quantile scaling with Context-Comparison lost
-against min–max with the paper's three on our own draws (tuning tasks 97.8 % / F1 0.90 → 93.6 % / 0.70;
-a library and tasks from random domains, draw 9001, 62.1 % / 0.47 → 44.6 % / 0.35; S-Comparison's σ
-drowns in the noise floor, which the quantiles spread over most of [0, 1], and no frame stays quiet),
-while it made the three formats of the independent set agree (frame accuracy spread 0.125 → 0.024). So
-min–max stays the default until the recognizers and the quiet frames are tuned for quantile units."""
 
 _RATE_TOLERANCE = 0.02
 """`score` refuses a stream whose rate is further than this fraction from the library's."""
@@ -148,14 +135,15 @@ class SkillLibrary:
         side_sensors: Sequence[str] = (),
         quantile_scaling: bool = QUANTILE_SCALING,
         methods: Sequence[str] | None = None,
-        rest_anchoring: bool | None = None,
+        rest_anchoring: bool = REST_ANCHORING,
     ) -> SkillLibrary:
         """Learn every skill from its demonstrations (raw units, each on its own clock).
 
         The demonstrations are resampled to `params.rate_hz`, one ChannelScaler is fitted on all of them
         (paper §IV: everything rescaled to [0, 1]; min–max, or quantiles with `quantile_scaling`, see
-        QUANTILE_SCALING), and every registered recognizer is learned from the scaled streams (one training
-        group together: the β controllers and AANNs in one batched run). With `scaler` given (to extend an
+        brec_inspect.scaling.QUANTILE_SCALING; anchored at rest with `rest_anchoring`), and every
+        registered recognizer is learned from the scaled streams (one training group together: the β
+        controllers and AANNs in one batched run). With `scaler` given (to extend an
         existing library, see `merged`) that scaler is used instead, clipping values outside its range, and
         the demonstrations' channels are put in its order. `side_sensors`: the sensors that look sideways
         (kept for the quiet frames). `progress` is told each training stage's progress (the CLI draws bars
@@ -179,10 +167,8 @@ class SkillLibrary:
         on_clock = {skill: [resample(s, params.rate_hz) for s in streams] for skill, streams in demos.items()}
         if scaler is None:
             streams = [s for items in on_clock.values() for s in items]
-            anchor = REST_ANCHORING if rest_anchoring is None else rest_anchoring
-            scaler = ChannelScaler.fit(
-                streams, quantile=quantile_scaling, anchor=rest_anchor(on_clock) if anchor else None
-            )
+            anchor = rest_anchor(on_clock) if rest_anchoring else None
+            scaler = ChannelScaler.fit(streams, quantile=quantile_scaling, anchor=anchor)
         scaled = {skill: [scaler.transform(s)[0] for s in streams] for skill, streams in on_clock.items()}
         first = next(iter(demos.values()))[0]
         sides = _side_sensors_among(first.sensor_names, side_sensors)  # before hours of training, not after
