@@ -3,6 +3,8 @@
     .venv/bin/python -m bench.context_members --jobs 3 --members-alone
                                                   every variant, draws 1001 2002 3003, seeds 0 1
     .venv/bin/python -m bench.context_members --variants 1x30 3x10 --draws 1001 --seeds 0
+    .venv/bin/python -m bench.context_members --variants 1x30 --seeds 0 1 2 3 4 --coupling 0.05
+                                                  one net with the coupling features
     .venv/bin/python -m bench.context_members --training   each variant's training time
     .venv/bin/python -m bench.context_members --scoring    scoring cost on a 100,000-sample stream
 
@@ -135,10 +137,11 @@ def alone_fits(library, model: ContextComparison, scored, task_streams, on_clock
 
 
 def draw_fits(
-    draw: int, tasks: int, seeds: Sequence[int], variants: Sequence[str], members_alone: bool = False
-) -> list[Fit]:
+    draw: int, tasks: int, seeds: Sequence[int], variants: Sequence[str], members_alone: bool = False,
+    coupling: float | None = None,
+) -> list[Fit]:  # fmt: skip
     """Every variant and seed refitted in one draw's library and scored on its tasks (`members_alone`:
-    each ensemble's members also alone)."""
+    each ensemble's members also alone; `coupling`: with the coupling features at that level)."""
     library = randomized_library(draw)
     rate = library.params.rate_hz
     demos = randomized_demos(draw)
@@ -154,11 +157,13 @@ def draw_fits(
         for variant in variants:
             members, epochs = parse_variant(variant)
             started = time.perf_counter()
-            model = ContextComparison(seed=seed, rate_hz=rate, members=members, epochs=epochs).fit(scaled)
+            model = ContextComparison(
+                seed=seed, rate_hz=rate, members=members, epochs=epochs, coupling_level=coupling
+            ).fit(scaled)
             fit_s = time.perf_counter() - started
             library.recognizers["context"] = model
             refitted = refitted_tasks(library, scored, task_streams, on_clock)
-            if (members, epochs, seed) == (1, 30, 0):  # the library's own recognizer, refitted
+            if (members, epochs, seed, coupling) == (1, 30, 0, None):  # the library's own, refitted
                 same = (np.array_equal(a.activity["context"], b.activity["context"])
                         for a, b in zip(refitted, scored, strict=True))  # fmt: skip
                 assert all(same), "the one net refitted with seed 0 differs from the library's"
@@ -281,6 +286,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scoring", action="store_true", help="only the scoring cost on 100,000 samples")
     parser.add_argument("--repeats", type=int, default=5, help="with --scoring or --training: timings each")
     parser.add_argument("--training", action="store_true", help="only each variant's training time")
+    parser.add_argument(
+        "--coupling", type=float, default=None, metavar="LEVEL",
+        help="every variant with the coupling features at LEVEL (window_features)",
+    )  # fmt: skip
     args = parser.parse_args(argv)
     for v in args.variants:
         parse_variant(v)
@@ -290,7 +299,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.training:
         training_cost(args.variants, args.repeats)
         return 0
-    work = [(d, args.tasks, args.seeds, args.variants, args.members_alone) for d in args.draws]
+    work = [(d, args.tasks, args.seeds, args.variants, args.members_alone, args.coupling) for d in args.draws]
     if args.jobs > 1:
         with ProcessPoolExecutor(args.jobs) as pool:
             results = list(pool.map(draw_fits, *zip(*work, strict=True)))

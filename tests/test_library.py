@@ -591,7 +591,7 @@ def test_a_library_written_before_the_sight_features_loads_and_scores_as_it_was_
     trained = SkillLibrary.train(demos, library.params)
     assert trained.recognizers["context"].sight_levels  # the default has them
     scaled = {k: [trained.prepared(s) for s in v] for k, v in demos.items()}
-    before = ContextComparison(epochs=3, copies=1, sight_levels=()).fit(scaled)
+    before = ContextComparison(epochs=3, copies=1, sight_levels=(), coupling_level=None).fit(scaled)
     trained.recognizers["context"] = before
     path = _save(trained, tmp_path / "before_sight.brec")
     with zipfile.ZipFile(path) as z, np.load(io.BytesIO(z.read("arrays.npz")), allow_pickle=False) as npz:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from brec_inspect.errors import BrecError
-from brec_inspect.models.context import EXTRA_MEMBERS, ContextComparison, member_seed
+from brec_inspect.models.context import COUPLING_LEVEL, EXTRA_MEMBERS, ContextComparison, member_seed
 from brec_inspect.models.window_features import window_features
 from brec_inspect.stream import EventStream, StreamSource
 
@@ -177,7 +177,7 @@ def test_a_one_net_recognizer_keeps_the_arrays_of_one_written_before_ensembles(m
     assert restored.members == 1 and np.array_equal(restored.activity(probe), model.activity(probe))
     # the one net's formula, as scored before ensembles: softmax(W2 · tanh(W1 · z + b1) + b2)
     z = window_features(probe.x, probe.y, model.rate_hz_, model.scales_s, model.turn_median_,
-                        model.sensor_rest_, model.sight_levels)  # fmt: skip
+                        model.sensor_rest_, model.sight_levels, model.coupling_level)  # fmt: skip
     standardised = (z - arrays["context/feature_mean"]) / arrays["context/feature_scale"]
     h = np.tanh(standardised @ arrays["context/w0"] + arrays["context/b0"]) @ arrays["context/w1"]
     h = h + arrays["context/b1"]
@@ -198,3 +198,51 @@ def test_a_one_net_recognizer_keeps_the_arrays_of_one_written_before_ensembles(m
 def test_a_tampered_ensemble_is_refused_naming_its_members(ensemble, change, message):
     with pytest.raises(BrecError, match=message):
         ContextComparison.from_state(ensemble.skills_, change(ensemble.state_arrays()))
+
+
+def reacting_stream(n: int, seed: int, away: bool) -> EventStream:
+    """Sensor 0 sees something 3 of every 10 s, as in `sighting_stream`; the robot turns right while it
+    does and left while nothing is in sight (`away`: an avoider), or the other way round (a follower
+    that turns to what it sees and holds still otherwise). Both have the same sensor levels and turn
+    right and left equally often."""
+    stream = sighting_stream(n, seed, 1.0, 0.0)
+    seen = (stream.time_s % 10.0) < 3.0
+    right_now = seen if away else ~seen
+    y = np.where(right_now[:, None], RIGHT, LEFT)
+    return EventStream(stream.time_s, stream.x, y, stream.sensor_names, stream.action_names,
+                       StreamSource("hand-made", "test"))  # fmt: skip
+
+
+def test_coupling_features_tell_turning_away_from_what_is_seen_from_turning_to_it():
+    median = np.array([0.5, 0.5, 0.0])
+    rest = np.full(3, 0.05)
+    avoider, follower = (reacting_stream(1000, 9, away) for away in (True, False))
+    za, zf = (window_features(s.x, s.y, RATE, (10.0,), median, rest, (), 0.1) for s in (avoider, follower))
+    plain = 2 * 5 + 2 * 3  # means, spreads, flip rates and mean signs: no sight levels here
+    assert za.shape == (1000, plain + 3 * (3 + 1))
+    inner = slice(100, 900)
+    # the third turn signal (left − right wheel) while sensor 0 sees something (columns turn by turn,
+    # sensors within): it turns right (the left wheel faster) for the avoider, left for the follower
+    while_seen = plain + 2 * 3 + 0
+    assert np.all(za[inner, while_seen] > 0.2) and np.all(zf[inner, while_seen] < -0.2)
+    while_nothing = plain + 3 * 3 + 2  # then each turn signal while nothing is in sight
+    assert np.all(za[inner, while_nothing] < -0.5) and np.all(zf[inner, while_nothing] > 0.5)
+    # what the other features see is alike: the same sensor means
+    np.testing.assert_allclose(za[inner, :3], zf[inner, :3])
+
+
+def test_a_recognizer_without_the_coupling_features_loads_and_scores_as_trained_and_one_with_them_is_checked():
+    demos = {"ALTERNATE": [turning_stream(800, 4.0, 1)], "STEADY": [turning_stream(800, None, 2)]}
+    older = ContextComparison(epochs=3, copies=1, coupling_level=None).fit(demos)
+    arrays = older.state_arrays()
+    assert "context/coupling_level" not in arrays
+    again = ContextComparison.from_library_state(older.skills_, ("left", "right"), arrays, None)
+    assert again.coupling_level is None
+    probe = turning_stream(300, 3.0, 7)
+    np.testing.assert_array_equal(again.activity(probe), older.activity(probe))
+    newer = ContextComparison(epochs=3, copies=1, coupling_level=COUPLING_LEVEL).fit(demos)
+    arrays = newer.state_arrays()
+    assert arrays["context/coupling_level"].tolist() == [0.05]
+    del arrays["context/coupling_level"]  # a file that lost it: its features no longer fit
+    with pytest.raises(BrecError, match=r"do not fit|sensor rest levels, expected"):
+        ContextComparison.from_library_state(newer.skills_, ("left", "right"), arrays, None)

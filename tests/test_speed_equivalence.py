@@ -42,10 +42,11 @@ def long_scaled(library) -> EventStream:
 def whole_log_context_activity(model: context.ContextComparison, stream: EventStream) -> np.ndarray:
     """Context-Comparison as a formula over the whole log at once: every feature of every frame, then
     the classifier on all of them."""
-    rest = model.sensor_rest_ if model.sight_levels else None
+    rest = model.sensor_rest_ if model.sight_levels or model.coupling_level is not None else None
     z = window_features(
-        stream.x, stream.y, model.rate_hz_, model.scales_s, model.turn_median_, rest, model.sight_levels
-    )
+        stream.x, stream.y, model.rate_hz_, model.scales_s, model.turn_median_, rest, model.sight_levels,
+        model.coupling_level,
+    )  # fmt: skip
     softmax = []
     for layers in model.members_:  # the mean of the members' softmax
         h = (z - model.feature_mean_) / model.feature_scale_

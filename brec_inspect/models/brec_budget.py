@@ -60,12 +60,12 @@ RECOGNIZER_RANGES: dict[str, tuple[float, float]] = {
     "learning_rate": LEARNING_RATE_RANGE, "error_scale_quantile": QUANTILE_RANGE,
     "creation_threshold": CREATION_THRESHOLD_RANGE, "error_tolerance": ERROR_TOLERANCE_RANGE,
     "copies": COPIES_RANGE, "stride": STRIDE_RANGE, "scales_s": SCALE_S_RANGE,
-    "sight_levels": SIGHT_LEVEL_RANGE, "members": MEMBERS_RANGE,
+    "sight_levels": SIGHT_LEVEL_RANGE, "members": MEMBERS_RANGE, "coupling_level": SIGHT_LEVEL_RANGE,
 }  # fmt: skip
 """The numbers of each recognizer's manifest entry (`recognizers.<name>.<key>`, lists element-wise)."""
 STATE_RANGES: dict[str, tuple[float, float]] = {
     "context/rate_hz": RATE_HZ_RANGE, "context/scales_s": SCALE_S_RANGE,
-    "context/sight_levels": SIGHT_LEVEL_RANGE,
+    "context/sight_levels": SIGHT_LEVEL_RANGE, "context/coupling_level": SIGHT_LEVEL_RANGE,
 }  # fmt: skip
 """Arrays whose every value is a setting with a range of its own (beyond ±MAX_ABS_VALUE)."""
 CONTEXT_SETTINGS = (("epochs", EPOCHS_RANGE), ("copies", COPIES_RANGE), ("seed", SEED_RANGE),

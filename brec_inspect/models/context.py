@@ -75,6 +75,12 @@ Layers = list[tuple[np.ndarray, np.ndarray]]
 """One net: (weights (inputs, outputs), bias (outputs,)) per layer, input first."""
 
 
+COUPLING_LEVEL = 0.05
+"""How far from rest (scaled units) a sensor reads to count as seeing something for the coupling features
+(window_features: how the robot turns at what it sees), where they are asked for; off by default: better
+on the tuning draws, worse on every check (docs/experiments.md, "How the robot turns at what it sees")."""
+
+
 def member_seed(seed: int, member: int) -> int:
     """The seed of an ensemble's member: the recognizer's own for the first (so a one-net recognizer is
     the one `seed` always trained), one drawn from both for the others (NumPy's SeedSequence, so not
@@ -90,10 +96,11 @@ class ContextComparison:
     name = "context"
     training_group = "context"
     later_arrays: tuple[str, ...] = (
-        "context/sight_levels", "context/sensor_rest",
+        "context/sight_levels", "context/sensor_rest", "context/coupling_level",
         *(f"{EXTRA_MEMBERS}{kind}{i}" for i in (0, 1) for kind in "wb"),
     )  # fmt: skip
-    """Arrays that files written before the sight features lack (those load and score without them), and
+    """Arrays that files written before the sight (or coupling) features lack (those load and score
+    without them), and
     the further members' layers, which a one-net recognizer (and every file before ensembles) lacks."""
 
     def __init__(
@@ -110,6 +117,7 @@ class ContextComparison:
         rate_hz: float | None = None,
         sight_levels: Sequence[float] = DEFAULT_SIGHT_LEVELS,
         members: int = 1,
+        coupling_level: float | None = None,
     ) -> None:
         self.scales_s = tuple(float(s) for s in scales_s)
         self.sight_levels = tuple(float(v) for v in sight_levels)
@@ -127,6 +135,8 @@ class ContextComparison:
         self.batch_size = batch_size
         self.members = members
         """Nets in the seed ensemble (1: one net); `epochs` and `copies` are each member's."""
+        self.coupling_level = None if coupling_level is None else float(coupling_level)
+        """The coupling features' level (window_features); None: none (files written before them)."""
 
     @classmethod
     def from_params(cls, params: TrainingParams) -> ContextComparison:
@@ -187,7 +197,8 @@ class ContextComparison:
                 x, y = (s.x, s.y) if copy == 0 else augmented(s.x, s.y, self.rate_hz_, self.augmentation, rng)
                 pieces.append((x, y, k))
             x, y, skill = spliced(pieces, self.rate_hz_, self.piece_s, rng)
-            z = window_features(x, y, self.rate_hz_, self.scales_s, self.turn_median_, *self._sight())
+            options = self._feature_options()
+            z = window_features(x, y, self.rate_hz_, self.scales_s, self.turn_median_, *options)
             start = int(rng.integers(0, self.stride))
             features.append(z[start :: self.stride])
             labels.append(skill[start :: self.stride])
@@ -239,7 +250,7 @@ class ContextComparison:
         if stream.n_samples == 0:
             return np.zeros((0, len(self.skills_)))
         features = WindowFeatures(
-            stream.x, stream.y, self.rate_hz_, self.scales_s, self.turn_median_, *self._sight()
+            stream.x, stream.y, self.rate_hz_, self.scales_s, self.turn_median_, *self._feature_options()
         )
         out = np.empty((stream.n_samples, len(self.skills_)))
         for start in range(0, stream.n_samples, SCORING_BLOCK):
@@ -254,9 +265,11 @@ class ContextComparison:
         alone.members_, alone.members, alone.seed = [self.members_[j]], 1, member_seed(self.seed, j)
         return alone
 
-    def _sight(self) -> tuple[np.ndarray | None, tuple[float, ...]]:
-        """The sensors' rest levels and the sight levels, as window_features takes them."""
-        return (self.sensor_rest_, self.sight_levels) if self.sight_levels else (None, ())
+    def _feature_options(self) -> tuple[np.ndarray | None, tuple[float, ...], float | None]:
+        """The sensors' rest levels, the sight levels and the coupling level, as window_features takes
+        them."""
+        rest = self.sensor_rest_ if self.sight_levels or self.coupling_level is not None else None
+        return rest, self.sight_levels, self.coupling_level
 
     def _classify(self, z: np.ndarray) -> np.ndarray:
         """The mean of the members' softmax for window features z (n, n_features), row by row."""
@@ -277,7 +290,9 @@ class ContextComparison:
     def hyper_parameters(self) -> dict[str, float | int | list[float]]:
         return {"scales_s": list(self.scales_s), "hidden": self.hidden, "epochs": self.epochs,
                 "copies": self.copies, "seed": self.seed, "stride": self.stride,
-                "sight_levels": list(self.sight_levels), "members": self.members}  # fmt: skip
+                "sight_levels": list(self.sight_levels), "members": self.members,
+                **({} if self.coupling_level is None else {"coupling_level": self.coupling_level})
+                }  # fmt: skip
 
     def manifest_entry(self) -> dict:
         """The settings, less `members` for one net: a one-net library writes the file it wrote before
@@ -298,6 +313,9 @@ class ContextComparison:
         }
         if self.sight_levels:
             arrays["context/sight_levels"] = np.asarray(self.sight_levels, dtype=np.float64)
+        if self.coupling_level is not None:
+            arrays["context/coupling_level"] = np.asarray([self.coupling_level], dtype=np.float64)
+        if self.sight_levels or self.coupling_level is not None:
             arrays["context/sensor_rest"] = self.sensor_rest_
         first, others = self.members_[0], self.members_[1:]
         for i, (w, b) in enumerate(first):
@@ -323,6 +341,7 @@ class ContextComparison:
             "context/feature_mean": (None,), "context/feature_scale": (None,), "context/settings": (4,),
             "context/w0": (None, None), "context/b0": (None,), "context/w1": (None, k), "context/b1": (k,),
             "context/sight_levels": (None,), "context/sensor_rest": (n_sensors,),
+            "context/coupling_level": (1,),
             f"{EXTRA_MEMBERS}w0": (None, None, None), f"{EXTRA_MEMBERS}b0": (None, None),
             f"{EXTRA_MEMBERS}w1": (None, None, k), f"{EXTRA_MEMBERS}b1": (None, k),
         }  # fmt: skip
@@ -343,10 +362,11 @@ class ContextComparison:
             )
         per_scale, rest = divmod(len(model.feature_mean_), max(len(model.scales_s), 1))
         levels = len(model.sight_levels)
-        sensors = (per_scale - 2 * n_turn - 2 * n_actions) / (2 + levels)
+        coupled = n_turn if model.coupling_level is not None else 0  # per sensor, and once for no sensor
+        sensors = (per_scale - 2 * n_turn - 2 * n_actions - coupled) / (2 + levels + coupled)
         if rest or not model.scales_s or sensors < 1 or sensors != int(sensors):
             raise BrecError("Context-Comparison state: its features do not fit the library's channels")
-        if levels and model.sensor_rest_.shape != (int(sensors),):
+        if (levels or coupled) and model.sensor_rest_.shape != (int(sensors),):
             raise BrecError(
                 f"Context-Comparison state: {model.sensor_rest_.size} sensor rest levels, expected "
                 f"{int(sensors)}"
@@ -362,11 +382,13 @@ class ContextComparison:
         """
         try:
             levels = arrays.get("context/sight_levels", np.zeros(0))  # none before sight features
+            coupling = arrays.get("context/coupling_level")  # none before coupling features
             model = cls(
                 scales_s=tuple(float(v) for v in arrays["context/scales_s"]),
                 sight_levels=tuple(float(v) for v in np.asarray(levels).reshape(-1)),
+                coupling_level=None if coupling is None else float(np.asarray(coupling).reshape(-1)[0]),
             )
-            if model.sight_levels:
+            if model.sight_levels or model.coupling_level is not None:
                 model.sensor_rest_ = np.asarray(arrays["context/sensor_rest"], dtype=np.float64).reshape(-1)
             model.skills_ = tuple(skills)
             model.rate_hz_ = float(np.asarray(arrays["context/rate_hz"]).reshape(-1)[0])

@@ -12,6 +12,10 @@ For every frame and every time scale w (seconds) the features summarise the cent
   median over the training demonstrations: with a differential drive's two wheels the difference is the
   turning rate, with a Twist the angular channel already is one), how often its sign changes per second
   (turn alternation) and the mean of its sign (which side the robot turns to: side balance).
+- with a *coupling level* L: for every turn signal, the mean of its sign over the window while each sensor
+  is more than L from its rest level, and while none is (how the robot turns while it sees something
+  on each sensor, and while it sees nothing: a skill is a policy, and an obstacle avoider turns away from
+  what a wall follower keeps beside it, and drives on where the wall follower turns to find its wall).
 
 Nothing here knows the robot: the channels are whatever the library was trained on, already on [0, 1] by
 its ChannelScaler. Windows shrink at the ends of the stream. Every feature is a difference of cumulative
@@ -75,6 +79,7 @@ class WindowFeatures:
         turn_median: np.ndarray,
         sensor_rest: np.ndarray | None = None,
         sight_levels: Sequence[float] = (),
+        coupling_level: float | None = None,
     ) -> None:
         x = np.asarray(x, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
@@ -97,11 +102,15 @@ class WindowFeatures:
         self._flips = cumulative(flips)
         self._signs = cumulative(sign)
         self._sight = sight_counts(x, sensor_rest, sight_levels) if sight_levels else None
+        self._coupling = None
+        if coupling_level is not None:
+            self._coupling = coupling_sums(x, sign, sensor_rest, coupling_level)
 
     @property
     def n_features(self) -> int:
         sight = 0 if self._sight is None else self._sight.shape[1]
-        return len(self.frames) * (2 * self._sums.shape[1] + 2 * self._signs.shape[1] + sight)
+        coupling = 0 if self._coupling is None else self._coupling.shape[1]
+        return len(self.frames) * (2 * self._sums.shape[1] + 2 * self._signs.shape[1] + sight + coupling)
 
     def rows(self, start: int, stop: int) -> np.ndarray:
         """(stop − start, n_features): the features of frames [start, stop)."""
@@ -128,7 +137,23 @@ class WindowFeatures:
             put((self._signs[hi] - self._signs[lo]) / count)
             if self._sight is not None:
                 put((self._sight[hi] - self._sight[lo]) / count)
+            if self._coupling is not None:
+                put((self._coupling[hi] - self._coupling[lo]) / count)
         return out
+
+
+def coupling_sums(
+    x: np.ndarray, sign: np.ndarray, sensor_rest: np.ndarray | None, level: float
+) -> np.ndarray:
+    """(T + 1, n_turn × (n_sensors + 1)) running sums of each turn signal's sign while each sensor is more
+    than `level` from its rest level (turn by turn, sensors within), then of each sign while no sensor is,
+    a row of zeros first."""
+    if sensor_rest is None:
+        raise ValueError("coupling features need the sensors' rest levels")
+    seen = np.abs(x - np.asarray(sensor_rest, dtype=np.float64)) > level
+    nothing = ~seen.any(axis=1)
+    columns = [sign[:, [j]] * seen for j in range(sign.shape[1])] + [sign * nothing[:, None]]
+    return cumulative(np.hstack(columns)) if columns else np.zeros((len(x) + 1, 0))
 
 
 def sight_counts(x: np.ndarray, sensor_rest: np.ndarray, sight_levels: Sequence[float]) -> np.ndarray:
@@ -159,10 +184,12 @@ def window_features(
     turn_median: np.ndarray,
     sensor_rest: np.ndarray | None = None,
     sight_levels: Sequence[float] = (),
+    coupling_level: float | None = None,
 ) -> np.ndarray:
     """(T, n_features): for every scale, means and spreads of all channels, sign-change rate and mean
     sign of every turn signal, and (with `sight_levels`) each sensor's share of frames more than each level
-    from `sensor_rest` (see the module docstring). `turn_median`: the training median of each turn signal
-    (`turn_signals`)."""
-    features = WindowFeatures(x, y, rate_hz, scales_s, turn_median, sensor_rest, sight_levels)
+    from `sensor_rest`, and (with `coupling_level`) how each turn signal turns while each sensor sees
+    something and while none does (see the module docstring). `turn_median`: the training median of each
+    turn signal (`turn_signals`)."""
+    features = WindowFeatures(x, y, rate_hz, scales_s, turn_median, sensor_rest, sight_levels, coupling_level)
     return features.rows(0, features.n_frames)
