@@ -231,7 +231,7 @@ def test_coupling_features_tell_turning_away_from_what_is_seen_from_turning_to_i
     np.testing.assert_allclose(za[inner, :3], zf[inner, :3])
 
 
-def test_a_recognizer_without_the_coupling_features_loads_and_scores_as_trained_and_one_with_them_is_checked():
+def test_a_recognizer_without_coupling_features_loads_as_trained_and_one_with_them_is_checked():
     demos = {"ALTERNATE": [turning_stream(800, 4.0, 1)], "STEADY": [turning_stream(800, None, 2)]}
     older = ContextComparison(epochs=3, copies=1, coupling_level=None).fit(demos)
     arrays = older.state_arrays()
