@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from brec_inspect.errors import BrecError
+from brec_inspect.segmentation.quiet import NOISE_WIDTH, noise_level, rest_level
 from brec_inspect.stream import EventStream
 
 REST_ANCHORING = False
@@ -208,10 +209,6 @@ def anchored(events: np.ndarray, anchor: np.ndarray | None) -> np.ndarray:
     return np.where(o != 0, distance, events)
 
 
-REST_BAND_WIDTH = 3.0
-"""An anchored sensor's noise band: this many robust standard deviations round its rest level (as the
-quiet frames' noise band, brec_inspect.segmentation.quiet.NOISE_WIDTH)."""
-
 ORIENTATION_QUANTILES = (0.001, 0.999)
 """Where a sensor's range is taken to end when deciding on which side of its rest level it sees
 something (not its extremes: one spike must not decide)."""
@@ -221,22 +218,16 @@ def rest_anchor(demonstrations: Mapping[str, Sequence[EventStream]]) -> np.ndarr
     """The anchor (`ChannelScaler.anchor`) of every sensor of the demonstrations (raw units); actions are
     not anchored.
 
-    A sensor's rest level is its median over all demonstrations (it sees nothing most of the time). It
-    sees something on the side of its rest level where its range reaches further (a count rises towards
-    1023, a range falls towards 0). Its noise is 1.4826 × the median distance from rest in the skill that
-    keeps it quietest, and its band `REST_BAND_WIDTH` of those.
+    A sensor's rest level and noise are the quiet frames' (brec_inspect.segmentation.quiet: its median
+    over all demonstrations, and its robust spread in the skill that keeps it quietest), here in raw
+    units, and its band is NOISE_WIDTH of those. It sees something on the side of its rest level where
+    its range reaches further (a count rises towards 1023, a range falls towards 0).
     """
     streams = [s for items in demonstrations.values() for s in items]
     x = np.vstack([s.x for s in streams])
-    rest = np.median(x, axis=0)
+    rest = rest_level(streams)
     low, high = np.quantile(x, ORIENTATION_QUANTILES, axis=0)
     orientation = np.where(high - rest >= rest - low, 1.0, -1.0)
-    spreads = [
-        np.median(np.abs(np.vstack([s.x for s in items]) - rest), axis=0)
-        for items in demonstrations.values()
-        if any(s.n_samples for s in items)
-    ]
-    band = REST_BAND_WIDTH * 1.4826 * np.min(np.vstack(spreads), axis=0)
-    n_y = len(streams[0].action_names)
-    pad = np.zeros(n_y)
+    band = NOISE_WIDTH * noise_level(demonstrations, rest)
+    pad = np.zeros(len(streams[0].action_names))
     return np.vstack([np.concatenate([row, pad]) for row in (orientation, rest, band)])

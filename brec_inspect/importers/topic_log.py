@@ -233,8 +233,10 @@ def read_topics(source: TopicSource, options: ImportOptions) -> EventStream:
     slots, widths = _layout(plan)
     header_time = options.time_source == "header"
 
-    def start() -> tuple[Aligner | StepAligner, dict[str, TopicCollector]]:
-        """An empty aligner and a collector per streamed topic feeding it."""
+    def start(
+        advance: Callable[[int], None] | None,
+    ) -> tuple[Aligner | StepAligner, dict[str, TopicCollector]]:
+        """An empty aligner and a collector per streamed topic feeding it, each telling `advance`."""
         aligner: Aligner | StepAligner
         if options.rate_hz is None:
             listed = {t.name: t.count for t in info.topics}
@@ -264,23 +266,21 @@ def read_topics(source: TopicSource, options: ImportOptions) -> EventStream:
                 info.start_ns or 0,
                 (fast, decode) if fast and decode else None,
             )
+            collectors[p.topic].progress = advance
         return aligner, collectors
 
-    aligner, collectors = start()
-    counts = [t.count for t in info.topics if t.name in collectors]
+    streamed = {p.topic for p in plan.streamed}
+    counts = [t.count for t in info.topics if t.name in streamed]
     total = None if any(c is None for c in counts) else sum(counts)  # type: ignore[misc]
     with _import_progress(where, total) as advance:
-        for c in collectors.values():
-            c.progress = advance
+        aligner, collectors = start(advance)
         chunked = getattr(source, "stream_chunks", None)  # whole MCAP chunks, where the source can
         if chunked is None or not chunked(collectors):
             handed = sum(c.seen for c in collectors.values())
             if handed:  # the chunk path stopped part-way: what it handed on goes, the reader starts over
                 if advance is not None:
                     advance(-handed)
-                aligner, collectors = start()
-                for c in collectors.values():
-                    c.progress = advance
+                aligner, collectors = start(advance)
             raw = [topic for topic, c in collectors.items() if c.fast is not None]
             source.stream({topic: c.add for topic, c in collectors.items()}, raw)
         for c in collectors.values():

@@ -57,7 +57,6 @@ DEFAULT_SCALES_S = (1.0, 4.0, 12.0)
 """Window lengths: one turn (1 s), a manoeuvre (4 s), and long enough to hold a slalom's alternation
 (its turns change side every 4–8 s)."""
 
-
 EXTRA_MEMBERS = "context/extra_members/"
 """Where the layers of an ensemble's members after the first are stored, stacked along a first axis
 (`context/extra_members/w0` is (members - 1, features, hidden)); the first member's are `context/w0` …,
@@ -70,10 +69,8 @@ a response curve or an ambient offset of another robot moves a sensor's mean lev
 something at all moves far less. Measured on random domains of our simulator (docs/experiments.md,
 "Context-Comparison on random domains")."""
 
-
 Layers = list[tuple[np.ndarray, np.ndarray]]
 """One net: (weights (inputs, outputs), bias (outputs,)) per layer, input first."""
-
 
 COUPLING_LEVEL = 0.05
 """How far from rest (scaled units) a sensor reads to count as seeing something for the coupling features
@@ -100,8 +97,8 @@ class ContextComparison:
         *(f"{EXTRA_MEMBERS}{kind}{i}" for i in (0, 1) for kind in "wb"),
     )  # fmt: skip
     """Arrays that files written before the sight (or coupling) features lack (those load and score
-    without them), and
-    the further members' layers, which a one-net recognizer (and every file before ensembles) lacks."""
+    without them), and the further members' layers, which a one-net recognizer (and every file before
+    ensembles) lacks."""
 
     def __init__(
         self,
@@ -191,13 +188,13 @@ class ContextComparison:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Window features and skill labels of the demonstrations and `copies` varied, spliced copies."""
         features, labels = [], []
+        options = self._feature_options()
         for copy in range(self.copies + 1):
             pieces = []
             for s, k in streams:
                 x, y = (s.x, s.y) if copy == 0 else augmented(s.x, s.y, self.rate_hz_, self.augmentation, rng)
                 pieces.append((x, y, k))
             x, y, skill = spliced(pieces, self.rate_hz_, self.piece_s, rng)
-            options = self._feature_options()
             z = window_features(x, y, self.rate_hz_, self.scales_s, self.turn_median_, *options)
             start = int(rng.integers(0, self.stride))
             features.append(z[start :: self.stride])
@@ -266,10 +263,13 @@ class ContextComparison:
         return alone
 
     def _feature_options(self) -> tuple[np.ndarray | None, tuple[float, ...], float | None]:
-        """The sensors' rest levels, the sight levels and the coupling level, as window_features takes
-        them."""
-        rest = self.sensor_rest_ if self.sight_levels or self.coupling_level is not None else None
-        return rest, self.sight_levels, self.coupling_level
+        """The sensors' rest levels, sight levels and coupling level, as window_features takes them."""
+        return self.sensor_rest_ if self.uses_rest else None, self.sight_levels, self.coupling_level
+
+    @property
+    def uses_rest(self) -> bool:
+        """Whether its features read the sensors' rest levels (sight or coupling features)."""
+        return bool(self.sight_levels) or self.coupling_level is not None
 
     def _classify(self, z: np.ndarray) -> np.ndarray:
         """The mean of the members' softmax for window features z (n, n_features), row by row."""
@@ -315,7 +315,7 @@ class ContextComparison:
             arrays["context/sight_levels"] = np.asarray(self.sight_levels, dtype=np.float64)
         if self.coupling_level is not None:
             arrays["context/coupling_level"] = np.asarray([self.coupling_level], dtype=np.float64)
-        if self.sight_levels or self.coupling_level is not None:
+        if self.uses_rest:
             arrays["context/sensor_rest"] = self.sensor_rest_
         first, others = self.members_[0], self.members_[1:]
         for i, (w, b) in enumerate(first):
@@ -366,7 +366,7 @@ class ContextComparison:
         sensors = (per_scale - 2 * n_turn - 2 * n_actions - coupled) / (2 + levels + coupled)
         if rest or not model.scales_s or sensors < 1 or sensors != int(sensors):
             raise BrecError("Context-Comparison state: its features do not fit the library's channels")
-        if (levels or coupled) and model.sensor_rest_.shape != (int(sensors),):
+        if model.uses_rest and model.sensor_rest_.shape != (int(sensors),):
             raise BrecError(
                 f"Context-Comparison state: {model.sensor_rest_.size} sensor rest levels, expected "
                 f"{int(sensors)}"
@@ -388,7 +388,7 @@ class ContextComparison:
                 sight_levels=tuple(float(v) for v in np.asarray(levels).reshape(-1)),
                 coupling_level=None if coupling is None else float(np.asarray(coupling).reshape(-1)[0]),
             )
-            if model.sight_levels or model.coupling_level is not None:
+            if model.uses_rest:
                 model.sensor_rest_ = np.asarray(arrays["context/sensor_rest"], dtype=np.float64).reshape(-1)
             model.skills_ = tuple(skills)
             model.rate_hz_ = float(np.asarray(arrays["context/rate_hz"]).reshape(-1)[0])
