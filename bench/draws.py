@@ -1,0 +1,177 @@
+"""Library settings side by side on many never-seen random-domain draws of our simulator, paired.
+
+    .venv/bin/python -m bench.draws --jobs 2
+                        counts against ROS units (the formats' gap) on 8 draws of 6 tasks
+    .venv/bin/python -m bench.draws --variants counts counts+anchor ros ros+anchor --draws 8 --jobs 2
+    .venv/bin/python -m bench.draws --seeds 1001 2002 3003 --variants counts counts+quantile
+
+One draw of six tasks decides nothing: one setting more or less moves a draw's pooled boundary F1 by
+0.1-0.15 and its frame accuracy by up to 0.25, whole skills flipping (docs/experiments.md). So a setting
+is measured here on many draws at once, every variant on the same draws, and judged on the paired
+differences: their mean, its standard error (sd / sqrt(draws)) and how many draws each way.
+
+A draw is what `bench.accuracy --randomized DRAW --tasks N` measures: a library trained on the five skills
+demonstrated in the random domain of DRAW, the draw's three L- and slalom-demonstrations and N composite
+tasks, each in a never-seen random domain of its own. Figures per draw: the default segmentation's frame
+accuracy and boundary F1 pooled over the L- and composite tasks, and Context-Comparison's frame-wise
+arg-max (bench.context_members.headline). A variant is a `+`-joined set of:
+
+- `counts` or `ros`: the logs and demonstrations as the simulator writes them (IR counts, wheel speeds)
+  or as a ROS driver publishes them (ranges in metres, a twist; lab.simulator.ros_units). Two variants
+  that differ only here measure the formats' gap on our own family of robots.
+- `anchor`: sensors anchored at rest (`SkillLibrary.train(rest_anchoring=True)`).
+- `quantile`: the quantile scaler (`SkillLibrary.train(quantile_scaling=True)`).
+
+The first variant is the baseline every other is compared with. The default draws are spaced (DRAW_STEP)
+so that no two share the L- and slalom tasks `--randomized` simulates from DRAW + 1 to DRAW + 3, and
+differ from the tuning draws (1001, 2002, 3003) and the README's reporting draws (9001, 4242).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+FIRST_DRAW = 11_001
+DRAW_STEP = 1_009
+"""Draw k is FIRST_DRAW + k · DRAW_STEP: far enough apart that no two draws share a simulated task."""
+
+OPTIONS = ("counts", "ros", "anchor", "quantile")
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One library setting: the units of every log, and the scaler options."""
+
+    text: str
+    ros_units: bool
+    rest_anchor: bool
+    quantile: bool
+
+
+def parse_variant(text: str) -> Variant:
+    """`counts`, `ros+anchor`, ...: see the module docstring."""
+    words = text.split("+")
+    unknown = [w for w in words if w not in OPTIONS]
+    if unknown or ("counts" in words and "ros" in words):
+        raise argparse.ArgumentTypeError(
+            f"a variant joins {', '.join(OPTIONS)} with '+' (counts or ros, not both); got {text!r}"
+        )
+    return Variant(text, "ros" in words, "anchor" in words, "quantile" in words)
+
+
+@dataclass(frozen=True)
+class DrawFigures:
+    draw: int
+    variant: str
+    accuracy: float  # pooled frame accuracy of the default segmentation
+    f1: float  # its pooled boundary F1
+    context_argmax: float  # Context-Comparison's frame-wise arg-max accuracy
+    seconds: float
+
+
+def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
+    """One draw in one variant, end to end (library training, simulation, scoring)."""
+    from bench.accuracy import build_tasks, randomized_library, score_tasks
+    from bench.context_members import headline
+    from lab.simulator.ros_units import in_ros_units
+
+    started = time.perf_counter()
+    library = randomized_library(draw, variant.quantile, variant.ros_units, variant.rest_anchor)
+    task_list = build_tasks(draw, tasks, paper_seeds=[draw + i for i in (1, 2, 3)], randomized=True)
+    if variant.ros_units:
+        task_list = [dataclasses.replace(t, stream=in_ros_units(t.stream)) for t in task_list]
+    argmax, accuracy, f1 = headline(score_tasks(task_list, library))
+    return DrawFigures(draw, variant.text, accuracy, f1, argmax, time.perf_counter() - started)
+
+
+@dataclass(frozen=True)
+class PairedDifference:
+    """A variant minus the baseline over the same draws."""
+
+    mean: float
+    standard_error: float  # sd of the differences / sqrt(n); nan with one draw
+    better: int  # draws where the variant is higher
+    worse: int
+
+    def __str__(self) -> str:
+        spread = "" if math.isnan(self.standard_error) else f" ± {self.standard_error:.3f}"
+        return f"{self.mean:+.3f}{spread} ({self.better} up, {self.worse} down)"
+
+
+def paired_difference(variant: Sequence[float], baseline: Sequence[float]) -> PairedDifference:
+    """Mean, standard error and sign counts of variant − baseline, draw by draw."""
+    d = np.asarray(variant, dtype=np.float64) - np.asarray(baseline, dtype=np.float64)
+    if d.size == 0:
+        raise ValueError("no draws to compare")
+    se = float(d.std(ddof=1) / math.sqrt(d.size)) if d.size > 1 else math.nan
+    return PairedDifference(float(d.mean()), se, int(np.sum(d > 0)), int(np.sum(d < 0)))
+
+
+METRICS = (("frame accuracy", "accuracy"), ("boundary F1", "f1"), ("context arg-max", "context_argmax"))
+
+
+def summary(rows: Sequence[DrawFigures], variants: Sequence[Variant]) -> str:
+    """Per draw, per variant mean and sd, and every variant's paired difference from the first."""
+    draws = sorted({r.draw for r in rows})
+    by = {(r.draw, r.variant): r for r in rows}
+    lines = ["per draw: frame accuracy / boundary F1 / context arg-max"]
+    for draw in draws:
+        cells = [f"{v.text}: " + " / ".join(f"{getattr(by[draw, v.text], k):.3f}" for _, k in METRICS)
+                 for v in variants]  # fmt: skip
+        lines.append(f"  {draw}: " + "   ".join(cells))
+    lines.append(f"\nover {len(draws)} draws (mean ± sd)")
+    for v in variants:
+        cells = []
+        for name, key in METRICS:
+            values = np.array([getattr(by[d, v.text], key) for d in draws])
+            sd = values.std(ddof=1) if len(values) > 1 else 0.0
+            cells.append(f"{name} {values.mean():.3f} ± {sd:.3f}")
+        lines.append(f"  {v.text:>16}: " + ", ".join(cells))
+    base = variants[0].text
+    for v in variants[1:]:
+        lines.append(f"\n{v.text} − {base}, paired over the draws (mean ± standard error):")
+        for name, key in METRICS:
+            diff = paired_difference([getattr(by[d, v.text], key) for d in draws],
+                                     [getattr(by[d, base], key) for d in draws])  # fmt: skip
+            lines.append(f"  {name:>16}: {diff}")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--variants", type=parse_variant, nargs="+",
+                        default=[parse_variant("counts"), parse_variant("ros")],
+                        help="the first is the baseline (default: counts ros)")  # fmt: skip
+    parser.add_argument("--draws", type=int, default=8, help="how many spaced draws (default 8)")
+    parser.add_argument("--seeds", type=int, nargs="+", default=None, help="these draws instead")
+    parser.add_argument("--tasks", type=int, default=6, help="composite tasks per draw (default 6)")
+    parser.add_argument("--jobs", type=int, default=1, help="draws measured at once (processes)")
+    args = parser.parse_args(argv)
+    if len({v.text for v in args.variants}) != len(args.variants):
+        parser.error("a variant is named twice")
+    seeds = args.seeds or [FIRST_DRAW + k * DRAW_STEP for k in range(args.draws)]
+    jobs = [(seed, v) for seed in seeds for v in args.variants]
+    print(f"{len(seeds)} draws × {len(args.variants)} variants, {args.tasks} composite tasks each")
+    rows: list[DrawFigures] = []
+    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        futures = [pool.submit(measure, seed, v, args.tasks) for seed, v in jobs]
+        for done, future in enumerate(futures, 1):
+            r = future.result()
+            rows.append(r)
+            print(f"[{done}/{len(jobs)}] draw {r.draw} {r.variant}: frame accuracy {r.accuracy:.3f}, "
+                  f"F1 {r.f1:.3f}, context arg-max {r.context_argmax:.3f} ({r.seconds:.0f} s)",
+                  flush=True)  # fmt: skip
+    print("\n" + summary(rows, args.variants))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

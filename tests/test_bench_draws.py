@@ -1,0 +1,51 @@
+"""The paired comparison the many-draws benchmark judges settings by (bench/draws.py)."""
+
+import argparse
+import math
+
+import pytest
+
+from bench.draws import DRAW_STEP, FIRST_DRAW, DrawFigures, paired_difference, parse_variant, summary
+
+
+def test_a_variant_joins_units_and_scaler_options():
+    v = parse_variant("ros+anchor")
+    assert (v.ros_units, v.rest_anchor, v.quantile) == (True, True, False)
+    assert not parse_variant("counts").ros_units
+    for bad in ("counts+ros", "metres", "ros+"):
+        with pytest.raises(argparse.ArgumentTypeError):
+            parse_variant(bad)
+
+
+def test_the_paired_difference_is_the_mean_of_the_draws_differences_with_its_standard_error():
+    diff = paired_difference([0.7, 0.5, 0.9], [0.6, 0.6, 0.6])
+    assert diff.mean == pytest.approx(0.1)
+    # differences 0.1, -0.1, 0.3: sd 0.2, standard error 0.2 / sqrt(3)
+    assert diff.standard_error == pytest.approx(0.2 / math.sqrt(3))
+    assert (diff.better, diff.worse) == (2, 1)
+    assert math.isnan(paired_difference([0.5], [0.4]).standard_error)
+    with pytest.raises(ValueError):
+        paired_difference([], [])
+
+
+def test_the_default_draws_share_no_simulated_task():
+    draws = [FIRST_DRAW + k * DRAW_STEP for k in range(20)]
+    simulated = [{d + i for i in (1, 2, 3)} for d in draws]  # the L- and slalom tasks of each draw
+    assert all(not (a & b) for i, a in enumerate(simulated) for b in simulated[i + 1 :])
+    assert not set(draws) & {1001, 2002, 3003, 9001, 4242}
+
+
+def test_the_summary_reports_each_variant_against_the_first():
+    variants = [parse_variant("counts"), parse_variant("ros")]
+    rows = [
+        DrawFigures(d, v.text, acc, 0.4, 0.6, 1.0)
+        for d, v, acc in [
+            (1, variants[0], 0.8),
+            (1, variants[1], 0.6),
+            (2, variants[0], 0.7),
+            (2, variants[1], 0.7),
+        ]
+    ]
+    text = summary(rows, variants)
+    assert "ros − counts" in text
+    assert "frame accuracy: -0.100 ± 0.100 (0 up, 1 down)" in text
