@@ -21,6 +21,10 @@ arg-max (bench.context_members.headline). A variant is a `+`-joined set of:
   that differ only here measure the formats' gap on our own family of robots.
 - `anchor`: sensors anchored at rest (`SkillLibrary.train(rest_anchoring=True)`).
 - `quantile`: the quantile scaler (`SkillLibrary.train(quantile_scaling=True)`).
+- `trees`: Context-Comparison's classifier an extremely randomised forest (scikit-learn, `ForestContext`)
+  in place of its net, refitted in the trained library on the same scaled demonstrations with the same
+  features, augmentation and seed (with its training activity for the calibrated combination). An
+  experiment: such a recognizer lives only in memory here, a library file cannot hold it.
 
 The first variant is the baseline every other is compared with. The default draws are spaced (DRAW_STEP)
 so that no two share the L- and slalom tasks `--randomized` simulates from DRAW + 1 to DRAW + 3, and
@@ -38,12 +42,21 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
+from sklearn.ensemble import ExtraTreesClassifier
+
+from brec_inspect.models.context import ContextComparison
+from brec_inspect.stream import resample
 
 FIRST_DRAW = 11_001
 DRAW_STEP = 1_009
 """Draw k is FIRST_DRAW + k · DRAW_STEP: far enough apart that no two draws share a simulated task."""
 
-OPTIONS = ("counts", "ros", "anchor", "quantile")
+OPTIONS = ("counts", "ros", "anchor", "quantile", "trees")
+
+FOREST_TREES = 50
+FOREST_LEAVES = 256
+"""The forest of `trees`: 50 trees of at most 256 leaves (and 5 frames a leaf) measured as well as 150
+unbounded ones on the 8 default draws (docs/experiments.md, "A forest for Context-Comparison")."""
 
 
 @dataclass(frozen=True)
@@ -54,6 +67,7 @@ class Variant:
     ros_units: bool
     rest_anchor: bool
     quantile: bool
+    trees: bool = False
 
 
 def parse_variant(text: str) -> Variant:
@@ -64,7 +78,7 @@ def parse_variant(text: str) -> Variant:
         raise argparse.ArgumentTypeError(
             f"a variant joins {', '.join(OPTIONS)} with '+' (counts or ros, not both); got {text!r}"
         )
-    return Variant(text, "ros" in words, "anchor" in words, "quantile" in words)
+    return Variant(text, "ros" in words, "anchor" in words, "quantile" in words, "trees" in words)
 
 
 @dataclass(frozen=True)
@@ -77,6 +91,41 @@ class DrawFigures:
     seconds: float
 
 
+class ForestContext(ContextComparison):
+    """Context-Comparison with an extremely randomised forest (scikit-learn) for its classifier: the same
+    window features, standardisation, augmented and spliced training set, class balance and seed as
+    the net's; α_t is the forest's class probabilities (the share of its trees' leaf votes)."""
+
+    def _train(self, z: np.ndarray, labels: np.ndarray, seed: int, progress) -> ExtraTreesClassifier:
+        forest = ExtraTreesClassifier(
+            n_estimators=FOREST_TREES, max_leaf_nodes=FOREST_LEAVES, min_samples_leaf=5,
+            class_weight="balanced", n_jobs=1, random_state=seed,
+        )  # fmt: skip
+        return forest.fit(z, labels)
+
+    def _classify(self, z: np.ndarray) -> np.ndarray:
+        standardised = (z - self.feature_mean_) / self.feature_scale_
+        return np.mean([forest.predict_proba(standardised) for forest in self.members_], axis=0)
+
+
+def with_forest(library, draw: int, ros_units: bool) -> None:
+    """Replace the library's Context-Comparison by a ForestContext fitted on its demonstrations."""
+    from bench.accuracy import randomized_demos
+    from bench.context_members import context_training_activity
+    from lab.simulator.ros_units import in_ros_units
+
+    demos = randomized_demos(draw)
+    if ros_units:
+        demos = {skill: [in_ros_units(s) for s in streams] for skill, streams in demos.items()}
+    rate = library.params.rate_hz
+    on_clock = {skill: [resample(s, rate) for s in streams] for skill, streams in demos.items()}
+    scaled = {skill: [library.prepared(s) for s in streams] for skill, streams in demos.items()}
+    library.recognizers["context"] = ForestContext(seed=library.params.seed, rate_hz=rate).fit(scaled)
+    library.training_activity = {
+        **library.training_activity, "context": context_training_activity(library, on_clock)
+    }  # fmt: skip
+
+
 def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
     """One draw in one variant, end to end (library training, simulation, scoring)."""
     from bench.accuracy import build_tasks, randomized_library, score_tasks
@@ -85,6 +134,8 @@ def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
 
     started = time.perf_counter()
     library = randomized_library(draw, variant.quantile, variant.ros_units, variant.rest_anchor)
+    if variant.trees:
+        with_forest(library, draw, variant.ros_units)
     task_list = build_tasks(draw, tasks, paper_seeds=[draw + i for i in (1, 2, 3)], randomized=True)
     if variant.ros_units:
         task_list = [dataclasses.replace(t, stream=in_ros_units(t.stream)) for t in task_list]
