@@ -116,24 +116,29 @@ def random_domain(seed: int) -> Domain:
     return Domain.sample(np.random.default_rng([seed, 0xD0]))
 
 
-def randomized_demos(seed: int) -> dict[str, list[EventStream]]:
-    """SKILL -> its demonstration in the random domain of `seed` (raw units), what `randomized_library`
-    trains on."""
+def randomized_demos(seed: int, ros_units: bool = False) -> dict[str, list[EventStream]]:
+    """SKILL -> its demonstration in the random domain of `seed` (raw units; `ros_units`: as ranges in
+    metres and a twist, lab.simulator.ros_units), what `randomized_library` trains on."""
     domain = random_domain(seed)
-    return {skill: [simulate_skill_demo(skill, seed, domain=domain).to_stream()] for skill in SKILLS}
+    demos = {skill: [simulate_skill_demo(skill, seed, domain=domain).to_stream()] for skill in SKILLS}
+    if ros_units:
+        demos = {skill: [in_ros_units(s) for s in streams] for skill, streams in demos.items()}
+    return demos
 
 
-def randomized_library(seed: int, quantile: bool = False, ros_units: bool = False, rest_anchor: bool = False):
-    """A library trained on the five skills demonstrated in the random domain of `seed` (`quantile`: with
-    the quantile scaler instead of min–max, `rest_anchor`: sensors anchored at rest, for comparison;
-    `ros_units`: from the demonstrations as ranges in metres and a twist, lab.simulator.ros_units)."""
+def trained_on(demos: Mapping[str, Sequence[EventStream]], quantile: bool = False, rest_anchor: bool = False):
+    """A library trained on `demos` with the default training settings (`quantile`: with the quantile
+    scaler instead of min–max, `rest_anchor`: sensors anchored at rest, for comparison)."""
     from brec_inspect.models.library import TrainingParams
     from brec_inspect.training import train_skill_library
 
-    demos = randomized_demos(seed)
-    if ros_units:
-        demos = {skill: [in_ros_units(s) for s in streams] for skill, streams in demos.items()}
     return train_skill_library(demos, TrainingParams(), quantile_scaling=quantile, rest_anchoring=rest_anchor)
+
+
+def randomized_library(seed: int, quantile: bool = False, ros_units: bool = False, rest_anchor: bool = False):
+    """A library trained on the five skills demonstrated in the random domain of `seed` (see
+    `randomized_demos` and `trained_on`)."""
+    return trained_on(randomized_demos(seed, ros_units), quantile, rest_anchor)
 
 
 def paper_tasks(paper_seeds: Sequence[int] | None, randomized: bool = False) -> list[Task]:

@@ -51,8 +51,8 @@ from bench.accuracy import (
     figures,
     pooled,
     randomized_demos,
-    randomized_library,
     score_tasks,
+    trained_on,
 )
 from brec_inspect.models.context import ContextComparison
 from brec_inspect.stream import DEFAULT_MAX_GAP_S, EventStream, resample
@@ -142,9 +142,9 @@ def draw_fits(
 ) -> list[Fit]:  # fmt: skip
     """Every variant and seed refitted in one draw's library and scored on its tasks (`members_alone`:
     each ensemble's members also alone; `coupling`: with the coupling features at that level)."""
-    library = randomized_library(draw)
-    rate = library.params.rate_hz
     demos = randomized_demos(draw)
+    library = trained_on(demos)
+    rate = library.params.rate_hz
     on_clock = {skill: [resample(s, rate) for s in streams] for skill, streams in demos.items()}
     scaled = {skill: [library.prepared(s) for s in streams] for skill, streams in demos.items()}
     task_list = build_tasks(draw, tasks, paper_seeds=[draw + i for i in (1, 2, 3)], randomized=True)

@@ -37,7 +37,7 @@ import argparse
 import dataclasses
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
@@ -45,7 +45,7 @@ import numpy as np
 from sklearn.ensemble import ExtraTreesClassifier
 
 from brec_inspect.models.context import ContextComparison
-from brec_inspect.stream import resample
+from brec_inspect.stream import EventStream, resample
 
 FIRST_DRAW = 11_001
 DRAW_STEP = 1_009
@@ -108,15 +108,11 @@ class ForestContext(ContextComparison):
         return np.mean([forest.predict_proba(standardised) for forest in self.members_], axis=0)
 
 
-def with_forest(library, draw: int, ros_units: bool) -> None:
-    """Replace the library's Context-Comparison by a ForestContext fitted on its demonstrations."""
-    from bench.accuracy import randomized_demos
+def with_forest(library, demos: Mapping[str, Sequence[EventStream]]) -> None:
+    """Replace the library's Context-Comparison by a ForestContext fitted on its demonstrations (raw
+    units, as the library was trained on them)."""
     from bench.context_members import context_training_activity
-    from lab.simulator.ros_units import in_ros_units
 
-    demos = randomized_demos(draw)
-    if ros_units:
-        demos = {skill: [in_ros_units(s) for s in streams] for skill, streams in demos.items()}
     rate = library.params.rate_hz
     on_clock = {skill: [resample(s, rate) for s in streams] for skill, streams in demos.items()}
     scaled = {skill: [library.prepared(s) for s in streams] for skill, streams in demos.items()}
@@ -128,14 +124,15 @@ def with_forest(library, draw: int, ros_units: bool) -> None:
 
 def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
     """One draw in one variant, end to end (library training, simulation, scoring)."""
-    from bench.accuracy import build_tasks, randomized_library, score_tasks
+    from bench.accuracy import build_tasks, randomized_demos, score_tasks, trained_on
     from bench.context_members import headline
     from lab.simulator.ros_units import in_ros_units
 
     started = time.perf_counter()
-    library = randomized_library(draw, variant.quantile, variant.ros_units, variant.rest_anchor)
+    demos = randomized_demos(draw, variant.ros_units)
+    library = trained_on(demos, variant.quantile, variant.rest_anchor)
     if variant.trees:
-        with_forest(library, draw, variant.ros_units)
+        with_forest(library, demos)
     task_list = build_tasks(draw, tasks, paper_seeds=[draw + i for i in (1, 2, 3)], randomized=True)
     if variant.ros_units:
         task_list = [dataclasses.replace(t, stream=in_ros_units(t.stream)) for t in task_list]
@@ -206,6 +203,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--tasks", type=int, default=6, help="composite tasks per draw (default 6)")
     parser.add_argument("--jobs", type=int, default=1, help="draws measured at once (processes)")
     args = parser.parse_args(argv)
+    if args.draws < 1 or args.tasks < 0:
+        parser.error("--draws must be at least 1 and --tasks not negative")
     if len({v.text for v in args.variants}) != len(args.variants):
         parser.error("a variant is named twice")
     seeds = args.seeds or [FIRST_DRAW + k * DRAW_STEP for k in range(args.draws)]
