@@ -13,8 +13,9 @@ tasks (`build_tasks`: the draw's three L- and Slalom-demonstrations and `--tasks
 never-seen random domain) scored once with it; then for every variant MEMBERSxEPOCHS and training seed only
 Context-Comparison is refitted on the library's scaled demonstrations (with its training activity for the
 calibrated combination), the other three recognizers and everything else of the library kept. A variant
-with M members and seed s is `ContextComparison(members=M, epochs=E, seed=s)`: its members start from
-`context.member_seed(s, j)` (the first from s itself, so "1x30" is the library's own recognizer, checked).
+with M members and seed s is `ContextComparison(classifier="net", members=M, epochs=E, seed=s)`: its members
+start from `context_net.member_seed(s, j)` (the first from s itself, so "1x30" with seed 0 is the net
+`bench.draws.with_net` puts in the library in place of its forest, checked).
 
 Printed per fit and per variant (mean and sd over the fits, i.e. draws × seeds; for the arg-max also
 the sd over the seeds within a draw, what the seed alone moves): Context-Comparison's frame-wise arg-max
@@ -142,8 +143,11 @@ def draw_fits(
 ) -> list[Fit]:  # fmt: skip
     """Every variant and seed refitted in one draw's library and scored on its tasks (`members_alone`:
     each ensemble's members also alone; `coupling`: with the coupling features at that level)."""
+    from bench.draws import with_net
+
     demos = randomized_demos(draw)
     library = trained_on(demos)
+    with_net(library, demos)  # the nets' baseline: the library as it was before the forest
     rate = library.params.rate_hz
     on_clock = {skill: [resample(s, rate) for s in streams] for skill, streams in demos.items()}
     scaled = {skill: [library.prepared(s) for s in streams] for skill, streams in demos.items()}
@@ -158,15 +162,16 @@ def draw_fits(
             members, epochs = parse_variant(variant)
             started = time.perf_counter()
             model = ContextComparison(
-                seed=seed, rate_hz=rate, members=members, epochs=epochs, coupling_level=coupling
-            ).fit(scaled)
+                classifier="net", seed=seed, rate_hz=rate, members=members, epochs=epochs,
+                coupling_level=coupling,
+            ).fit(scaled)  # fmt: skip
             fit_s = time.perf_counter() - started
             library.recognizers["context"] = model
             refitted = refitted_tasks(library, scored, task_streams, on_clock)
             if (members, epochs, seed, coupling) == (1, 30, 0, None):  # the library's own, refitted
                 same = (np.array_equal(a.activity["context"], b.activity["context"])
                         for a, b in zip(refitted, scored, strict=True))  # fmt: skip
-                assert all(same), "the one net refitted with seed 0 differs from the library's"
+                assert all(same), "the one net refitted with seed 0 differs from the library's net"
             argmax, accuracy, f1 = headline(refitted)
             fits.append(Fit(draw, seed, variant, argmax, accuracy, f1, fit_s))
             if members > 1 and members_alone:
@@ -221,23 +226,25 @@ def summary(fits: Sequence[Fit], variants: Sequence[str]) -> None:
 
 
 def scoring_cost(repeats: int, member_counts: Sequence[int] = (3, 5)) -> None:
-    """ContextComparison.activity on 100,000 samples: the default library's one net against ensembles
-    with the same features (the recognizer's members trained on the sample skill demonstrations)."""
+    """ContextComparison.activity on 100,000 samples: the default library's recognizer (its forest)
+    against net ensembles with the same features (trained on the sample skill demonstrations)."""
     from bench.speed import N_STREAM, long_stream
 
     library, demos = default_demos()
     stream = library.scale(resample(long_stream(N_STREAM), library.params.rate_hz))[0]
     one = library.recognizers["context"]
-    models = {"1 net (default library)": one}
+    models = {"the default library's": one}
     for m in member_counts:
-        models[f"{m} members"] = ContextComparison(rate_hz=one.rate_hz_, members=m, epochs=3).fit(demos)
+        models[f"{m} members"] = ContextComparison(
+            classifier="net", rate_hz=one.rate_hz_, members=m, epochs=3
+        ).fit(demos)
     best = {name: np.inf for name in models}
     for _ in range(repeats):
         for name, model in models.items():  # taking turns, so a busy spell hits every one alike
             started = time.perf_counter()
             model.activity(stream)
             best[name] = min(best[name], time.perf_counter() - started)
-    base = best["1 net (default library)"]
+    base = best["the default library's"]
     print(f"ContextComparison.activity on {stream.n_samples} samples, best of {repeats}:")
     for name, seconds in best.items():
         print(f"  {name:>24}: {seconds:.3f} s  ({seconds / base:.2f}x, +{seconds - base:.3f} s)")
@@ -261,14 +268,14 @@ def training_cost(variants: Sequence[str], repeats: int) -> None:
     time, unchanged)."""
     library, demos = default_demos()
     rate = library.params.rate_hz
-    ContextComparison(rate_hz=rate, epochs=1, copies=1).fit(demos)
+    ContextComparison(classifier="net", rate_hz=rate, epochs=1, copies=1).fit(demos)
     names = list(dict.fromkeys(["1x30", *variants]))
     best = {name: np.inf for name in names}
     for _ in range(repeats):
         for variant in names:
             members, epochs = parse_variant(variant)
             started = time.perf_counter()
-            ContextComparison(rate_hz=rate, members=members, epochs=epochs).fit(demos)
+            ContextComparison(classifier="net", rate_hz=rate, members=members, epochs=epochs).fit(demos)
             best[variant] = min(best[variant], time.perf_counter() - started)
     print(f"Context-Comparison's training on the sample skill demonstrations, best of {repeats}:")
     for variant, seconds in best.items():

@@ -21,10 +21,10 @@ arg-max (bench.context_members.headline). A variant is a `+`-joined set of:
   that differ only here measure the formats' gap on our own family of robots.
 - `anchor`: sensors anchored at rest (`SkillLibrary.train(rest_anchoring=True)`).
 - `quantile`: the quantile scaler (`SkillLibrary.train(quantile_scaling=True)`).
-- `trees`: Context-Comparison's classifier an extremely randomised forest (scikit-learn, `ForestContext`)
-  in place of its net, refitted in the trained library on the same scaled demonstrations with the same
-  features, augmentation and seed (with its training activity for the calibrated combination). An
-  experiment: such a recognizer lives only in memory here, a library file cannot hold it.
+- `net`: Context-Comparison's classifier the torch net it had before the forest
+  (`ContextComparison(classifier="net")`) in place of the forest, refitted in the trained library on the
+  same scaled demonstrations with the same features, augmentation and seed (with its training activity
+  for the calibrated combination).
 
 The first variant is the baseline every other is compared with. The default draws are spaced (DRAW_STEP)
 so that no two share the L- and slalom tasks `--randomized` simulates from DRAW + 1 to DRAW + 3, and
@@ -42,7 +42,6 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
-from sklearn.ensemble import ExtraTreesClassifier
 
 from brec_inspect.models.context import ContextComparison
 from brec_inspect.stream import EventStream, resample
@@ -51,12 +50,7 @@ FIRST_DRAW = 11_001
 DRAW_STEP = 1_009
 """Draw k is FIRST_DRAW + k · DRAW_STEP: far enough apart that no two draws share a simulated task."""
 
-OPTIONS = ("counts", "ros", "anchor", "quantile", "trees")
-
-FOREST_TREES = 50
-FOREST_LEAVES = 256
-"""The forest of `trees`: 50 trees of at most 256 leaves (and 5 frames a leaf) measured as well as 150
-unbounded ones on the 8 default draws (docs/experiments.md, "A forest for Context-Comparison")."""
+OPTIONS = ("counts", "ros", "anchor", "quantile", "net")
 
 
 @dataclass(frozen=True)
@@ -67,7 +61,7 @@ class Variant:
     ros_units: bool
     rest_anchor: bool
     quantile: bool
-    trees: bool = False
+    net: bool = False
 
 
 def parse_variant(text: str) -> Variant:
@@ -78,7 +72,7 @@ def parse_variant(text: str) -> Variant:
         raise argparse.ArgumentTypeError(
             f"a variant joins {', '.join(OPTIONS)} with '+' (counts or ros, not both); got {text!r}"
         )
-    return Variant(text, "ros" in words, "anchor" in words, "quantile" in words, "trees" in words)
+    return Variant(text, "ros" in words, "anchor" in words, "quantile" in words, "net" in words)
 
 
 @dataclass(frozen=True)
@@ -89,34 +83,19 @@ class DrawFigures:
     f1: float  # its pooled boundary F1
     context_argmax: float  # Context-Comparison's frame-wise arg-max accuracy
     seconds: float
+    slaloms: float = math.nan  # share of the draw's slalom tasks with both readings among the top three
 
 
-class ForestContext(ContextComparison):
-    """Context-Comparison with an extremely randomised forest (scikit-learn) for its classifier: the same
-    window features, standardisation, augmented and spliced training set, class balance and seed as
-    the net's; α_t is the forest's class probabilities (the share of its trees' leaf votes)."""
-
-    def _train(self, z: np.ndarray, labels: np.ndarray, seed: int, progress) -> ExtraTreesClassifier:
-        forest = ExtraTreesClassifier(
-            n_estimators=FOREST_TREES, max_leaf_nodes=FOREST_LEAVES, min_samples_leaf=5,
-            class_weight="balanced", n_jobs=1, random_state=seed,
-        )  # fmt: skip
-        return forest.fit(z, labels)
-
-    def _classify(self, z: np.ndarray) -> np.ndarray:
-        standardised = (z - self.feature_mean_) / self.feature_scale_
-        return np.mean([forest.predict_proba(standardised) for forest in self.members_], axis=0)
-
-
-def with_forest(library, demos: Mapping[str, Sequence[EventStream]]) -> None:
-    """Replace the library's Context-Comparison by a ForestContext fitted on its demonstrations (raw
-    units, as the library was trained on them)."""
+def with_net(library, demos: Mapping[str, Sequence[EventStream]]) -> None:
+    """Replace the library's Context-Comparison by one with the net for its classifier, fitted on its
+    demonstrations (raw units, as the library was trained on them)."""
     from bench.context_members import context_training_activity
 
     rate = library.params.rate_hz
     on_clock = {skill: [resample(s, rate) for s in streams] for skill, streams in demos.items()}
     scaled = {skill: [library.prepared(s) for s in streams] for skill, streams in demos.items()}
-    library.recognizers["context"] = ForestContext(seed=library.params.seed, rate_hz=rate).fit(scaled)
+    net = ContextComparison(classifier="net", seed=library.params.seed, rate_hz=rate)
+    library.recognizers["context"] = net.fit(scaled)
     library.training_activity = {
         **library.training_activity, "context": context_training_activity(library, on_clock)
     }  # fmt: skip
@@ -131,13 +110,28 @@ def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
     started = time.perf_counter()
     demos = randomized_demos(draw, variant.ros_units)
     library = trained_on(demos, variant.quantile, variant.rest_anchor)
-    if variant.trees:
-        with_forest(library, demos)
+    if variant.net:
+        with_net(library, demos)
     task_list = build_tasks(draw, tasks, paper_seeds=[draw + i for i in (1, 2, 3)], randomized=True)
     if variant.ros_units:
         task_list = [dataclasses.replace(t, stream=in_ros_units(t.stream)) for t in task_list]
-    argmax, accuracy, f1 = headline(score_tasks(task_list, library))
-    return DrawFigures(draw, variant.text, accuracy, f1, argmax, time.perf_counter() - started)
+    scored = score_tasks(task_list, library)
+    argmax, accuracy, f1 = headline(scored)
+    seconds = time.perf_counter() - started
+    return DrawFigures(draw, variant.text, accuracy, f1, argmax, seconds, slalom_share(scored))
+
+
+def slalom_share(scored) -> float:
+    """The share of the slalom tasks whose two readings (one SLALOM, and FLW/FRW/...) are both among the
+    top three interpretations of the default reading, as `bench.accuracy` counts them; nan without any."""
+    from bench.accuracy import default_reading, reading_rank
+
+    slaloms = [s for s in scored if s.task.kind == "slalom"]
+    both = [
+        all(reading_rank(default_reading(s)[1], segs, s.time_s) is not None for _, segs in s.task.readings)
+        for s in slaloms
+    ]
+    return float(np.mean(both)) if both else math.nan
 
 
 @dataclass(frozen=True)
@@ -163,14 +157,17 @@ def paired_difference(variant: Sequence[float], baseline: Sequence[float]) -> Pa
     return PairedDifference(float(d.mean()), se, int(np.sum(d > 0)), int(np.sum(d < 0)))
 
 
-METRICS = (("frame accuracy", "accuracy"), ("boundary F1", "f1"), ("context arg-max", "context_argmax"))
+METRICS = (
+    ("frame accuracy", "accuracy"), ("boundary F1", "f1"), ("context arg-max", "context_argmax"),
+    ("slaloms, both readings", "slaloms"),
+)  # fmt: skip
 
 
 def summary(rows: Sequence[DrawFigures], variants: Sequence[Variant]) -> str:
     """Per draw, per variant mean and sd, and every variant's paired difference from the first."""
     draws = sorted({r.draw for r in rows})
     by = {(r.draw, r.variant): r for r in rows}
-    lines = ["per draw: frame accuracy / boundary F1 / context arg-max"]
+    lines = ["per draw: frame accuracy / boundary F1 / context arg-max / slaloms with both readings"]
     for draw in draws:
         cells = [f"{v.text}: " + " / ".join(f"{getattr(by[draw, v.text], k):.3f}" for _, k in METRICS)
                  for v in variants]  # fmt: skip
@@ -217,7 +214,8 @@ def main(argv: list[str] | None = None) -> int:
             r = future.result()
             rows.append(r)
             print(f"[{done}/{len(jobs)}] draw {r.draw} {r.variant}: frame accuracy {r.accuracy:.3f}, "
-                  f"F1 {r.f1:.3f}, context arg-max {r.context_argmax:.3f} ({r.seconds:.0f} s)",
+                  f"F1 {r.f1:.3f}, context arg-max {r.context_argmax:.3f}, slaloms {r.slaloms:.2f} "
+                  f"({r.seconds:.0f} s)",
                   flush=True)  # fmt: skip
     print("\n" + summary(rows, args.variants))
     return 0

@@ -5,7 +5,12 @@ less 'correct' than the SLALOM skill". So besides the best segmentation we searc
 the same activity segmented more coarsely (higher switching cost) or with / without lead-ins; each
 recognizer's own reading (segmenting its activity alone, as the paper's figures 4–9 compare them); and
 the best reading that does without the skills the best one uses (without SLALOM, the slalom becomes
-FLW/FRW/...; without FLW and FRW, it is a SLALOM) or without one of its minor skills. Every candidate is
+FLW/FRW/...; without FLW and FRW, it is a SLALOM) or without one of its minor skills. That other answer
+may itself be one skill that hides a third: a slalom without SLALOM often reads as AVOID (a slalom is
+avoiding its cones), and only without SLALOM and AVOID as FLW/FRW/... So the question is asked once more
+(`further_answers`): the best reading without every skill of the best one and of the other answer. On 24
+slaloms of 8 random-domain draws of our simulator this raised the FLW/FRW reading's best frame accuracy
+among the top three from 0.23 to 0.46 on average (10 up, none down; docs/experiments.md). Every candidate is
 scored with the *default* objective, so the ranking is fair and the default segmentation, being that
 objective's exact optimum, always comes first. Candidates that differ from a better-ranked one in less
 than a fifth of the frames are the same reading and are dropped.
@@ -38,6 +43,8 @@ class InterpretationParams:
     granularity: switching-cost multipliers for the coarser / finer readings (1 is the default one).
     exclude_skills: also search for the best reading without some of the skills the best reading uses
         (see `exclusions`).
+    further_answers: how many times to ask once more what else the log could be: the best reading
+        without every skill of the best one and of the answers found so far.
     minor_share: a skill covering less than this share of the best reading is minor.
     min_difference: the fraction of frames an interpretation must differ in from every better-ranked one
         to count as another reading.
@@ -49,6 +56,7 @@ class InterpretationParams:
 
     granularity: tuple[float, ...] = (4.0, 16.0, 64.0)
     exclude_skills: bool = True
+    further_answers: int = 1
     minor_share: float = 1 / 3
     min_difference: float = 0.2
     max_interpretations: int = 5
@@ -128,14 +136,32 @@ def interpret(
             add(f"as {method} reads it", segment(levels, params))
         best = make_segmentation(pending[0][1].result(), activity, skills, time_s, params, quiet, shared)
         if search.exclude_skills:
-            for excluded in exclusions(best, search.minor_share):
+            sets = exclusions(best, search.minor_share)
+            other_answer: Future[np.ndarray] | None = None
+            for excluded in sets:
                 allowed = [s for s in skills if s not in excluded]
                 if not allowed:
                     continue  # the best reading uses every skill: nothing else to read it as
-                add(f"without {', '.join(excluded)}", segment(activity, params, allowed))
+                found = segment(activity, params, allowed)
+                add(f"without {', '.join(excluded)}", found)
+                if excluded is sets[-1]:
+                    other_answer = found
                 if literal is not None:
                     add(f"without {', '.join(excluded)} and lead-ins",
                         segment(activity, literal, allowed))  # fmt: skip
+            if other_answer is not None:
+                other = make_segmentation(
+                    other_answer.result(), activity, skills, time_s, params, quiet, shared
+                )
+                excluded = list(sets[-1])
+                for _ in range(search.further_answers):
+                    excluded += [s for s in skill_shares(other) if s not in excluded]
+                    allowed = [s for s in skills if s not in excluded]
+                    if not allowed:
+                        break
+                    found = segment(activity, params, allowed)
+                    add(f"without {', '.join(excluded)}", found)
+                    other = make_segmentation(found.result(), activity, skills, time_s, params, quiet, shared)
         candidates = [("best", best)] + [
             (name, make_segmentation(states.result(), activity, skills, time_s, params, quiet, shared))
             for name, states in pending[1:]
@@ -145,18 +171,29 @@ def interpret(
 
 def exclusions(best: Segmentation, minor_share: float) -> list[list[str]]:
     """The skill sets to search without: each minor skill of the best reading alone (does the reading
-    hold without this detour?), and all its skills at once (what else the demonstration could be:
+    hold without this detour?), and all its skills at once, last (what else the demonstration could be:
     without FLW and FRW, the slalom is a SLALOM). A major skill is not dropped alone: the best reading
     without it is a patchwork of the two readings above, not a reading of its own."""
-    total = sum(seg.duration_s for seg in best.segments) or 1.0
-    share: dict[str, float] = {}
-    for seg in best.segments:
-        if seg.skill != UNKNOWN_SKILL:
-            share[seg.skill] = share.get(seg.skill, 0.0) + seg.duration_s / total
-    sets = [[skill] for skill, part in share.items() if part < minor_share]
+    share = skill_shares(best)
+    sets = [[skill] for skill in minor_skills(best, minor_share)]
     if share and list(share) not in sets:
         sets.append(list(share))
     return sets
+
+
+def skill_shares(reading: Segmentation) -> dict[str, float]:
+    """Each skill's share of the reading's time, in order of first appearance (`unknown` left out)."""
+    total = sum(seg.duration_s for seg in reading.segments) or 1.0
+    share: dict[str, float] = {}
+    for seg in reading.segments:
+        if seg.skill != UNKNOWN_SKILL:
+            share[seg.skill] = share.get(seg.skill, 0.0) + seg.duration_s / total
+    return share
+
+
+def minor_skills(reading: Segmentation, minor_share: float) -> list[str]:
+    """The skills that cover less than `minor_share` of the reading: its detours."""
+    return [skill for skill, part in skill_shares(reading).items() if part < minor_share]
 
 
 def rescore(

@@ -295,6 +295,29 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
     )
     yield "context/settings copies 10^6", lambda: with_array("context/settings", np.array([30, 1e6, 0, 2.0]))
     yield "context/settings stride 0.5", lambda: with_array("context/settings", np.array([30, 4, 0, 0.5]))
+    yield "recognizers.context.trees 10^9", lambda: with_manifest(recognizers__context__trees=10**9)
+    yield "context/forest/settings leaves 0", lambda: with_array("context/forest/settings", np.array([0, 5]))
+    left, right = arrays["context/forest/left"], arrays["context/forest/right"]
+    split = int(np.flatnonzero(left >= 0)[0])
+    yield (
+        "forest child before its parent",
+        lambda: with_array("context/forest/left", np.where(np.arange(len(left)) == split, 0, left)),
+    )
+    yield (
+        "forest child outside the forest",
+        lambda: with_array("context/forest/right", np.where(np.arange(len(right)) == split, 10**8, right)),
+    )
+    yield (
+        "forest split on feature 10^6",
+        lambda: with_array("context/forest/feature", np.where(left >= 0, 10**6, -1).astype(np.int32)),
+    )
+    yield (
+        "forest leaf shares of 2",
+        lambda: with_array("context/forest/value", arrays["context/forest/value"] * 2),
+    )
+    yield "forest path 5,000 deep", lambda: _forest_chain(manifest, arrays, 5_000)
+    yield "forest of 2,100,000 nodes", lambda: _forest_chain(manifest, arrays, 1_050_000)
+    yield "forest and net both", lambda: _listed(manifest, arrays, {"context/w0": np.zeros((2, 2))})
     yield (
         "context/feature_scale 0",
         lambda: with_array("context/feature_scale", np.zeros_like(arrays["context/feature_scale"])),
@@ -338,6 +361,31 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
     yield "10,000 skills", lambda: with_manifest(skills=[f"s{k}" for k in range(10_000)])
     yield "truncated zip", lambda: good[: len(good) // 2]
     yield "empty file", lambda: b""
+
+
+def _listed(manifest: dict, arrays: dict[str, np.ndarray], extra: dict[str, np.ndarray]) -> bytes:
+    """The library with arrays added (or replaced), each listed in its manifest."""
+    m = json.loads(json.dumps(manifest))
+    m["arrays"] = sorted(set(m["arrays"]) | set(extra))
+    return library_bytes(m, arrays | extra)
+
+
+def _forest_chain(manifest: dict, arrays: dict[str, np.ndarray], depth: int) -> bytes:
+    """Context-Comparison's forest replaced by one tree: a path `depth` splits long (2 · depth + 1 nodes),
+    each split's other child a leaf; well formed but for its depth or its size."""
+    n = 2 * depth + 1
+    left = np.full(n, -1, np.int32)
+    right = np.full(n, -1, np.int32)
+    left[:depth] = np.arange(1, depth + 1)
+    right[:depth] = np.arange(depth + 1, n)
+    value = np.zeros((n, len(manifest["skills"])))
+    value[depth:, 0] = 1.0
+    forest = {
+        "context/forest/feature": np.where(left >= 0, 0, -1).astype(np.int32), "context/forest/left": left,
+        "context/forest/threshold": np.zeros(n), "context/forest/right": right,
+        "context/forest/value": value, "context/forest/roots": np.zeros(1, np.int32),
+    }  # fmt: skip
+    return _listed(manifest, arrays, forest)
 
 
 def _segmentation(**changes: float) -> dict:

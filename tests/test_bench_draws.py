@@ -12,7 +12,7 @@ def test_a_variant_joins_units_and_scaler_options():
     v = parse_variant("ros+anchor")
     assert (v.ros_units, v.rest_anchor, v.quantile) == (True, True, False)
     assert not parse_variant("counts").ros_units
-    assert parse_variant("counts+trees").trees and not parse_variant("ros").trees
+    assert parse_variant("counts+net").net and not parse_variant("ros").net
     for bad in ("counts+ros", "metres", "ros+"):
         with pytest.raises(argparse.ArgumentTypeError):
             parse_variant(bad)

@@ -295,6 +295,17 @@ def test_the_default_library_loads_and_matches_the_sample_demonstrations():
     assert hold["AVOID"] > 3.0 and hold["SLALOM"] > 3.0 and hold["CORRIDOR"] == 0.0
 
 
+def test_the_default_library_is_what_its_documented_command_writes(tmp_path):
+    """`python -m lab.default_library` (`make library`) writes the shipped file byte for byte: its
+    Context-Comparison is the forest, as plain arrays."""
+    from lab.default_library import main as write_default_library
+
+    assert write_default_library(["--quiet", "-o", str(tmp_path / "again.brec")]) == 0
+    assert (tmp_path / "again.brec").read_bytes() == default_library_path().read_bytes(), "run `make library`"
+    context = SkillLibrary.load(default_library_path()).recognizers["context"]
+    assert context.classifier == "forest" and context.forest_ is not None and not context.members_
+
+
 # Extending a library ---------------------------------------------------------------------------------------
 def test_a_library_extended_with_new_skills_scores_the_old_ones_unchanged(library, logs):
     extra = train_skill_library(
@@ -607,15 +618,17 @@ def test_an_ensemble_library_and_a_one_net_library_of_the_older_layout_load_and_
 ):
     import copy
 
-    from brec_inspect.models.context import EXTRA_MEMBERS as EXTRA
     from brec_inspect.models.context import ContextComparison
+    from brec_inspect.models.context_net import EXTRA_MEMBERS as EXTRA
 
     demos = {"LEFT": [load_log(logs["left1"])], "RIGHT": [load_log(logs["right"])]}
     scaled = {k: [library.prepared(s) for s in v] for k, v in demos.items()}
     probe = _probe(logs)
     for members in (1, 3):
         with_context = copy.copy(library)
-        model = ContextComparison(epochs=3, copies=1, members=members, rate_hz=library.params.rate_hz)
+        model = ContextComparison(
+            classifier="net", epochs=3, copies=1, members=members, rate_hz=library.params.rate_hz
+        )
         with_context.recognizers = {**library.recognizers, "context": model.fit(scaled)}
         path = _save(with_context, tmp_path / f"members{members}.brec")
         with zipfile.ZipFile(path) as z:

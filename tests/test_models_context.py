@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from brec_inspect.errors import BrecError
-from brec_inspect.models.context import COUPLING_LEVEL, EXTRA_MEMBERS, ContextComparison, member_seed
+from brec_inspect.models.context import COUPLING_LEVEL, ContextComparison
+from brec_inspect.models.context_net import EXTRA_MEMBERS, member_seed
 from brec_inspect.models.window_features import window_features
 from brec_inspect.stream import EventStream, StreamSource
 
@@ -123,7 +124,7 @@ def test_a_model_with_sight_levels_round_trips_and_one_without_them_still_loads(
 @pytest.fixture(scope="module")
 def ensemble() -> ContextComparison:
     demos = {"ALTERNATE": [turning_stream(1000, 4.0, 1)], "STEADY": [turning_stream(1000, None, 2)]}
-    return ContextComparison(epochs=3, copies=1, members=3, seed=5).fit(demos)
+    return ContextComparison(classifier="net", epochs=3, copies=1, members=3, seed=5).fit(demos)
 
 
 def one_net(model: ContextComparison, member: int) -> ContextComparison:
@@ -148,7 +149,7 @@ def test_an_ensembles_members_differ_and_its_activity_is_their_mean(ensemble):
     np.testing.assert_allclose(ensemble.activity(probe).sum(axis=1), 1.0)
     # its first member is the one net of its seed; its others are no other seed's first member
     demos = {"ALTERNATE": [turning_stream(1000, 4.0, 1)], "STEADY": [turning_stream(1000, None, 2)]}
-    single = ContextComparison(epochs=3, copies=1, seed=5).fit(demos)
+    single = ContextComparison(classifier="net", epochs=3, copies=1, seed=5).fit(demos)
     for (w, b), (w_single, b_single) in zip(ensemble.members_[0], single.members_[0], strict=True):
         assert np.array_equal(w, w_single) and np.array_equal(b, b_single)
     seeds = {member_seed(s, j) for s in range(50) for j in range(5)}
@@ -166,7 +167,14 @@ def test_an_ensemble_round_trips_through_its_arrays_and_the_library_check(ensemb
         assert np.array_equal(restored.activity(probe), ensemble.activity(probe))
 
 
-def test_a_one_net_recognizer_keeps_the_arrays_of_one_written_before_ensembles(model):
+@pytest.fixture(scope="module")
+def net_model() -> ContextComparison:
+    demos = {"ALTERNATE": [turning_stream(2000, 4.0, 1)], "STEADY": [turning_stream(2000, None, 2)]}
+    return ContextComparison(classifier="net", epochs=15, copies=2).fit(demos)
+
+
+def test_a_one_net_recognizer_keeps_the_arrays_of_one_written_before_ensembles(net_model):
+    model = net_model
     arrays = model.state_arrays()
     assert sorted(k for k in arrays if k.startswith(("context/w", "context/b"))) == [
         "context/b0", "context/b1", "context/w0", "context/w1"

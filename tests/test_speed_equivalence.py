@@ -41,15 +41,19 @@ def long_scaled(library) -> EventStream:
 
 def whole_log_context_activity(model: context.ContextComparison, stream: EventStream) -> np.ndarray:
     """Context-Comparison as a formula over the whole log at once: every feature of every frame, then
-    the classifier on all of them."""
+    the classifier on all of them (a forest's trees walked for all frames together, level by level, in
+    NumPy; a net's layers as matrix products)."""
     rest = model.sensor_rest_ if model.sight_levels or model.coupling_level is not None else None
     z = window_features(
         stream.x, stream.y, model.rate_hz_, model.scales_s, model.turn_median_, rest, model.sight_levels,
         model.coupling_level,
     )  # fmt: skip
+    standardised = (z - model.feature_mean_) / model.feature_scale_
+    if model.forest_ is not None:
+        return forest_formula(model.forest_, standardised)
     softmax = []
     for layers in model.members_:  # the mean of the members' softmax
-        h = (z - model.feature_mean_) / model.feature_scale_
+        h = standardised
         for i, (w, b) in enumerate(layers):
             h = h @ w + b
             if i < len(layers) - 1:
@@ -57,6 +61,23 @@ def whole_log_context_activity(model: context.ContextComparison, stream: EventSt
         e = np.exp(h - h.max(axis=1, keepdims=True))
         softmax.append(e / e.sum(axis=1, keepdims=True))
     return sum(softmax[1:], softmax[0]) / len(softmax)
+
+
+def forest_formula(forest, z: np.ndarray) -> np.ndarray:
+    """The mean over the trees of the leaf shares every row reaches: each tree walked by all rows at
+    once, a level per step, comparing in float32 as the forest was trained."""
+    rows = np.arange(len(z))
+    z32 = z.astype(np.float32)
+    total = np.zeros((len(z), forest.value.shape[1]))
+    for root in forest.roots:
+        node = np.full(len(z), root, dtype=np.int64)
+        while np.any(forest.left[node] >= 0):
+            inner = forest.left[node] >= 0
+            at = node[inner]
+            go_left = z32[rows[inner], forest.feature[at]] <= forest.threshold[at]
+            node[inner] = np.where(go_left, forest.left[at], forest.right[at])
+        total += forest.value[node]
+    return total / len(forest.roots)
 
 
 @pytest.mark.parametrize("block", [1, 97, 1024, context.SCORING_BLOCK])

@@ -53,6 +53,10 @@ SCALE_S_RANGE = (0.01, 3600.0)
 """Context-Comparison's window lengths (s): the feature windows are scale × rate samples long."""
 SIGHT_LEVEL_RANGE = (0.0, 1.0)
 """Context-Comparison's sight levels: distances from a sensor's rest level, in scaled units."""
+TREES_RANGE = (1, 10_000)
+"""Trees of Context-Comparison's forest (its nodes are bounded by brec_inspect.models.forest.MAX_NODES)."""
+LEAVES_RANGE = (2, 1_000_000)
+MIN_LEAF_RANGE = (1, 1_000_000)
 HOLD_S_RANGE = (0.0, 3600.0)
 """A skill's quiet hold (s; `rest/hold_s`, checked where it is read)."""
 RECOGNIZER_RANGES: dict[str, tuple[float, float]] = {
@@ -61,6 +65,7 @@ RECOGNIZER_RANGES: dict[str, tuple[float, float]] = {
     "creation_threshold": CREATION_THRESHOLD_RANGE, "error_tolerance": ERROR_TOLERANCE_RANGE,
     "copies": COPIES_RANGE, "stride": STRIDE_RANGE, "scales_s": SCALE_S_RANGE,
     "sight_levels": SIGHT_LEVEL_RANGE, "members": MEMBERS_RANGE, "coupling_level": SIGHT_LEVEL_RANGE,
+    "trees": TREES_RANGE, "leaves": LEAVES_RANGE, "min_leaf": MIN_LEAF_RANGE,
 }  # fmt: skip
 """The numbers of each recognizer's manifest entry (`recognizers.<name>.<key>`, lists element-wise)."""
 STATE_RANGES: dict[str, tuple[float, float]] = {
@@ -71,6 +76,8 @@ STATE_RANGES: dict[str, tuple[float, float]] = {
 CONTEXT_SETTINGS = (("epochs", EPOCHS_RANGE), ("copies", COPIES_RANGE), ("seed", SEED_RANGE),
                     ("stride", STRIDE_RANGE))  # fmt: skip
 """`context/settings`, in its order: whole numbers."""
+FOREST_SETTINGS = (("leaves", LEAVES_RANGE), ("min_leaf", MIN_LEAF_RANGE))
+"""`context/forest/settings`, in its order: whole numbers."""
 MAX_PATTERNS = 200_000
 """Patterns of one skill's S-Comparison tree (the shipped library has at most about 1,000)."""
 MAX_PATTERN_DEPTH = 2_000
@@ -253,20 +260,24 @@ def _in_range(
 
 def check_state_ranges(arrays: Mapping[str, np.ndarray], where: str) -> None:
     """The arrays that hold settings (rates, window lengths, holds, Context-Comparison's epochs, copies,
-    seed and stride) within their ranges, and feature scales positive: each bounds the work or the value
-    range of scoring."""
+    seed and stride, its forest's leaves and frames per leaf) within their ranges, and feature scales
+    positive: each bounds the work or the value range of scoring."""
     for name, (low, high) in STATE_RANGES.items():
         values = arrays.get(name)
         if values is not None and values.size and not (values.min() >= low and values.max() <= high):
             bad = float(values.max() if values.max() > high else values.min())
             raise LibraryError(f"{where}: array {name!r} holds {bad:g}, outside {low:g} … {high:g}")
-    settings = arrays.get("context/settings")
-    if settings is not None and settings.size == len(CONTEXT_SETTINGS):
-        for value, (key, (low, high)) in zip(settings.reshape(-1).tolist(), CONTEXT_SETTINGS, strict=True):
+    for name, layout in (
+        ("context/settings", CONTEXT_SETTINGS),
+        ("context/forest/settings", FOREST_SETTINGS),
+    ):
+        settings = arrays.get(name)
+        if settings is None or settings.size != len(layout):
+            continue  # absent, or of a shape the reader refuses
+        for value, (key, (low, high)) in zip(settings.reshape(-1).tolist(), layout, strict=True):
             if not (value == int(value) and low <= value <= high):
                 raise LibraryError(
-                    f"{where}: array 'context/settings' gives {key} {value:g}, not a whole number in "
-                    f"{low:g} … {high:g}"
+                    f"{where}: array {name!r} gives {key} {value:g}, not a whole number in {low:g} … {high:g}"
                 )
     scale = arrays.get("context/feature_scale")
     if scale is not None and scale.size and not np.all(scale > 0):

@@ -2,12 +2,12 @@
 
 A `.brec` is a zip holding exactly two members: `manifest.json` (format version, skills, channels and their
 roles, the fitted scaler and its kind, the rate, hyper-parameters, every training file with its sha256, the
-brec-inspect version) and `arrays.npz` (the learned numbers: network weights, pattern trees, and what the
-library stores for the calibration and the quiet frames, a quantile scaler's knots and a scaler's rest
-anchor). The arrays of an optional recognizer (brec_inspect.models.registry) may be absent, as in files
-written before it existed: the library then goes without it; a file without knots scales min–max, and one
-without an anchor reads every channel as it is, as it was trained. Member dates
-are fixed, so the same library always gives the same bytes.
+brec-inspect version) and `arrays.npz` (the learned numbers: network weights, pattern trees,
+Context-Comparison's forest, and what the library stores for the calibration and the quiet frames, a
+quantile scaler's knots and a scaler's rest anchor). The arrays of an optional recognizer
+(brec_inspect.models.registry) may be absent, as in files written before it existed: the library then
+goes without it; a file without knots scales min–max, and one without an anchor reads every channel as it
+is, as it was trained. Member dates are fixed, so the same library always gives the same bytes.
 
 What reading a `.brec` from anyone guarantees (`read_library`; the limits are in `brec_budget`):
 - No code from the file runs: nothing is unpickled (an `.npy` header is parsed with `ast.literal_eval`,
@@ -27,7 +27,10 @@ What reading a `.brec` from anyone guarantees (`read_library`; the limits are in
   epochs 1–10^6, σ 10^-9–10^6, H within ±10^6, scaler low ≤ high; at most 256 skills and 1024 channels;
   arrays finite and within ±10^12, of the shapes the skills and channels imply; the AANN error scale
   positive (so activity stays in [0, 1]); each skill's pattern tree at most 200,000 patterns, parents
-  before children, patterns at most 2,000 events (recognition time grows with that depth); calibration
+  before children, patterns at most 2,000 events (recognition time grows with that depth);
+  Context-Comparison's forest at most 2,000,000 nodes in 10,000 trees, every child after its parent
+  and inside the forest, paths at most 4,096 splits deep (scoring walks each path), split features among
+  the features, leaf shares in [0, 1] summing to 1, and a net or a forest, never both; calibration
   in [0, 1], rest and noise levels in [0, 1], holds 0–3600 s; every recognizer setting of the manifest and
   every settings array (Context-Comparison's rate, windows 0.01–3600 s, epochs, copies, seed, stride)
   within the range `brec_budget` states, feature scales positive.

@@ -4,24 +4,26 @@ Not in the paper. β and AANN judge one event e_t, S short patterns of recent ev
 alternates its turns over several seconds while a wall follower keeps one side. This recognizer scores each
 skill on windows of events around t at several time scales (brec_inspect.models.window_features: means,
 spread, turn alternation and side balance of every channel, and how much of the window each sensor sees
-something) with one small classifier for all skills:
+something) with one classifier for all skills, so the activities of one frame sum to 1 (the other
+recognizers score each skill on its own; the calibrated combination, brec_inspect.segmentation.combine,
+puts them on one footing).
 
-    α_t(β) = softmax(W2 · tanh(W1 · z_t + b1) + b2)_β,   z_t the standardised window features,
-
-so the activities of one frame sum to 1 (the other recognizers score each skill on its own; the calibrated
-combination, brec_inspect.segmentation.combine, puts them on one footing).
+The classifier is a forest of extremely randomised trees (brec_inspect.models.forest: scikit-learn trains
+it, it is stored as plain arrays and scored in NumPy and numba), α_t(β) the share of its trees whose leaf
+for z_t says β. It replaced a small torch net (brec_inspect.models.context_net, still `classifier="net"`,
+and what libraries written before the forest hold) because it measured better on every one of 8 never-seen
+random draws: Context-Comparison's arg-max +0.12 in counts and +0.07 in a ROS driver's units, the
+segmentation +0.07 / +0.05 frame accuracy (docs/experiments.md, "A forest for Context-Comparison").
 
 It learns only from the skills' demonstrations, but not from them as they are: every demonstration is
 varied `copies` times (brec_inspect.models.augment: sensor gain, offset, response curve, noise and spikes;
 operator speed as a time-warp and reaction delay), and the variations are cut into stretches and spliced
 in random order, so the classifier also sees windows that span two skills, as every boundary of a task
-has them. The net is trained with torch, already this package's network library (a multinomial logistic
-model is the same code with `hidden=0`). Its state is plain arrays, stored in the library file.
+has them.
 
-With `members` > 1 it is a seed ensemble: each member is such a net with its own start and its own
+With the net, `members` > 1 is a seed ensemble: each member is such a net with its own start and its own
 augmentation and splice draws (`member_seed`), all on the first member's feature standardisation, and
-α_t is the mean of the members' softmax. The window features, the costly part of scoring, are computed
-once for all members.
+α_t is the mean of the members' softmax. A forest is an ensemble already (its trees); it has one member.
 
 A library may go without it (registry entry "context": optional, not mergeable): files written before it
 existed, and libraries merged from two (`SkillLibrary.merged`, e.g. a base library extended with labelled
@@ -37,8 +39,19 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from brec_inspect.errors import BrecError
+from brec_inspect.models import forest as trees
 from brec_inspect.models.augment import Augmentation, augmented, spliced
 from brec_inspect.models.base import ProgressFn, TrainingProgress, stage
+from brec_inspect.models.context_net import (
+    EXTRA_MEMBERS,
+    NET_ARRAYS,
+    Layers,
+    member_seed,
+    net_arrays,
+    net_probabilities,
+    nets_from_arrays,
+    train_net,
+)
 from brec_inspect.models.window_features import WindowFeatures, turn_signals, window_features
 from brec_inspect.stream import DEFAULT_RATE_HZ, EventStream
 
@@ -47,20 +60,15 @@ if TYPE_CHECKING:
 
 SCORING_BLOCK = 16384
 """Frames scored at once: it bounds the features held at a time to a block's (10 MB) instead of a whole
-log's (600 MB for a million frames). Every step is row by row; only the matrix products may differ from
+log's (600 MB for a million frames). Every step is row by row; only a net's matrix products may differ from
 products over the whole log, in the last bits (1e-16) of some rows: the BLAS splits a product's rows among
 its threads and computes each thread's rows in groups, so a row's bits depend on where the split falls,
 in a product over the whole log as in a block (the sample logs and logs of 100,000 and 1,000,000 frames
-get the same bits either way)."""
+get the same bits either way). A forest's descent is the same for every row wherever it falls."""
 
 DEFAULT_SCALES_S = (1.0, 4.0, 12.0)
 """Window lengths: one turn (1 s), a manoeuvre (4 s), and long enough to hold a slalom's alternation
 (its turns change side every 4–8 s)."""
-
-EXTRA_MEMBERS = "context/extra_members/"
-"""Where the layers of an ensemble's members after the first are stored, stacked along a first axis
-(`context/extra_members/w0` is (members - 1, features, hidden)); the first member's are `context/w0` …,
-so a one-net library has exactly the arrays of one written before ensembles."""
 
 DEFAULT_SIGHT_LEVELS = (0.05, 0.15, 0.3)
 """How far from its rest level a sensor reads when something is faintly, clearly or closely in sight
@@ -69,22 +77,16 @@ a response curve or an ambient offset of another robot moves a sensor's mean lev
 something at all moves far less. Measured on random domains of our simulator (docs/experiments.md,
 "Context-Comparison on random domains")."""
 
-Layers = list[tuple[np.ndarray, np.ndarray]]
-"""One net: (weights (inputs, outputs), bias (outputs,)) per layer, input first."""
-
 COUPLING_LEVEL = 0.05
 """How far from rest (scaled units) a sensor reads to count as seeing something for the coupling features
 (window_features: how the robot turns at what it sees), where they are asked for; off by default: better
 on the tuning draws, worse on every check (docs/experiments.md, "How the robot turns at what it sees")."""
 
-
-def member_seed(seed: int, member: int) -> int:
-    """The seed of an ensemble's member: the recognizer's own for the first (so a one-net recognizer is
-    the one `seed` always trained), one drawn from both for the others (NumPy's SeedSequence, so not
-    another small seed's first member, as `seed + member` would be)."""
-    if member == 0:
-        return seed
-    return int(np.random.SeedSequence([seed, member]).generate_state(1, np.uint64)[0] >> np.uint64(1))
+CLASSIFIERS = ("forest", "net")
+FOREST = "context/forest/"
+"""Where a forest's arrays are stored (`context/forest/feature` …, brec_inspect.models.forest), with
+`context/forest/settings`: its leaves and frames per leaf (its tree count is its roots')."""
+FOREST_ARRAYS = tuple(f"{FOREST}{name}" for name in (*trees.FOREST_ARRAYS, "settings"))
 
 
 class ContextComparison:
@@ -93,12 +95,12 @@ class ContextComparison:
     name = "context"
     training_group = "context"
     later_arrays: tuple[str, ...] = (
-        "context/sight_levels", "context/sensor_rest", "context/coupling_level",
-        *(f"{EXTRA_MEMBERS}{kind}{i}" for i in (0, 1) for kind in "wb"),
+        "context/sight_levels", "context/sensor_rest", "context/coupling_level", *NET_ARRAYS, *FOREST_ARRAYS,
     )  # fmt: skip
     """Arrays that files written before the sight (or coupling) features lack (those load and score
-    without them), and the further members' layers, which a one-net recognizer (and every file before
-    ensembles) lacks."""
+    without them), and the arrays of the classifier a recognizer does not hold: a forest's nodes, or a
+    net's layers (and a further ensemble member's, which a one-net recognizer lacks). `from_state` asks
+    for one classifier, whole."""
 
     def __init__(
         self,
@@ -115,7 +117,18 @@ class ContextComparison:
         sight_levels: Sequence[float] = DEFAULT_SIGHT_LEVELS,
         members: int = 1,
         coupling_level: float | None = None,
+        classifier: str = "forest",
+        trees: int = trees.DEFAULT_TREES,
+        leaves: int = trees.DEFAULT_LEAVES,
+        min_leaf: int = trees.DEFAULT_MIN_LEAF,
     ) -> None:
+        if classifier not in CLASSIFIERS:
+            known = ", ".join(CLASSIFIERS)
+            raise BrecError(f"Context-Comparison's classifier is one of {known}, not {classifier!r}")
+        if classifier == "forest" and members != 1:
+            raise BrecError("Context-Comparison's forest is one member (its trees are the ensemble)")
+        self.classifier = classifier
+        """"forest" (brec_inspect.models.forest) or "net" (brec_inspect.models.context_net)."""
         self.scales_s = tuple(float(s) for s in scales_s)
         self.sight_levels = tuple(float(v) for v in sight_levels)
         """How far from its rest level a sensor must read to count as seeing something (scaled units;
@@ -131,14 +144,16 @@ class ContextComparison:
         self.augmentation = augmentation or Augmentation()
         self.batch_size = batch_size
         self.members = members
-        """Nets in the seed ensemble (1: one net); `epochs` and `copies` are each member's."""
+        """Nets in the seed ensemble (1: one net); `hidden`, `epochs` and `batch_size` are each net's."""
         self.coupling_level = None if coupling_level is None else float(coupling_level)
         """The coupling features' level (window_features); None: none (files written before them)."""
+        self.trees, self.leaves, self.min_leaf = trees, leaves, min_leaf
+        """The forest's trees, its most leaves a tree and fewest frames a leaf."""
 
     @classmethod
     def from_params(cls, params: TrainingParams) -> ContextComparison:
         """Untrained, seeded from the library's seed, on the library's clock; its other settings are its
-        own (epochs, copies, scales, sight levels, members: the defaults above), stored with its state."""
+        own (classifier, copies, scales, sight levels: the defaults above), stored with its state."""
         return cls(seed=params.seed, rate_hz=params.rate_hz)
 
     @classmethod
@@ -148,9 +163,10 @@ class ContextComparison:
         demonstrations: Mapping[str, Sequence[EventStream]],
         progress: TrainingProgress | None = None,
     ) -> None:
-        """Each on its own, one progress stage counted in epochs."""
+        """Each on its own, one progress stage counted in trees (a forest) or epochs (nets)."""
         for r in recognizers:
-            r.fit(demonstrations, stage(progress, "Context-Comparison (epochs)"))
+            unit = "trees" if r.classifier == "forest" else "epochs"
+            r.fit(demonstrations, stage(progress, f"Context-Comparison ({unit})"))
 
     # ------------------------------------------------------------------------------------------------
     def fit(
@@ -169,6 +185,7 @@ class ContextComparison:
         self.turn_median_ = np.median(turn_signals(np.vstack([s.y for s, _ in streams])), axis=0)
         self.sensor_rest_ = np.median(np.vstack([s.x for s, _ in streams]), axis=0)
         self.members_: list[Layers] = []
+        self.forest_: trees.Forest | None = None
         for member in range(self.members):
             seed = member_seed(self.seed, member)
             z, labels = self._training_set(streams, np.random.default_rng(seed))
@@ -176,11 +193,19 @@ class ContextComparison:
                 self.feature_mean_ = z.mean(axis=0)
                 self.feature_scale_ = np.maximum(z.std(axis=0), 1e-6)
             z = (z - self.feature_mean_) / self.feature_scale_
+            k = len(self.skills_)
+            if self.classifier == "forest":
+                self.forest_ = trees.fit_forest(
+                    z, labels, k, seed, self.trees, self.leaves, self.min_leaf, progress
+                )
+                continue
             done = member * self.epochs
             member_progress = None if progress is None else (
                 lambda epoch, _total, done=done: progress(done + epoch, self.members * self.epochs)
             )  # fmt: skip
-            self.members_.append(self._train(z, labels, seed, member_progress))
+            self.members_.append(
+                train_net(z, labels, k, self.hidden, self.epochs, self.batch_size, seed, member_progress)
+            )
         return self
 
     def _training_set(
@@ -201,49 +226,10 @@ class ContextComparison:
             labels.append(skill[start :: self.stride])
         return np.vstack(features), np.concatenate(labels)
 
-    def _train(self, z: np.ndarray, labels: np.ndarray, seed: int, progress: ProgressFn | None) -> Layers:
-        """One net trained on standardised features z with its own start and batch order (`seed`)."""
-        import torch  # only training needs it: scoring (`_classify`) is NumPy
-
-        torch.manual_seed(seed)
-        inputs = torch.as_tensor(z, dtype=torch.float32)
-        targets = torch.as_tensor(labels, dtype=torch.int64)
-        k = len(self.skills_)
-        if self.hidden > 0:
-            model = torch.nn.Sequential(
-                torch.nn.Linear(z.shape[1], self.hidden), torch.nn.Tanh(), torch.nn.Linear(self.hidden, k)
-            )
-        else:
-            model = torch.nn.Sequential(torch.nn.Linear(z.shape[1], k))
-        # every skill counts the same, however long its demonstrations
-        counts = np.bincount(labels, minlength=k).astype(np.float64)
-        weight = torch.as_tensor(len(labels) / (k * np.maximum(counts, 1.0)), dtype=torch.float32)
-        loss_fn = torch.nn.CrossEntropyLoss(weight=weight)
-        optimiser = torch.optim.Adam(model.parameters(), lr=0.01, weight_decay=1e-4)
-        generator = torch.Generator().manual_seed(seed)
-        before = torch.get_num_threads()
-        torch.set_num_threads(1)  # a small model: more threads only wait on each other on a busy machine
-        try:
-            for epoch in range(self.epochs):
-                order = torch.randperm(len(targets), generator=generator)
-                for batch in order.split(self.batch_size):
-                    optimiser.zero_grad()
-                    loss_fn(model(inputs[batch]), targets[batch]).backward()
-                    optimiser.step()
-                if progress is not None:
-                    progress(epoch + 1, self.epochs)
-        finally:
-            torch.set_num_threads(before)
-        layers = [m for m in model if isinstance(m, torch.nn.Linear)]
-        return [
-            (m.weight.detach().numpy().T.astype(np.float64), m.bias.detach().numpy().astype(np.float64))
-            for m in layers
-        ]
-
     # ------------------------------------------------------------------------------------------------
     def activity(self, stream: EventStream, device: str | None = None) -> np.ndarray:
-        """α_t for every sample and skill, (T, K), each row summing to 1 (NumPy on the CPU, whatever
-        `device` says)."""
+        """α_t for every sample and skill, (T, K), each row summing to 1 (on the CPU, whatever `device`
+        says)."""
         if stream.n_samples == 0:
             return np.zeros((0, len(self.skills_)))
         features = WindowFeatures(
@@ -256,8 +242,12 @@ class ContextComparison:
         return out
 
     def member(self, j: int) -> ContextComparison:
-        """Member j of the ensemble alone: a one-net recognizer with the same features and
-        standardisation, seeded as that member was."""
+        """Member j of a net ensemble alone: a one-net recognizer with the same features and
+        standardisation, seeded as that member was (a forest's one member is itself)."""
+        if self.forest_ is not None:
+            if j != 0:
+                raise BrecError("Context-Comparison's forest has one member")
+            return self
         alone = copying.copy(self)
         alone.members_, alone.members, alone.seed = [self.members_[j]], 1, member_seed(self.seed, j)
         return alone
@@ -272,33 +262,26 @@ class ContextComparison:
         return bool(self.sight_levels) or self.coupling_level is not None
 
     def _classify(self, z: np.ndarray) -> np.ndarray:
-        """The mean of the members' softmax for window features z (n, n_features), row by row."""
+        """Every skill's probability for window features z (n, n_features), row by row."""
         standardised = (z - self.feature_mean_) / self.feature_scale_
-        total = None
-        for layers in self.members_:
-            h = standardised
-            for i, (w, b) in enumerate(layers):
-                h = h @ w + b
-                if i < len(layers) - 1:
-                    h = np.tanh(h)
-            h = h - h.max(axis=1, keepdims=True)
-            e = np.exp(h)
-            p = e / e.sum(axis=1, keepdims=True)
-            total = p if total is None else total + p
-        return total / len(self.members_)
+        if self.forest_ is not None:
+            return self.forest_.probabilities(standardised)
+        return net_probabilities(self.members_, standardised)
 
-    def hyper_parameters(self) -> dict[str, float | int | list[float]]:
-        return {"scales_s": list(self.scales_s), "hidden": self.hidden, "epochs": self.epochs,
-                "copies": self.copies, "seed": self.seed, "stride": self.stride,
-                "sight_levels": list(self.sight_levels), "members": self.members,
-                **({} if self.coupling_level is None else {"coupling_level": self.coupling_level})
-                }  # fmt: skip
+    def hyper_parameters(self) -> dict[str, float | int | str | list[float]]:
+        coupling = {} if self.coupling_level is None else {"coupling_level": self.coupling_level}
+        shared = {"scales_s": list(self.scales_s), "copies": self.copies, "seed": self.seed,
+                  "stride": self.stride, "sight_levels": list(self.sight_levels), **coupling}  # fmt: skip
+        if self.classifier == "forest":
+            return {"classifier": "forest", "trees": self.trees, "leaves": self.leaves,
+                    "min_leaf": self.min_leaf, **shared}  # fmt: skip
+        return {"hidden": self.hidden, "epochs": self.epochs, **shared, "members": self.members}
 
     def manifest_entry(self) -> dict:
         """The settings, less `members` for one net: a one-net library writes the file it wrote before
-        ensembles, byte for byte."""
+        ensembles (and before forests), byte for byte."""
         entry = self.hyper_parameters()
-        if self.members == 1:
+        if self.classifier == "net" and self.members == 1:
             del entry["members"]
         return entry
 
@@ -317,23 +300,20 @@ class ContextComparison:
             arrays["context/coupling_level"] = np.asarray([self.coupling_level], dtype=np.float64)
         if self.uses_rest:
             arrays["context/sensor_rest"] = self.sensor_rest_
-        first, others = self.members_[0], self.members_[1:]
-        for i, (w, b) in enumerate(first):
-            arrays[f"context/w{i}"] = w
-            arrays[f"context/b{i}"] = b
-            if others:
-                arrays[f"{EXTRA_MEMBERS}w{i}"] = np.stack([layers[i][0] for layers in others])
-                arrays[f"{EXTRA_MEMBERS}b{i}"] = np.stack([layers[i][1] for layers in others])
-        return arrays
+        if self.forest_ is not None:
+            arrays |= self.forest_.arrays(FOREST)
+            arrays[f"{FOREST}settings"] = np.asarray([self.leaves, self.min_leaf], dtype=np.int64)
+            return arrays
+        return arrays | net_arrays(self.members_)
 
     @classmethod
     def array_shapes(
         cls, skills: Sequence[str], n_sensors: int, n_actions: int, params: TrainingParams
     ) -> dict[str, tuple[int | None, ...]]:
-        """The arrays of one trained as `from_params` builds it (one hidden layer, sight levels; the
-        further members' layers where it is an ensemble); the feature width depends on its scales and
-        sight levels (stored with it) and the members' layers on the first one's: `from_state` checks
-        both."""
+        """The arrays of one trained as `from_params` builds it and of one with a net (one hidden layer,
+        the further members' layers where it is an ensemble); the feature width depends on its scales and
+        sight levels (stored with it), a forest's node count on its training and the members' layers on
+        the first one's: `from_state` checks them."""
         k = len(skills)
         n_turn = n_actions + n_actions * (n_actions - 1) // 2
         return {
@@ -344,6 +324,9 @@ class ContextComparison:
             "context/coupling_level": (1,),
             f"{EXTRA_MEMBERS}w0": (None, None, None), f"{EXTRA_MEMBERS}b0": (None, None),
             f"{EXTRA_MEMBERS}w1": (None, None, k), f"{EXTRA_MEMBERS}b1": (None, k),
+            f"{FOREST}feature": (None,), f"{FOREST}threshold": (None,), f"{FOREST}left": (None,),
+            f"{FOREST}right": (None,), f"{FOREST}value": (None, k), f"{FOREST}roots": (None,),
+            f"{FOREST}settings": (2,),
         }  # fmt: skip
 
     @classmethod
@@ -375,11 +358,17 @@ class ContextComparison:
 
     @classmethod
     def from_state(cls, skills: Sequence[str], arrays: Mapping[str, np.ndarray]) -> ContextComparison:
-        """The recognizer `state_arrays` describes.
+        """The recognizer `state_arrays` describes: a forest where the arrays hold one, else a net.
 
         Raises:
-            BrecError: an array is missing or its shape does not fit the others.
+            BrecError: an array is missing, its shape does not fit the others, both classifiers or
+                neither are there, or the forest is not one scoring can walk (forest.check_forest).
         """
+        has_forest = any(name.startswith(FOREST) for name in arrays)
+        has_net = any(name in arrays for name in NET_ARRAYS)
+        if has_forest == has_net:
+            held = "both a forest and a net" if has_forest else "no classifier"
+            raise BrecError(f"Context-Comparison state holds {held}")
         try:
             levels = arrays.get("context/sight_levels", np.zeros(0))  # none before sight features
             coupling = arrays.get("context/coupling_level")  # none before coupling features
@@ -387,6 +376,7 @@ class ContextComparison:
                 scales_s=tuple(float(v) for v in arrays["context/scales_s"]),
                 sight_levels=tuple(float(v) for v in np.asarray(levels).reshape(-1)),
                 coupling_level=None if coupling is None else float(np.asarray(coupling).reshape(-1)[0]),
+                classifier="forest" if has_forest else "net",
             )
             if model.uses_rest:
                 model.sensor_rest_ = np.asarray(arrays["context/sensor_rest"], dtype=np.float64).reshape(-1)
@@ -397,54 +387,26 @@ class ContextComparison:
             model.feature_scale_ = np.asarray(arrays["context/feature_scale"], dtype=np.float64)
             epochs, copies, seed, stride = (int(v) for v in np.asarray(arrays["context/settings"]).reshape(4))
             model.epochs, model.copies, model.seed, model.stride = epochs, copies, seed, stride
-            layers, i = [], 0
-            while f"context/w{i}" in arrays:
-                layers.append((np.asarray(arrays[f"context/w{i}"], dtype=np.float64),
-                               np.asarray(arrays[f"context/b{i}"], dtype=np.float64)))  # fmt: skip
-                i += 1
-            others = _extra_members(arrays, layers)
+            if model.feature_scale_.shape != model.feature_mean_.shape:
+                raise BrecError("Context-Comparison state: feature scales and means differ in shape")
+            width, k = len(model.feature_mean_), len(skills)
+            model.members_, model.forest_ = [], None
+            if has_forest:
+                if np.asarray(arrays[f"{FOREST}value"]).shape[1:] != (k,):
+                    raise BrecError(f"Context-Comparison state does not fit {k} skills")
+                model.forest_ = trees.forest_from_arrays(arrays, FOREST, width, k)
+                model.trees = len(model.forest_.roots)
+                settings = np.asarray(arrays[f"{FOREST}settings"]).reshape(2)
+                model.leaves, model.min_leaf = (int(v) for v in settings)
+            else:
+                model.members_ = nets_from_arrays(arrays, width, k)
+                first = model.members_[0]
+                model.hidden = first[0][0].shape[1] if len(first) > 1 else 0
+                model.members = len(model.members_)
         except KeyError as err:
             raise BrecError(f"Context-Comparison state lacks {err}") from err
         except ValueError as err:
             raise BrecError(f"Context-Comparison state is malformed: {err}") from err
-        width = len(model.feature_mean_)
-        for w, b in layers:
-            if w.ndim != 2 or w.shape[0] != width or b.shape != (w.shape[1],):
-                raise BrecError("Context-Comparison state: layer shapes do not fit together")
-            width = w.shape[1]
-        if not layers or width != len(skills) or model.feature_scale_.shape != model.feature_mean_.shape:
-            raise BrecError(f"Context-Comparison state does not fit {len(skills)} skills")
-        model.hidden = layers[0][0].shape[1] if len(layers) > 1 else 0
-        model.members_ = [layers, *others]
-        model.members = len(model.members_)
+        except trees.ForestError as err:
+            raise BrecError(f"Context-Comparison state: {err}") from err
         return model
-
-
-def _extra_members(arrays: Mapping[str, np.ndarray], first: Layers) -> list[Layers]:
-    """The layers of an ensemble's members after the first (none for one net), each shaped as the
-    first member's.
-
-    Raises:
-        BrecError: their arrays are not exactly the first member's layers, stacked once per member.
-    """
-    names = sorted(k for k in arrays if k.startswith(EXTRA_MEMBERS))
-    if not names:
-        return []
-    expected = sorted(f"{EXTRA_MEMBERS}{kind}{i}" for i in range(len(first)) for kind in "wb")
-    if names != expected:
-        raise BrecError(
-            f"Context-Comparison state: the ensemble's members hold {', '.join(names)}; expected "
-            f"{', '.join(expected)} (one weight and one bias per layer of the first member)"
-        )
-    stacked = [
-        tuple(np.asarray(arrays[f"{EXTRA_MEMBERS}{kind}{i}"], dtype=np.float64) for kind in "wb")
-        for i in range(len(first))
-    ]
-    count = stacked[0][0].shape[0] if stacked[0][0].ndim == 3 else 0
-    for (w, b), (w_first, b_first) in zip(stacked, first, strict=True):
-        if count < 1 or w.shape != (count, *w_first.shape) or b.shape != (count, *b_first.shape):
-            raise BrecError(
-                f"Context-Comparison state: an ensemble member's layer is {w.shape[1:]} + {b.shape[1:]} "
-                f"for {count} members, expected {w_first.shape} + {b_first.shape} per member (the first's)"
-            )
-    return [[(w[j], b[j]) for w, b in stacked] for j in range(count)]
