@@ -9,11 +9,12 @@ recognizers score each skill on its own; the calibrated combination, brec_inspec
 puts them on one footing).
 
 The classifier is a forest of extremely randomised trees (brec_inspect.models.forest: scikit-learn trains
-it, it is stored as plain arrays and scored in NumPy and numba), α_t(β) the share of its trees whose leaf
-for z_t says β. It replaced a small torch net (brec_inspect.models.context_net, still `classifier="net"`,
-and what libraries written before the forest hold) because it measured better on every one of 8 never-seen
-random draws: Context-Comparison's arg-max +0.12 in counts and +0.07 in a ROS driver's units, the
-segmentation +0.07 / +0.05 frame accuracy (docs/experiments.md, "A forest for Context-Comparison").
+it, it is stored as plain arrays and scored in NumPy and numba), α_t(β) the mean over its trees of β's
+share of the training frames at the leaf z_t reaches. It replaced a small torch net
+(brec_inspect.models.context_net, still `classifier="net"`, and what libraries written before the forest
+hold) because it measured better on 8 never-seen random draws: Context-Comparison's arg-max higher on
+every draw (+0.12 in counts, +0.07 in a ROS driver's units), the segmentation +0.07 / +0.05 frame accuracy
+on average (docs/experiments.md, "A forest for Context-Comparison").
 
 It learns only from the skills' demonstrations, but not from them as they are: every demonstration is
 varied `copies` times (brec_inspect.models.augment: sensor gain, offset, response curve, noise and spikes;
@@ -39,7 +40,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from brec_inspect.errors import BrecError
-from brec_inspect.models import forest as trees
+from brec_inspect.models import forest as forests
 from brec_inspect.models.augment import Augmentation, augmented, spliced
 from brec_inspect.models.base import ProgressFn, TrainingProgress, stage
 from brec_inspect.models.context_net import (
@@ -86,7 +87,7 @@ CLASSIFIERS = ("forest", "net")
 FOREST = "context/forest/"
 """Where a forest's arrays are stored (`context/forest/feature` …, brec_inspect.models.forest), with
 `context/forest/settings`: its leaves and frames per leaf (its tree count is its roots')."""
-FOREST_ARRAYS = tuple(f"{FOREST}{name}" for name in (*trees.FOREST_ARRAYS, "settings"))
+FOREST_ARRAYS = tuple(f"{FOREST}{name}" for name in (*forests.FOREST_ARRAYS, "settings"))
 
 
 class ContextComparison:
@@ -118,9 +119,9 @@ class ContextComparison:
         members: int = 1,
         coupling_level: float | None = None,
         classifier: str = "forest",
-        trees: int = trees.DEFAULT_TREES,
-        leaves: int = trees.DEFAULT_LEAVES,
-        min_leaf: int = trees.DEFAULT_MIN_LEAF,
+        trees: int = forests.DEFAULT_TREES,
+        leaves: int = forests.DEFAULT_LEAVES,
+        min_leaf: int = forests.DEFAULT_MIN_LEAF,
     ) -> None:
         if classifier not in CLASSIFIERS:
             known = ", ".join(CLASSIFIERS)
@@ -185,7 +186,7 @@ class ContextComparison:
         self.turn_median_ = np.median(turn_signals(np.vstack([s.y for s, _ in streams])), axis=0)
         self.sensor_rest_ = np.median(np.vstack([s.x for s, _ in streams]), axis=0)
         self.members_: list[Layers] = []
-        self.forest_: trees.Forest | None = None
+        self.forest_: forests.Forest | None = None
         for member in range(self.members):
             seed = member_seed(self.seed, member)
             z, labels = self._training_set(streams, np.random.default_rng(seed))
@@ -195,7 +196,7 @@ class ContextComparison:
             z = (z - self.feature_mean_) / self.feature_scale_
             k = len(self.skills_)
             if self.classifier == "forest":
-                self.forest_ = trees.fit_forest(
+                self.forest_ = forests.fit_forest(
                     z, labels, k, seed, self.trees, self.leaves, self.min_leaf, progress
                 )
                 continue
@@ -394,7 +395,7 @@ class ContextComparison:
             if has_forest:
                 if np.asarray(arrays[f"{FOREST}value"]).shape[1:] != (k,):
                     raise BrecError(f"Context-Comparison state does not fit {k} skills")
-                model.forest_ = trees.forest_from_arrays(arrays, FOREST, width, k)
+                model.forest_ = forests.forest_from_arrays(arrays, FOREST, width, k)
                 model.trees = len(model.forest_.roots)
                 settings = np.asarray(arrays[f"{FOREST}settings"]).reshape(2)
                 model.leaves, model.min_leaf = (int(v) for v in settings)
@@ -407,6 +408,6 @@ class ContextComparison:
             raise BrecError(f"Context-Comparison state lacks {err}") from err
         except ValueError as err:
             raise BrecError(f"Context-Comparison state is malformed: {err}") from err
-        except trees.ForestError as err:
+        except forests.ForestError as err:
             raise BrecError(f"Context-Comparison state: {err}") from err
         return model
