@@ -117,3 +117,20 @@ def test_a_forest_past_the_node_budget_is_refused(monkeypatch, fitted):
         check_forest(fitted, 8, 3)
     with pytest.raises(ForestError, match="lacks"):
         forest_from_arrays({}, "f/", 8, 3)
+
+
+def test_scoring_the_default_library_needs_neither_scikit_learn_nor_torch() -> None:
+    """Only training imports them: a log is analysed with the forest from its arrays alone."""
+    import subprocess
+    import sys
+
+    from conftest import SAMPLE_LOGS
+
+    code = (
+        "import sys; from brec_inspect.analysis import analyse, load_library;"
+        "from brec_inspect.importers import load_log;"
+        f"analyse(load_log({str(SAMPLE_LOGS / 'l_demonstration.csv')!r}), load_library());"
+        "print(sorted(m for m in ('sklearn', 'torch') if m in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    assert done.stdout.strip() == "[]"
