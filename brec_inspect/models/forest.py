@@ -4,7 +4,7 @@ and numba, so a library file that holds one never runs code (no pickle) and scor
 Context-Comparison's classifier (brec_inspect.models.context). The trees are scikit-learn's
 `ExtraTreesClassifier` (extremely randomised trees: each split's threshold drawn at random, the best of the
 drawn ones kept), fitted on the window features, with class weights that make every skill count the same.
-Once fitted, the forest is five arrays over all its nodes, tree after tree:
+Once fitted, the forest is six arrays over all its nodes, tree after tree:
 
     feature[i], threshold[i]   the split of node i: go left when z[feature] <= threshold (z in float32,
                                as scikit-learn compares it); −1 and 0 for a leaf
@@ -33,7 +33,8 @@ DEFAULT_TREES = 50
 DEFAULT_LEAVES = 256
 DEFAULT_MIN_LEAF = 5
 """50 trees of at most 256 leaves and 5 frames a leaf: measured as good as 150 unbounded trees on 8 random
-draws (docs/experiments.md, "A forest for Context-Comparison"), with a library of about 1 MB."""
+draws (docs/experiments.md, "A forest for Context-Comparison"); the default library's forest has 25,550
+nodes (the file is 508 KB)."""
 
 
 class ForestError(BrecError):
@@ -43,7 +44,7 @@ class ForestError(BrecError):
 MAX_NODES = 2_000_000
 """Nodes of one forest in a library file (the default forest has about 25,000)."""
 MAX_DEPTH = 4_096
-"""Longest root-to-leaf path: scoring costs a step per level, frame and tree (the default's: about 30)."""
+"""Longest root-to-leaf path: scoring costs a step per level, frame and tree (the default's: 23)."""
 MAX_TREES = 10_000
 PROGRESS_TREES = 10
 """Trees grown between two progress reports."""
