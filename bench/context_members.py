@@ -143,14 +143,13 @@ def draw_fits(
 ) -> list[Fit]:  # fmt: skip
     """Every variant and seed refitted in one draw's library and scored on its tasks (`members_alone`:
     each ensemble's members also alone; `coupling`: with the coupling features at that level)."""
-    from bench.draws import with_net
+    from bench.draws import demonstration_views, with_net
 
     demos = randomized_demos(draw)
     library = trained_on(demos)
-    with_net(library, demos)  # the nets' baseline: the library as it was before the forest
     rate = library.params.rate_hz
-    on_clock = {skill: [resample(s, rate) for s in streams] for skill, streams in demos.items()}
-    scaled = {skill: [library.prepared(s) for s in streams] for skill, streams in demos.items()}
+    on_clock, scaled = demonstration_views(library, demos)
+    with_net(library, on_clock, scaled)  # the nets' baseline: the library as it was before the forest
     task_list = build_tasks(draw, tasks, paper_seeds=[draw + i for i in (1, 2, 3)], randomized=True)
     scored = score_tasks(task_list, library)
     task_streams = [resample(t.stream, rate, DEFAULT_MAX_GAP_S) for t in task_list]

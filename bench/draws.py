@@ -86,14 +86,23 @@ class DrawFigures:
     slaloms: float = math.nan  # share of the draw's slalom tasks with both readings among the top three
 
 
-def with_net(library, demos: Mapping[str, Sequence[EventStream]]) -> None:
-    """Replace the library's Context-Comparison by one with the net for its classifier, fitted on its
-    demonstrations (raw units, as the library was trained on them)."""
-    from bench.context_members import context_training_activity
-
+def demonstration_views(
+    library, demos: Mapping[str, Sequence[EventStream]]
+) -> tuple[dict[str, list[EventStream]], dict[str, list[EventStream]]]:
+    """The library's demonstrations (raw units, as it was trained on them) on its clock, and scaled as
+    its recognizers train on them: what refitting Context-Comparison in it needs."""
     rate = library.params.rate_hz
     on_clock = {skill: [resample(s, rate) for s in streams] for skill, streams in demos.items()}
     scaled = {skill: [library.prepared(s) for s in streams] for skill, streams in demos.items()}
+    return on_clock, scaled
+
+
+def with_net(library, on_clock, scaled) -> None:
+    """Replace the library's Context-Comparison by one with the net for its classifier, fitted on its
+    scaled demonstrations (`demonstration_views`), with its training activity for the combination."""
+    from bench.context_members import context_training_activity
+
+    rate = library.params.rate_hz
     net = ContextComparison(classifier="net", seed=library.params.seed, rate_hz=rate)
     library.recognizers["context"] = net.fit(scaled)
     library.training_activity = {
@@ -111,7 +120,7 @@ def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
     demos = randomized_demos(draw, variant.ros_units)
     library = trained_on(demos, variant.quantile, variant.rest_anchor)
     if variant.net:
-        with_net(library, demos)
+        with_net(library, *demonstration_views(library, demos))
     task_list = build_tasks(draw, tasks, paper_seeds=[draw + i for i in (1, 2, 3)], randomized=True)
     if variant.ros_units:
         task_list = [dataclasses.replace(t, stream=in_ros_units(t.stream)) for t in task_list]
@@ -126,11 +135,10 @@ def slalom_share(scored) -> float:
     top three interpretations of the default reading, as `bench.accuracy` counts them; nan without any."""
     from bench.accuracy import default_reading, reading_rank
 
-    slaloms = [s for s in scored if s.task.kind == "slalom"]
-    both = [
-        all(reading_rank(default_reading(s)[1], segs, s.time_s) is not None for _, segs in s.task.readings)
-        for s in slaloms
-    ]
+    both = []
+    for s in (s for s in scored if s.task.kind == "slalom"):
+        ranked = default_reading(s)[1]
+        both.append(all(reading_rank(ranked, segs, s.time_s) is not None for _, segs in s.task.readings))
     return float(np.mean(both)) if both else math.nan
 
 

@@ -137,31 +137,27 @@ def interpret(
         best = make_segmentation(pending[0][1].result(), activity, skills, time_s, params, quiet, shared)
         if search.exclude_skills:
             sets = exclusions(best, search.minor_share)
-            other_answer: Future[np.ndarray] | None = None
+            found: dict[tuple[str, ...], Future[np.ndarray]] = {}
             for excluded in sets:
                 allowed = [s for s in skills if s not in excluded]
                 if not allowed:
                     continue  # the best reading uses every skill: nothing else to read it as
-                found = segment(activity, params, allowed)
-                add(f"without {', '.join(excluded)}", found)
-                if excluded is sets[-1]:
-                    other_answer = found
+                found[tuple(excluded)] = segment(activity, params, allowed)
+                add(f"without {', '.join(excluded)}", found[tuple(excluded)])
                 if literal is not None:
                     add(f"without {', '.join(excluded)} and lead-ins",
                         segment(activity, literal, allowed))  # fmt: skip
-            if other_answer is not None:
-                other = make_segmentation(
-                    other_answer.result(), activity, skills, time_s, params, quiet, shared
-                )
-                excluded = list(sets[-1])
-                for _ in range(search.further_answers):
-                    excluded += [s for s in skill_shares(other) if s not in excluded]
-                    allowed = [s for s in skills if s not in excluded]
-                    if not allowed:
-                        break
-                    found = segment(activity, params, allowed)
-                    add(f"without {', '.join(excluded)}", found)
-                    other = make_segmentation(found.result(), activity, skills, time_s, params, quiet, shared)
+            # the other answer (without all the best reading's skills, the last set), asked again
+            excluded = list(sets[-1]) if sets else []
+            answer = found.get(tuple(excluded))
+            for _ in range(search.further_answers if answer is not None else 0):
+                other = make_segmentation(answer.result(), activity, skills, time_s, params, quiet, shared)
+                excluded += [s for s in skill_shares(other) if s not in excluded]
+                allowed = [s for s in skills if s not in excluded]
+                if not allowed:
+                    break
+                answer = segment(activity, params, allowed)
+                add(f"without {', '.join(excluded)}", answer)
         candidates = [("best", best)] + [
             (name, make_segmentation(states.result(), activity, skills, time_s, params, quiet, shared))
             for name, states in pending[1:]

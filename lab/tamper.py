@@ -370,22 +370,26 @@ def _listed(manifest: dict, arrays: dict[str, np.ndarray], extra: dict[str, np.n
     return library_bytes(m, arrays | extra)
 
 
-def _forest_chain(manifest: dict, arrays: dict[str, np.ndarray], depth: int) -> bytes:
-    """Context-Comparison's forest replaced by one tree: a path `depth` splits long (2 · depth + 1 nodes),
-    each split's other child a leaf; well formed but for its depth or its size."""
+def forest_chain(depth: int, n_classes: int):
+    """One tree: a path `depth` splits long (2 · depth + 1 nodes) on feature 0, each split's other child
+    a leaf of class 0; a well-formed forest but for its depth or its size."""
+    from brec_inspect.models.forest import Forest
+
     n = 2 * depth + 1
     left = np.full(n, -1, np.int32)
     right = np.full(n, -1, np.int32)
     left[:depth] = np.arange(1, depth + 1)
     right[:depth] = np.arange(depth + 1, n)
-    value = np.zeros((n, len(manifest["skills"])))
+    value = np.zeros((n, n_classes))
     value[depth:, 0] = 1.0
-    forest = {
-        "context/forest/feature": np.where(left >= 0, 0, -1).astype(np.int32), "context/forest/left": left,
-        "context/forest/threshold": np.zeros(n), "context/forest/right": right,
-        "context/forest/value": value, "context/forest/roots": np.zeros(1, np.int32),
-    }  # fmt: skip
-    return _listed(manifest, arrays, forest)
+    feature = np.where(left >= 0, 0, -1).astype(np.int32)
+    return Forest(feature, np.zeros(n), left, right, value, np.zeros(1, np.int32))
+
+
+def _forest_chain(manifest: dict, arrays: dict[str, np.ndarray], depth: int) -> bytes:
+    """The library with Context-Comparison's forest replaced by `forest_chain(depth)`."""
+    chain = forest_chain(depth, len(manifest["skills"]))
+    return _listed(manifest, arrays, chain.arrays("context/forest/"))
 
 
 def _segmentation(**changes: float) -> dict:

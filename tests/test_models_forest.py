@@ -10,6 +10,7 @@ from sklearn.ensemble import ExtraTreesClassifier
 
 from brec_inspect.models import forest as trees
 from brec_inspect.models.forest import Forest, ForestError, check_forest, fit_forest, forest_from_arrays
+from lab.tamper import forest_chain
 
 
 def problem(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -67,16 +68,8 @@ def _first_split(forest: Forest) -> int:
 
 
 def chain(depth: int) -> Forest:
-    """One tree: a path `depth` splits long, each split's other child a leaf."""
-    n = 2 * depth + 1
-    left = np.full(n, -1, np.int32)
-    right = np.full(n, -1, np.int32)
-    left[:depth] = np.arange(1, depth + 1)
-    right[:depth] = np.arange(depth + 1, 2 * depth + 1)
-    value = np.zeros((n, 2))
-    value[depth:, 0] = 1.0
-    feature = np.where(left >= 0, 0, -1).astype(np.int32)
-    return Forest(feature, np.zeros(n), left, right, value, np.zeros(1, np.int32))
+    """One tree: a path `depth` splits long on the one feature (lab.tamper.forest_chain)."""
+    return forest_chain(depth, 2)
 
 
 def test_a_path_within_the_budget_scores_and_one_past_it_is_refused():

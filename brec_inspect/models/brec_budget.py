@@ -54,7 +54,7 @@ SCALE_S_RANGE = (0.01, 3600.0)
 SIGHT_LEVEL_RANGE = (0.0, 1.0)
 """Context-Comparison's sight levels: distances from a sensor's rest level, in scaled units."""
 TREES_RANGE = (1, 10_000)
-"""Trees of Context-Comparison's forest (its nodes are bounded by brec_inspect.models.forest.MAX_NODES)."""
+"""Trees of Context-Comparison's forest (brec_inspect.models.forest.MAX_TREES; its nodes: MAX_NODES)."""
 LEAVES_RANGE = (2, 1_000_000)
 MIN_LEAF_RANGE = (1, 1_000_000)
 HOLD_S_RANGE = (0.0, 3600.0)

@@ -28,6 +28,7 @@ from numba import njit
 
 from brec_inspect.errors import BrecError
 from brec_inspect.models.base import ProgressFn
+from brec_inspect.models.brec_budget import TREES_RANGE
 
 DEFAULT_TREES = 50
 DEFAULT_LEAVES = 256
@@ -45,7 +46,7 @@ MAX_NODES = 2_000_000
 """Nodes of one forest in a library file (the default forest has about 25,000)."""
 MAX_DEPTH = 4_096
 """Longest root-to-leaf path: scoring costs a step per level, frame and tree (the default's: 23)."""
-MAX_TREES = 10_000
+MAX_TREES = TREES_RANGE[1]
 PROGRESS_TREES = 10
 """Trees grown between two progress reports."""
 
