@@ -51,7 +51,12 @@ from brec_inspect.importers import load_log
 from brec_inspect.reports.truth import read_truth
 from brec_inspect.results import Segment
 from brec_inspect.segmentation import SegmentationParams, segment_activity
-from brec_inspect.segmentation.combine import COMBINATION_WEIGHTS, RECOGNIZERS, combine
+from brec_inspect.segmentation.combine import (
+    COMBINATION_WEIGHTS,
+    RECOGNIZERS,
+    alternatives_combination,
+    combine,
+)
 from brec_inspect.segmentation.metrics import (
     BoundaryOffset,
     argmax_labels,
@@ -62,7 +67,7 @@ from brec_inspect.segmentation.metrics import (
     frame_labels,
     near_boundaries,
 )
-from brec_inspect.segmentation.quiet import sensor_tolerances
+from brec_inspect.segmentation.quiet import sensor_tolerances, sight_distance
 from brec_inspect.stream import EventStream
 from lab.simulator import (
     simulate_composite_task,
@@ -187,7 +192,7 @@ class Scored:
     skills: tuple[str, ...]
     activity: dict[str, np.ndarray]  # the recognizers' (not the combination)
     training: Mapping[str, np.ndarray] | None  # the library's training activity, for calibration
-    rest_distance: np.ndarray | None  # (T, n_sensors): how far each scaled sensor is from its rest level
+    rest_distance: np.ndarray | None  # (T, n_sensors): quiet.sight_distance of the scaled sensors
     side: np.ndarray  # (n_sensors,) bool: the library's side sensors
     hold_s: tuple[float, ...] | None  # how long each skill may hold a quiet run (the library's)
     noise: np.ndarray | None = None  # (n_sensors,) the sensors' noise level (the library's)
@@ -208,7 +213,7 @@ def score_tasks(tasks: Sequence[Task], library) -> list[Scored]:
         activity = {m: np.asarray(a.activity[m]) for m in RECOGNIZERS if m in a.activity}
         distance = None
         if library.sensor_rest is not None:
-            distance = np.abs(library.scale(a.stream)[0].x - library.sensor_rest)
+            distance = sight_distance(library.scale(a.stream)[0].x, library.sensor_rest)
         training = training_activity(library)
         scored = Scored(task, a.time_s, a.skills, activity, training, distance, library.side_mask,
                         library.quiet_hold_s, library.sensor_noise)  # fmt: skip
@@ -308,8 +313,9 @@ def default_reading(s: Scored) -> tuple[dict[str, np.ndarray], tuple]:
     interpretations of the combination: exactly what `analyse` does ([0] is the default segmentation)."""
     activity = {**s.activity, "combined": combine(s.activity, training=s.training)}
     ranked = interpret_activity(
-        activity, "combined", s.skills, s.time_s, quiet=quiet_at(s, SegmentationParams()), hold_s=s.hold_s
-    )
+        activity, "combined", s.skills, s.time_s, quiet=quiet_at(s, SegmentationParams()), hold_s=s.hold_s,
+        alternatives=alternatives_combination(s.activity, training=s.training),
+    )  # fmt: skip
     return activity, ranked
 
 
@@ -380,11 +386,7 @@ def report(scored: Sequence[Scored], console: Console) -> None:
     console.print(f"target frame accuracy ≥ 95 %: {'met' if acc >= 0.95 else 'NOT met'} ({acc:.1%}); "
                   f"target boundary F1 ≥ 0.9: {'met' if f1 >= 0.9 else 'NOT met'} ({f1:.2f})")  # fmt: skip
     slalom = next(s for s in scored if s.task.kind == "slalom")
-    combined = combine(slalom.activity, training=slalom.training)
-    ranked = interpret_activity({**slalom.activity, "combined": combined}, "combined",
-                                slalom.skills, slalom.time_s,
-                                quiet=quiet_at(slalom, SegmentationParams()),
-                                hold_s=slalom.hold_s)  # fmt: skip
+    ranked = default_reading(slalom)[1]
     table = Table(title="Slalom-demonstration: interpretations (best first)", title_justify="left")
     for col in ("rank", "score", "found as", "skills", *(f"vs {name}" for name, _ in slalom.task.readings)):
         table.add_column(col, justify="right" if col in ("rank", "score") else "left", overflow="fold")

@@ -14,7 +14,13 @@ from brec_inspect.errors import BrecError
 from brec_inspect.interpretations import InterpretationParams, interpret
 from brec_inspect.results import Analysis, Interpretation
 from brec_inspect.segmentation import SegmentationParams
-from brec_inspect.segmentation.combine import COMBINED, RECOGNIZER_NAMES, RECOGNIZERS, combine
+from brec_inspect.segmentation.combine import (
+    COMBINED,
+    RECOGNIZER_NAMES,
+    RECOGNIZERS,
+    alternatives_combination,
+    combine,
+)
 from brec_inspect.segmentation.quiet import quiet_frames as scaled_quiet_frames
 from brec_inspect.stream import DEFAULT_MAX_GAP_S, EventStream, resample
 
@@ -53,13 +59,15 @@ def interpret_activity(
     search: InterpretationParams | None = None,
     quiet: np.ndarray | None = None,
     hold_s: Sequence[float] | None = None,
+    alternatives: np.ndarray | None = None,
 ) -> tuple[Interpretation, ...]:
     """The ranked interpretations of `activity[method]`, with every other recognizer's own reading
     among the candidates (bench/accuracy.py calls this too, so it measures what `analyse` does);
     `quiet`: the frames with nothing in sight (`quiet_frames`), `hold_s`: how long each skill may hold
-    them (`SkillLibrary.quiet_hold_s`)."""
+    them (`SkillLibrary.quiet_hold_s`), `alternatives`: the activity the other readings are searched on
+    (`alternatives_combination` for the default combination; None: `activity[method]`)."""
     others = {RECOGNIZER_NAMES[m]: activity[m] for m in RECOGNIZERS if m != method and m in activity}
-    return interpret(activity[method], skills, time_s, params, search, others, quiet, hold_s)
+    return interpret(activity[method], skills, time_s, params, search, others, quiet, hold_s, alternatives)
 
 
 def quiet_frames(
@@ -143,11 +151,15 @@ def analyse(
     params, weights, used = segmentation_for(library, params, weights)
     on_clock = resample(stream, library.params.rate_hz, max_gap_s)
     activity = dict(library.score(on_clock, device=device))
+    alternatives = None
+    if method == COMBINED:
+        alternatives = alternatives_combination(activity, weights, training_activity(library))
     activity[COMBINED] = combine(activity, weights, training=training_activity(library))
     quiet = quiet_frames(on_clock, library, params)
     interpretations = interpret_activity(
-        activity, method, library.skills, on_clock.time_s, params, search, quiet, library.quiet_hold_s
-    )
+        activity, method, library.skills, on_clock.time_s, params, search, quiet, library.quiet_hold_s,
+        alternatives,
+    )  # fmt: skip
     warnings = tuple(
         f"no new sample for {g.duration_s:.3g} s from t={g.start_s:.6g} s (values held)"
         for g in on_clock.gaps

@@ -12,8 +12,11 @@ avoiding its cones), and only without SLALOM and AVOID as FLW/FRW/... So the que
 slaloms of 8 random-domain draws of our simulator this raised the FLW/FRW reading's best frame accuracy
 among the top three from 0.23 to 0.46 on average (10 up, none down; docs/experiments.md). Every candidate is
 scored with the *default* objective, so the ranking is fair and the default segmentation, being that
-objective's exact optimum, always comes first. Candidates that differ from a better-ranked one in less
-than a fifth of the frames are the same reading and are dropped.
+objective's exact optimum, always comes first. Where the default combination counts Context-Comparison
+twice, the other readings are searched and ranked on the combination that counts every recognizer once
+(`alternatives`; segmentation/combine.py, ALTERNATIVE_WEIGHTS says why), after the default segmentation.
+Candidates that differ from a better-ranked one in less than a fifth of the frames are the same reading and
+are dropped.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from brec_inspect.results import UNKNOWN_SKILL, Interpretation
-from brec_inspect.segmentation import Segmentation, SegmentationParams, make_segmentation
+from brec_inspect.segmentation import Segmentation, SegmentationParams, make_segmentation, segment_activity
 from brec_inspect.segmentation.search import best_path
 from brec_inspect.segmentation.segmenter import held_activity, rate_of, search_terms, state_scores
 from brec_inspect.segmentation.shared import SharedInputs
@@ -73,10 +76,16 @@ def interpret(
     other_activity: Mapping[str, np.ndarray] | None = None,
     quiet: np.ndarray | None = None,
     hold_s: Sequence[float] | None = None,
+    alternatives: np.ndarray | None = None,
 ) -> tuple[Interpretation, ...]:
     """The ranked interpretations of one activity matrix; [0] is the default segmentation.
 
     Args:
+        alternatives: another activity matrix the other readings are searched and ranked on (None:
+            `activity`; brec_inspect.segmentation.combine.ALTERNATIVE_WEIGHTS says why the default
+            combination has one). [0] stays the default segmentation of `activity`; the others follow
+            it in the order of their own objective, and its score is `activity`'s objective, theirs
+            the alternatives'.
         quiet: the frames with nothing in sight (see `segment_activity`), used by every search.
         hold_s: how long each skill may hold a quiet run (see `segment_activity`). The holds of the
             default segmentation make the activity every reading is searched and scored on, so all
@@ -87,6 +96,10 @@ def interpret(
     """
     params = params or SegmentationParams()
     search = search or InterpretationParams()
+    first = None
+    if alternatives is not None:
+        first = segment_activity(activity, skills, time_s, params, quiet=quiet, hold_s=hold_s)
+        activity = alternatives
     activity = held_activity(activity, skills, time_s, params, quiet, hold_s)
 
     rate = rate_of(time_s)
@@ -162,7 +175,9 @@ def interpret(
             (name, make_segmentation(states.result(), activity, skills, time_s, params, quiet, shared))
             for name, states in pending[1:]
         ]
-    return rank(candidates, search)
+    if first is not None:
+        candidates = [("best", first), ("best of the alternatives' combination", best), *candidates[1:]]
+    return rank(candidates, search, first_fixed=first is not None)
 
 
 def exclusions(best: Segmentation, minor_share: float) -> list[list[str]]:
@@ -201,13 +216,14 @@ def rescore(
 
 
 def rank(
-    candidates: Sequence[tuple[str, Segmentation]], search: InterpretationParams
+    candidates: Sequence[tuple[str, Segmentation]], search: InterpretationParams, first_fixed: bool = False
 ) -> tuple[Interpretation, ...]:
-    """Best first (the first candidate wins ties), dropping those too close to a better one: the same
-    sequence of skills with boundaries that differ in fewer than `min_difference` of the frames. A
-    reading with another sequence of skills is another reading, however close (the slalom's FLW FRW FLW
-    FRW FLW is not the same answer as FLW FRW FLW)."""
-    order = sorted(range(len(candidates)), key=lambda i: (-candidates[i][1].score, i))
+    """Best first (the first candidate wins ties; with `first_fixed` it comes first whatever its score),
+    dropping those too close to a better one: the same sequence of skills with boundaries that differ in
+    fewer than `min_difference` of the frames. A reading with another sequence of skills is another
+    reading, however close (the slalom's FLW FRW FLW FRW FLW is not the same answer as FLW FRW FLW)."""
+    order = sorted(range(first_fixed, len(candidates)), key=lambda i: (-candidates[i][1].score, i))
+    order = [0, *order] if first_fixed else order
     kept: list[tuple[str, Segmentation]] = []
     for i in order:
         name, seg = candidates[i]

@@ -68,6 +68,10 @@ class Interpretation:
     """One reading of the whole demonstration: a sequence of segments and how well it fits (higher = better).
 
     `name` says how it was found (e.g. "fine", "coarse", "without SLALOM"), for people reading a report.
+    `score` is the search's objective per frame: of the segmentation's combination for the first reading
+    of an analysis, and of the combination the other readings were searched on for the others, which
+    follow in its order (brec_inspect.interpretations; the two are the same unless the segmentation
+    counts Context-Comparison twice, as it does by default).
     """
 
     score: float

@@ -71,8 +71,9 @@ def test_segments_tile_the_log_and_interpretations_are_ranked(l_analysis) -> Non
         assert segs[-1].end_s == pytest.approx(a.time_s[-1] + 1 / a.rate_hz)
         assert all(x.end_s == y.start_s for x, y in itertools.pairwise(segs))
         assert {s.start_s for s in segs} <= set(a.time_s.tolist())
-    scores = [i.score for i in a.interpretations]
-    assert scores == sorted(scores, reverse=True) and len(scores) >= 2
+    # the segments first (the test above); the others in the order of the objective they were searched on
+    scores = [i.score for i in a.interpretations[1:]]
+    assert scores == sorted(scores, reverse=True) and len(scores) >= 1
 
 
 def test_l_demonstration_is_read_as_the_paper_says(l_analysis) -> None:

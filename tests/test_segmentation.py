@@ -249,6 +249,48 @@ def test_interpretations_are_ranked_distinct_and_start_with_the_segments() -> No
             assert np.mean(a != b) >= InterpretationParams().min_difference
 
 
+def test_the_other_readings_can_come_from_another_combination_after_the_segments() -> None:
+    """With `alternatives` the first reading is still the segmentation of the activity; the others are
+    the alternatives' readings in their own order (a classifier that reads the slalom without SLALOM as
+    AVOID throughout does not hide the alternation the per-skill models see)."""
+    from brec_inspect.interpretations import interpret
+
+    activity, time_s = slalom_like_activity(0)
+    classifier_like = activity.copy()
+    classifier_like[:, SKILLS.index("AVOID")] = 0.45  # the runner-up everywhere once SLALOM is left out
+    classifier_like[:, [SKILLS.index("FLW"), SKILLS.index("FRW")]] = 0.05  # it keeps nothing for them
+    alone = interpret(classifier_like, SKILLS, time_s, SYNTHETIC)
+    assert ("FLW", "FRW", "FLW", "FRW", "FLW", "FRW") not in [i.skill_sequence for i in alone[:3]]
+    ranked = interpret(classifier_like, SKILLS, time_s, SYNTHETIC, alternatives=activity)
+    assert ranked[0].segments == segment_activity(classifier_like, SKILLS, time_s, SYNTHETIC).segments
+    assert ranked[0].skill_sequence == ("SLALOM",)
+    assert ("FLW", "FRW", "FLW", "FRW", "FLW", "FRW") in [i.skill_sequence for i in ranked[:3]]
+    rest = [i.score for i in ranked[1:]]
+    assert rest == sorted(rest, reverse=True)
+    labels = [frame_labels(i.segments, time_s) for i in ranked]
+    assert all(np.mean(labels[0] != other) > 0 for other in labels[1:])
+
+
+def test_the_alternatives_count_every_recognizer_once_only_under_the_default_weights() -> None:
+    from brec_inspect.segmentation.combine import (
+        ALTERNATIVE_WEIGHTS,
+        COMBINATION_WEIGHTS,
+        alternatives_combination,
+        combine,
+    )
+
+    rng = np.random.default_rng(0)
+    activity = {m: rng.random((20, len(SKILLS))) for m in ("beta", "aann", "s", "context")}
+    assert COMBINATION_WEIGHTS["context"] > ALTERNATIVE_WEIGHTS["context"]
+    np.testing.assert_allclose(
+        alternatives_combination(activity), np.mean([activity[m] for m in activity], axis=0)
+    )
+    assert not np.allclose(alternatives_combination(activity), combine(activity))
+    assert alternatives_combination(activity, {"beta": 1.0, "context": 3.0}) is None  # given: used for both
+    paper_only = {m: activity[m] for m in ("beta", "aann", "s")}  # a library without Context-Comparison
+    assert alternatives_combination(paper_only) is None
+
+
 def test_calibration_puts_every_skill_on_its_training_scale() -> None:
     from brec_inspect.segmentation.combine import MIN_SPREAD, calibrate
 

@@ -20,6 +20,7 @@ from brec_inspect.segmentation.quiet import (
     quiet_runs,
     rest_level,
     side_sensor_mask,
+    sight_side,
 )
 from brec_inspect.stream import EventStream, StreamSource
 
@@ -98,6 +99,32 @@ def test_the_noise_band_is_each_sensors_own_spread_where_it_sees_nothing() -> No
     assert not quiet_mask(frame[None, :], rest, side, 0.03, 0.06)[0]
     assert quiet_mask(frame[None, :], rest, side, 0.03, 0.06, noise)[0]
     assert NOISE_WIDTH > 1.5  # what the frame above relies on
+
+
+def test_a_sensor_breaks_quiet_only_on_the_side_where_it_sees_something() -> None:
+    # Sensor 0 rests low and rises when something is near (IR counts), sensor 1 rests high and falls
+    # (a range in metres), sensor 2 rests mid-range (judged both ways).
+    rest = np.array([0.05, 0.85, 0.5])
+    np.testing.assert_array_equal(sight_side(rest), [1.0, -1.0, 0.0])
+    side = np.zeros(3, dtype=bool)
+    frames = rest + np.array(
+        [
+            [0.0, 0.0, 0.0],  # at rest
+            [0.2, 0.0, 0.0],  # something before the IR sensor
+            [-0.04, 0.0, 0.0],  # the IR sensor below its rest level: sees less
+            [0.0, -0.2, 0.0],  # something before the range sensor
+            [0.0, 0.14, 0.0],  # the range sensor reads further than its rest level: sees less
+            [0.0, 0.0, 0.2],  # the mid-range sensor off rest upwards
+            [0.0, 0.0, -0.2],  # and downwards
+        ]
+    )
+    np.testing.assert_array_equal(
+        quiet_mask(frames, rest, side, 0.03, 0.06), [True, False, True, False, True, False, False]
+    )
+    # The same sensors in the other unit (mirrored): the same quiet frames.
+    np.testing.assert_array_equal(
+        quiet_mask(1.0 - frames, 1.0 - rest, side, 0.03, 0.06), quiet_mask(frames, rest, side, 0.03, 0.06)
+    )
 
 
 def test_only_the_segment_in_progress_holds_and_only_for_its_time() -> None:

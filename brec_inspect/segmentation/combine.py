@@ -5,7 +5,7 @@ Each recognizer's levels mean different things per skill: β's SLALOM controller
 Comparing raw levels across skills therefore favours the generous models. When the library knows what
 each model gives on the training demonstrations (`SkillLibrary.training_activity`), every column is first
 put on one scale: 0 where the model sits on the *other* skills' demonstrations, 1 where it sits on its
-own. The combination is then the weighted mean over recognizers (weights measured by bench/accuracy.py).
+own. The combination is then the weighted mean over recognizers (`COMBINATION_WEIGHTS`).
 """
 
 from __future__ import annotations
@@ -25,11 +25,22 @@ RECOGNIZER_NAMES: Mapping[str, str] = registry.TITLES
 
 COMBINED = "combined"
 
-COMBINATION_WEIGHTS: Mapping[str, float] = dict.fromkeys(RECOGNIZERS, 1.0)
-"""How much each recognizer counts in the combination: equally. Chosen with `python -m bench.accuracy
---tune` on tuning draws and checked on two further draws, and measured again with Context-Comparison on
-three random-domain tuning draws (36 weightings): no other weighting was better beyond the spread between
-draws (docs/experiments.md, "Combination and search settings", "Context-Comparison on random domains")."""
+COMBINATION_WEIGHTS: Mapping[str, float] = {**dict.fromkeys(RECOGNIZERS, 1.0), "context": 2.0}
+"""How much each recognizer counts in the combination: the paper's three once each, Context-Comparison
+twice. β, AANN and S were weighed against each other with `python -m bench.accuracy --tune` on tuning
+draws and checked on two further draws: equal. Context-Comparison's forest counting twice was measured
+on 16 spaced random-domain draws in IR counts and in ROS units (`bench.draws`, docs/experiments.md,
+"Context-Comparison counts twice"); four times lost boundary F1. Where a recognizer is missing (an
+older or merged library) the others keep their weights."""
+
+ALTERNATIVE_WEIGHTS: Mapping[str, float] = dict.fromkeys(RECOGNIZERS, 1.0)
+"""The weights the other readings of a log (brec_inspect.interpretations) are searched and ranked with
+when the segmentation uses the defaults: every recognizer once. Context-Comparison is a classifier whose
+probabilities share one unit over the skills, so a search without its best skill hands that skill's
+share to its runner-up (a slalom without SLALOM reads as AVOID); β, AANN and S judge each skill on its
+own, which is what "what else could it be" asks. Counting Context-Comparison twice there too, the
+nominal robot's slalom demonstrations had a reading that alternates between the wall sides among the
+top three in 6 of 20 instead of 13 (docs/experiments.md, "Context-Comparison counts twice")."""
 
 MIN_SPREAD = 0.05
 """The smallest on − off gap a column is divided by (a model that tells its skill apart by less than this
@@ -95,3 +106,19 @@ def combine(
             levels = calibrate(levels, training[method])
         parts.append(weight * levels)
     return sum(parts) / total
+
+
+def alternatives_combination(
+    activity: Mapping[str, np.ndarray],
+    weights: Mapping[str, float] | None = None,
+    training: Mapping[str, np.ndarray] | None = None,
+) -> np.ndarray | None:
+    """The combination the other readings are searched on (`ALTERNATIVE_WEIGHTS`) where the
+    segmentation combines with the default weights (`weights` None) and that differs from it; None
+    otherwise (given or calibrated weights serve both, as does a library without Context-Comparison)."""
+    if weights is not None:
+        return None
+    present = [m for m in RECOGNIZERS if m in activity]
+    if all(ALTERNATIVE_WEIGHTS[m] == COMBINATION_WEIGHTS[m] for m in present):
+        return None
+    return combine(activity, {m: ALTERNATIVE_WEIGHTS[m] for m in present}, training)

@@ -49,7 +49,7 @@ from brec_inspect.segmentation.labelled import (
     span_limits,
     tolerance_for,
 )
-from brec_inspect.segmentation.quiet import sensor_tolerances
+from brec_inspect.segmentation.quiet import sensor_tolerances, sight_distance
 from brec_inspect.segmentation.segmenter import SegmentationParams, segment_activity
 from brec_inspect.stream import DEFAULT_MAX_GAP_S, EventStream, resample
 
@@ -93,7 +93,7 @@ def prepare(stream: EventStream | PreparedLog, library: SkillLibrary, max_gap_s:
     activity = library.score(on_clock, device=device)
     distance = None
     if library.sensor_rest is not None:
-        distance = np.abs(library.scale(on_clock)[0].x - library.sensor_rest)
+        distance = sight_distance(library.scale(on_clock)[0].x, library.sensor_rest)
     return PreparedLog(stream.source.path, on_clock.time_s, activity, distance)
 
 

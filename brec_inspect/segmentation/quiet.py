@@ -1,7 +1,8 @@
 """Quiet frames (nothing in sight) and how long a skill goes on into them.
 
-A frame is quiet when every scaled sensor reads near its rest level (`rest_level`: the median over the
-training demonstrations): within the segmentation's tolerance, or within its own noise band where that is
+A frame is quiet when no scaled sensor reads beyond its rest level (`rest_level`: the median over the
+training demonstrations) on the side where it sees something (`sight_side`): by less than the
+segmentation's tolerance, or within its own noise band where that is
 wider (`noise_level`, learned from the demonstrations: a range sensor in metres spreads its "nothing in
 sight" over a quarter of its scale, an IR count over a few hundredths). With nothing in sight the
 recognizers can tell the skills apart only by how the robot moves, while a demonstrator keeps a skill for
@@ -30,7 +31,7 @@ import numpy as np
 from brec_inspect.stream import EventStream
 
 DEFAULT_QUIET_TOLERANCE = 0.03
-"""How near its rest level (scaled units) every sensor must read for a frame to be quiet
+"""How far beyond its rest level (scaled units), on its sight side, a sensor may read on a quiet frame
 (`SegmentationParams.quiet_tolerance`, chosen with `python -m bench.accuracy --tune`)."""
 
 DEFAULT_SIDE_QUIET_TOLERANCE = 0.06
@@ -105,6 +106,22 @@ def sensor_tolerances(
     return np.maximum(limits, NOISE_WIDTH * np.asarray(noise, dtype=np.float64))
 
 
+SIGHT_SIDE_MARGIN = 1.0 / 3.0
+"""A scaled rest level below this sees something above it, one above 1 − this below it; one between
+(a sensor that rests mid-range, as under the quantile scaler) is judged both ways (`sight_side`)."""
+
+
+def sight_side(rest: np.ndarray) -> np.ndarray:
+    """(n_sensors,) on which side of its scaled `rest` level each sensor reads when something is in
+    sight: +1 above (an IR count rests near the bottom of its range and rises), −1 below (a range rests
+    near its maximum and falls), 0 both (a rest level mid-range, `SIGHT_SIDE_MARGIN`). This is the side
+    where the demonstrations' range reaches further from rest, as for the rest anchor
+    (brec_inspect.scaling.rest_anchor), read from the scaled rest level: the scaler maps the
+    demonstrations' range onto [0, 1]."""
+    rest = np.asarray(rest, dtype=np.float64)
+    return np.where(rest < SIGHT_SIDE_MARGIN, 1.0, np.where(rest > 1.0 - SIGHT_SIDE_MARGIN, -1.0, 0.0))
+
+
 def quiet_mask(
     scaled_x: np.ndarray,
     rest: np.ndarray,
@@ -113,11 +130,28 @@ def quiet_mask(
     side_tolerance: float = DEFAULT_SIDE_QUIET_TOLERANCE,
     noise: np.ndarray | None = None,
 ) -> np.ndarray:
-    """(T,) bool: the frames of scaled sensors `scaled_x` (T × n_sensors) where every sensor reads within
-    `tolerance` of its `rest` level, the `side` sensors (a boolean mask) within `side_tolerance`, and any
-    sensor within its noise band where that is wider (`sensor_tolerances`)."""
+    """(T,) bool: the frames of scaled sensors `scaled_x` (T × n_sensors) where no sensor reads more than
+    `tolerance` beyond its `rest` level on its sight side (`sight_side`), the `side` sensors (a boolean
+    mask) more than `side_tolerance`, any sensor more than its noise band where that is wider
+    (`sensor_tolerances`).
+
+    A reading beyond rest on the other side sees less than at rest, not more: a range sensor of another
+    room or robot whose maximum reads further than the demonstrations' rest level (or whose rest level,
+    a median, includes a faint wall) is quiet there. Judged both ways, such a sensor kept every frame of
+    a metre-unit log from being quiet where the same log in IR counts was quiet half the time, and cut
+    the demonstrations' quiet runs, so the holds learned from them came out a fifth as long
+    (docs/experiments.md, "Quiet on the sight side only")."""
     limits = sensor_tolerances(side, tolerance, side_tolerance, noise)
-    return np.all(np.abs(np.asarray(scaled_x, dtype=np.float64) - rest) <= limits, axis=1)
+    return np.all(sight_distance(scaled_x, rest) <= limits, axis=1)
+
+
+def sight_distance(scaled_x: np.ndarray, rest: np.ndarray) -> np.ndarray:
+    """(T, n_sensors): how far each scaled sensor reads beyond its `rest` level towards its sight side
+    (`sight_side`; negative on the other side, the absolute distance for a sensor judged both ways):
+    what `quiet_mask` compares with each sensor's tolerance."""
+    offset = np.asarray(scaled_x, dtype=np.float64) - np.asarray(rest, dtype=np.float64)
+    toward = sight_side(rest)
+    return np.where(toward == 0, np.abs(offset), toward * offset)
 
 
 def quiet_frames(

@@ -32,10 +32,11 @@ class SegmentationParams:
     lead_in_penalty: activity per frame a lead-in gives up against a real segment of the skill it looks like.
     lead_in_min_evidence_s: the shortest evidence of a segment that begins with a lead-in (≥ min_duration_s),
         so that two short segments in a row stay two skills instead of the first becoming an approach.
-    quiet_tolerance: how near its rest level (the library's `sensor_rest`, scaled) every sensor must read
-        for a frame to be quiet (nothing in sight). On quiet frames a lead-in scores the best activity of
-        any skill, so an approach can begin with a turn that reads as another skill. 0 turns quiet frames
-        off; do so for a library whose demonstrations see something most of the time.
+    quiet_tolerance: how far beyond its rest level (the library's `sensor_rest`, scaled), on the side where
+        it sees something, any sensor may read on a quiet frame (nothing in sight; segmentation/quiet.py).
+        On quiet frames a lead-in scores the best activity of any skill, so an approach can begin with a
+        turn that reads as another skill. 0 turns quiet frames off; do so for a library whose
+        demonstrations see something most of the time.
     side_quiet_tolerance: the same for the library's side sensors (`SkillLibrary.side_sensors`): a wall
         beside the robot, further off than any skill follows it, is still nothing in sight.
     quiet_hold: a segment may hold the first seconds of a quiet run after it, as long as its skill's own
