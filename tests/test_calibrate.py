@@ -60,7 +60,7 @@ def test_the_estimator_has_the_scikit_learn_shape(library, logs) -> None:
     assert segmenter.set_params(min_duration_s=4.0) is segmenter and segmenter.min_duration_s == 4.0
     prepared, truths, streams = logs
     fitted = BehaviorSegmenter(library, grid=SMALL_GRID, refine=False).fit(prepared, truths)
-    assert fitted.params_.switch_cost_s in (0.5, 1.5, 3.0)
+    assert fitted.params_.switch_cost_s in (0.5, SegmentationParams().switch_cost_s, 3.0)  # grid, default
     # the starting point, stage 1, stage 2's weighting on the best three of each subset chosen on
     assert 1 + 4 + 3 <= len(fitted.search_.candidates) <= 1 + 4 + 5
     assert [log.path for log in fitted.calibration_.logs] == [s.source.path for s in streams]
@@ -88,7 +88,9 @@ def test_refinement_finds_a_value_between_the_grid_points() -> None:
     """Three logs that all peak at a switching cost of 2.25 s (1.5 × 1.5, not a grid point) get it; where
     two logs peak low and the third high, what the two agree on is not taken: held out, the third
     log loses by it."""
-    base = Candidate(SegmentationParams(), {"beta": 1.0, "aann": 1.0, "s": 1.0, "context": 1.0})
+    base = Candidate(
+        SegmentationParams(switch_cost_s=1.5), {"beta": 1.0, "aann": 1.0, "s": 1.0, "context": 1.0}
+    )
     stage1 = [base, *(Candidate(SegmentationParams(switch_cost_s=v), base.weights) for v in (0.5, 3.0, 6.0))]
 
     def peaked(at: Sequence[float]):

@@ -58,7 +58,8 @@ SHORTEST_SPAN_SHARE = 0.25
 SHORTEST_SPAN_ADVANTAGE = 0.4
 """The activity margin (on the combination's 0–1 scale) a span as short as the shortest labelled one is
 assumed to have over its neighbours: its two switches may cost at most that margin × its duration. The
-defaults assume as much: their switching cost of 1.5 s keeps our L-demonstration's 7.5-s FRW."""
+defaults keep within it: our L-demonstration's 7.5-s FRW allows 0.4 × 7.5 s / 2 = 1.5 s, and their
+switching cost is 1.0 s."""
 
 
 def span_limits(labels: Sequence[Sequence[Segment]]) -> dict[str, float]:

@@ -17,8 +17,9 @@ from brec_inspect.stream import DEFAULT_RATE_HZ
 
 @dataclass(frozen=True)
 class SegmentationParams:
-    """How readily the search opens a new segment. The defaults were chosen on tuning draws of our own
-    simulator only (`python -m bench.accuracy --tune`; findings in docs/experiments.md).
+    """How readily the search opens a new segment. The defaults were chosen on draws of our own simulator
+    only (`python -m bench.accuracy --tune` on tuning draws; the switching cost, 1.0 s rather than 1.5 s,
+    on 16 spaced random draws with `python -m bench.draws`; findings in docs/experiments.md).
 
     switch_cost_s: activity·seconds a new segment must gain over staying in the current one (the search
         uses switch_cost_s × rate per switch, so it does not depend on the frame rate).
@@ -44,7 +45,7 @@ class SegmentationParams:
         over when the last obstacle goes out of sight.
     """
 
-    switch_cost_s: float = 1.5
+    switch_cost_s: float = 1.0
     min_duration_s: float = 3.0
     unknown_level: float = 0.1
     unknown_min_duration_s: float = 3.0
