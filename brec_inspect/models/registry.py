@@ -43,6 +43,9 @@ class RecognizerEntry:
     mergeable: bool = True
     """Its state is one model per skill, so `SkillLibrary.merged` joins two libraries' arrays; False: a
     merged library goes without it (the entry must then be optional)."""
+    weight: float = 1.0
+    """How much it counts in the default combination of the segmentation
+    (brec_inspect.segmentation.combine.COMBINATION_WEIGHTS); the other readings count every one once."""
 
     def __post_init__(self) -> None:
         if not (self.mergeable or self.optional):
@@ -58,11 +61,14 @@ ENTRIES: tuple[RecognizerEntry, ...] = (
     RecognizerEntry("s", "S-Comparison", "brec_inspect.models.s_comparison", "SComparison"),
     RecognizerEntry(
         "context", "Context-Comparison", "brec_inspect.models.context", "ContextComparison",
-        optional=True, mergeable=False,
+        optional=True, mergeable=False, weight=2.0,
     ),
 )  # fmt: skip
 """The paper's three recognizers (§III A–C), in the paper's order, then Context-Comparison (not in the
-paper: temporal context, brec_inspect.models.context): the order of every listing."""
+paper: temporal context, brec_inspect.models.context): the order of every listing. Context-Comparison
+counts twice in the segmentation's combination: on 16 spaced random draws +0.021 ± 0.008 frame accuracy in
+IR counts, +0.013 ± 0.010 in ROS units against once; four times lost boundary F1 (docs/experiments.md,
+"Context-Comparison counts twice")."""
 
 NAMES: tuple[str, ...] = tuple(e.name for e in ENTRIES)
 """Every recognizer's name, in order: the keys of every activity mapping."""

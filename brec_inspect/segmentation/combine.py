@@ -25,13 +25,13 @@ RECOGNIZER_NAMES: Mapping[str, str] = registry.TITLES
 
 COMBINED = "combined"
 
-COMBINATION_WEIGHTS: Mapping[str, float] = {**dict.fromkeys(RECOGNIZERS, 1.0), "context": 2.0}
-"""How much each recognizer counts in the combination: the paper's three once each, Context-Comparison
-twice. β, AANN and S were weighed against each other with `python -m bench.accuracy --tune` on tuning
-draws and checked on two further draws: equal. Context-Comparison's forest counting twice was measured
-on 16 spaced random-domain draws in IR counts and in ROS units (`bench.draws`, docs/experiments.md,
-"Context-Comparison counts twice"); four times lost boundary F1. Where a recognizer is missing (an
-older or merged library) the others keep their weights."""
+COMBINATION_WEIGHTS: Mapping[str, float] = {e.name: e.weight for e in registry.ENTRIES}
+"""How much each recognizer counts in the combination (`RecognizerEntry.weight`): the paper's three once
+each, Context-Comparison twice. β, AANN and S were weighed against each other with `python -m
+bench.accuracy --tune` on tuning draws and checked on two further draws: equal. Context-Comparison's
+forest counting twice was measured on 16 spaced random-domain draws in IR counts and in ROS units
+(`bench.draws`, docs/experiments.md, "Context-Comparison counts twice"). Where a recognizer is missing
+(an older or merged library) the others keep their weights."""
 
 ALTERNATIVE_WEIGHTS: Mapping[str, float] = dict.fromkeys(RECOGNIZERS, 1.0)
 """The weights the other readings of a log (brec_inspect.interpretations) are searched and ranked with
