@@ -1,10 +1,10 @@
 """Quiet frames (nothing in sight) and how long a skill goes on into them.
 
 A frame is quiet when no scaled sensor reads beyond its rest level (`rest_level`: the median over the
-training demonstrations) on the side where it sees something (`sight_side`): by less than the
-segmentation's tolerance, or within its own noise band where that is
-wider (`noise_level`, learned from the demonstrations: a range sensor in metres spreads its "nothing in
-sight" over a quarter of its scale, an IR count over a few hundredths). With nothing in sight the
+training demonstrations) on the side where it sees something (`sight_side`) by more than the
+segmentation's tolerance, or than its own noise band where that is wider (`noise_level`, learned from the
+demonstrations: a range sensor in metres spreads its "nothing in sight" over a quarter of its scale, an IR
+count over a few hundredths). With nothing in sight the
 recognizers can tell the skills apart only by how the robot moves, while a demonstrator keeps a skill for
 a while after its geometry is out of sight (a slalom goes on past the last cone). Each skill's
 demonstrations show how long: `hold_seconds` is the `HOLD_QUANTILE` percentile of their quiet runs'
