@@ -87,9 +87,9 @@ def test_slalom_reads_as_slalom_first_and_as_alternating_wall_following_among_th
     """The paper's point (§V–VII): the slalom is one SLALOM, or FLW, FRW, FLW, ... Both answers are among
     the top three interpretations: SLALOM first, matching its reading, and one without SLALOM that goes
     from one wall-following side to the other and back. How well that second answer's boundaries match
-    the FLW/FRW reading is measured, not asserted here: 0.57 of the frames on this log (the best of the
-    top three), 0.56 on average over 20 other demonstrators of the nominal robot (docs/experiments.md,
-    "A forest for Context-Comparison")."""
+    the FLW/FRW reading is measured, not asserted here: 0.70 of the frames on this log (the best of the
+    top three), 0.62 on average over 20 other demonstrators of the nominal robot (docs/experiments.md,
+    "A switching cost of 1.0 s")."""
     from brec_inspect.analysis import analyse
     from brec_inspect.importers import load_log
 
