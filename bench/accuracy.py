@@ -54,7 +54,7 @@ from brec_inspect.segmentation import SegmentationParams, segment_activity
 from brec_inspect.segmentation.combine import (
     COMBINATION_WEIGHTS,
     RECOGNIZERS,
-    alternatives_combination,
+    combinations,
     combine,
 )
 from brec_inspect.segmentation.metrics import (
@@ -311,10 +311,11 @@ def reading_rank(ranked, truth: Sequence[Segment], time_s: np.ndarray) -> int | 
 def default_reading(s: Scored) -> tuple[dict[str, np.ndarray], tuple]:
     """The recognizers' activity with their default combination ("combined"), and the ranked
     interpretations of the combination: exactly what `analyse` does ([0] is the default segmentation)."""
-    activity = {**s.activity, "combined": combine(s.activity, training=s.training)}
+    combined, alternatives = combinations(s.activity, training=s.training)
+    activity = {**s.activity, "combined": combined}
     ranked = interpret_activity(
         activity, "combined", s.skills, s.time_s, quiet=quiet_at(s, SegmentationParams()), hold_s=s.hold_s,
-        alternatives=alternatives_combination(s.activity, training=s.training),
+        alternatives=alternatives,
     )  # fmt: skip
     return activity, ranked
 

@@ -18,8 +18,7 @@ from brec_inspect.segmentation.combine import (
     COMBINED,
     RECOGNIZER_NAMES,
     RECOGNIZERS,
-    alternatives_combination,
-    combine,
+    combinations,
 )
 from brec_inspect.segmentation.quiet import quiet_frames as scaled_quiet_frames
 from brec_inspect.stream import DEFAULT_MAX_GAP_S, EventStream, resample
@@ -151,10 +150,9 @@ def analyse(
     params, weights, used = segmentation_for(library, params, weights)
     on_clock = resample(stream, library.params.rate_hz, max_gap_s)
     activity = dict(library.score(on_clock, device=device))
-    alternatives = None
-    if method == COMBINED:
-        alternatives = alternatives_combination(activity, weights, training_activity(library))
-    activity[COMBINED] = combine(activity, weights, training=training_activity(library))
+    activity[COMBINED], alternatives = combinations(activity, weights, training_activity(library))
+    if method != COMBINED:
+        alternatives = None
     quiet = quiet_frames(on_clock, library, params)
     interpretations = interpret_activity(
         activity, method, library.skills, on_clock.time_s, params, search, quiet, library.quiet_hold_s,

@@ -222,8 +222,8 @@ def rank(
     dropping those too close to a better one: the same sequence of skills with boundaries that differ in
     fewer than `min_difference` of the frames. A reading with another sequence of skills is another
     reading, however close (the slalom's FLW FRW FLW FRW FLW is not the same answer as FLW FRW FLW)."""
-    order = sorted(range(first_fixed, len(candidates)), key=lambda i: (-candidates[i][1].score, i))
-    order = [0, *order] if first_fixed else order
+    fixed = [0] if first_fixed else []
+    order = fixed + sorted(range(len(fixed), len(candidates)), key=lambda i: (-candidates[i][1].score, i))
     kept: list[tuple[str, Segmentation]] = []
     for i in order:
         name, seg = candidates[i]

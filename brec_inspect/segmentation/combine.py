@@ -10,7 +10,7 @@ own. The combination is then the weighted mean over recognizers (`COMBINATION_WE
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 
@@ -85,27 +85,21 @@ def combine(
     Raises:
         BrecError: a weighted recognizer is missing, or the matrices differ in shape.
     """
-    if weights is None:
-        weights = {m: w for m, w in COMBINATION_WEIGHTS.items() if m in activity}
-    weights = dict(weights)
-    used = {m: w for m, w in weights.items() if w > 0}
-    if not used:
-        raise BrecError("the combination needs at least one recognizer with a positive weight")
-    missing = sorted(set(used) - set(activity))
-    if missing:
-        raise BrecError(f"the combination needs the activity of {missing}; have {sorted(activity)}")
-    shapes = {np.shape(activity[m]) for m in used}
-    if len(shapes) != 1:
-        raise BrecError(f"the recognizers' activity matrices differ in shape: {sorted(shapes)}")
-    training = training or {}
-    total = sum(used.values())
-    parts = []
-    for method, weight in used.items():
-        levels = np.asarray(activity[method], dtype=np.float64)
-        if training.get(method) is not None:
-            levels = calibrate(levels, training[method])
-        parts.append(weight * levels)
-    return sum(parts) / total
+    used = _used_weights(activity, weights)
+    return _weighted_mean(_calibrated(activity, used, training), used)
+
+
+def combinations(
+    activity: Mapping[str, np.ndarray],
+    weights: Mapping[str, float] | None = None,
+    training: Mapping[str, np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """`combine` and `alternatives_combination` of the same activity, what an analysis segments and
+    what it searches the other readings on, calibrating each recognizer's levels once for both."""
+    used = _used_weights(activity, weights)
+    other = _alternative_weights(activity, weights)
+    levels = _calibrated(activity, {**used, **(other or {})}, training)
+    return _weighted_mean(levels, used), None if other is None else _weighted_mean(levels, other)
 
 
 def alternatives_combination(
@@ -116,9 +110,59 @@ def alternatives_combination(
     """The combination the other readings are searched on (`ALTERNATIVE_WEIGHTS`) where the
     segmentation combines with the default weights (`weights` None) and that differs from it; None
     otherwise (given or calibrated weights serve both, as does a library without Context-Comparison)."""
+    other = _alternative_weights(activity, weights)
+    return None if other is None else combine(activity, other, training)
+
+
+def _alternative_weights(
+    activity: Mapping[str, np.ndarray], weights: Mapping[str, float] | None
+) -> dict[str, float] | None:
+    """`ALTERNATIVE_WEIGHTS` over the recognizers the activity holds, where `alternatives_combination`
+    has a combination of its own; None where it has none."""
     if weights is not None:
         return None
     present = [m for m in RECOGNIZERS if m in activity]
     if all(ALTERNATIVE_WEIGHTS[m] == COMBINATION_WEIGHTS[m] for m in present):
         return None
-    return combine(activity, {m: ALTERNATIVE_WEIGHTS[m] for m in present}, training)
+    return {m: ALTERNATIVE_WEIGHTS[m] for m in present}
+
+
+def _used_weights(
+    activity: Mapping[str, np.ndarray], weights: Mapping[str, float] | None
+) -> dict[str, float]:
+    """The positive weights of a combination (the defaults where None), checked against the activity.
+
+    Raises:
+        BrecError: no positive weight, a weighted recognizer is missing, or the matrices differ in shape.
+    """
+    if weights is None:
+        weights = {m: w for m, w in COMBINATION_WEIGHTS.items() if m in activity}
+    used = {m: float(w) for m, w in dict(weights).items() if w > 0}
+    if not used:
+        raise BrecError("the combination needs at least one recognizer with a positive weight")
+    missing = sorted(set(used) - set(activity))
+    if missing:
+        raise BrecError(f"the combination needs the activity of {missing}; have {sorted(activity)}")
+    shapes = {np.shape(activity[m]) for m in used}
+    if len(shapes) != 1:
+        raise BrecError(f"the recognizers' activity matrices differ in shape: {sorted(shapes)}")
+    return used
+
+
+def _calibrated(
+    activity: Mapping[str, np.ndarray], methods: Iterable[str], training: Mapping[str, np.ndarray] | None
+) -> dict[str, np.ndarray]:
+    """Each named recognizer's levels, on its training scale where `training` has its matrix."""
+    training = training or {}
+    out = {}
+    for method in methods:
+        levels = np.asarray(activity[method], dtype=np.float64)
+        if training.get(method) is not None:
+            levels = calibrate(levels, training[method])
+        out[method] = levels
+    return out
+
+
+def _weighted_mean(levels: Mapping[str, np.ndarray], used: Mapping[str, float]) -> np.ndarray:
+    total = sum(used.values())
+    return sum(weight * levels[method] for method, weight in used.items()) / total
