@@ -523,6 +523,10 @@ def main(argv: list[str] | None = None) -> int:
         "--rest-anchor", action="store_true", help="with --randomized: sensors anchored at rest"
     )
     parser.add_argument(
+        "--no-rest-alignment", action="store_true",
+        help="read every log as scaled, its rest levels not moved onto the library's, to compare",
+    )  # fmt: skip
+    parser.add_argument(
         "--ros-units",
         action="store_true",
         help="with --randomized: every log as a ROS driver publishes it (ranges in metres, a twist)",
@@ -548,6 +552,8 @@ def main(argv: list[str] | None = None) -> int:
                       f"{time.perf_counter() - started:.1f} s")  # fmt: skip
     else:
         library = load_library(args.skills)
+    if args.no_rest_alignment:
+        library.rest_alignment = None
     started = time.perf_counter()
     if args.tune:
         tasks = build_tasks(TUNE_SEED, args.tasks, paper_seeds=TUNE_PAPER_SEEDS)

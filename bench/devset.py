@@ -196,7 +196,7 @@ class FormatScore:
 
 def score_format(
     data: Path, manifest: Mapping, fmt: str, console: Console, quantile: bool = False,
-    rest_anchor: bool = False,
+    rest_anchor: bool = False, rest_alignment: bool = True,
 ) -> FormatScore:  # fmt: skip
     started = time.perf_counter()
     demos = {skill: [data / entry[fmt]] for skill, entry in manifest["demos"].items() if fmt in entry}
@@ -207,6 +207,8 @@ def score_format(
         )
     else:
         library = train_library(demos)
+    if not rest_alignment:  # logs read as scaled, as before brec_inspect.rest_alignment, for comparison
+        library.rest_alignment = None
     trained = time.perf_counter()
     logs = []
     for name, entry in manifest["tasks"].items():
@@ -283,6 +285,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--rest-anchor", action="store_true", help="train with sensors anchored at rest, to compare"
     )
+    parser.add_argument(
+        "--no-rest-alignment", action="store_true",
+        help="read every log as scaled, its rest levels not moved onto the library's, to compare",
+    )  # fmt: skip
     args = parser.parse_args(argv)
     console = Console(highlight=False, width=220)
     manifest_path = args.data / "manifest.json"
@@ -295,7 +301,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"unknown formats {unknown}; choose from {list(FORMATS)}")
     results = []
     for fmt in formats:  # each format's tables as soon as it is scored
-        results.append(score_format(args.data, manifest, fmt, console, args.quantile, args.rest_anchor))
+        results.append(score_format(
+            args.data, manifest, fmt, console, args.quantile, args.rest_anchor, not args.no_rest_alignment
+        ))  # fmt: skip
         if args.per_log:
             console.print(log_table(results[-1]))
         console.print(skill_table(results[-1]))

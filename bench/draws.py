@@ -21,6 +21,8 @@ arg-max (bench.context_members.headline). A variant is a `+`-joined set of:
   that differ only here measure the formats' gap on our own family of robots.
 - `anchor`: sensors anchored at rest (`SkillLibrary.train(rest_anchoring=True)`).
 - `quantile`: the quantile scaler (`SkillLibrary.train(quantile_scaling=True)`).
+- `unaligned`: every log read as scaled, its sensors' rest levels not moved onto the library's
+  (`SkillLibrary.rest_alignment` None; brec_inspect.rest_alignment), as before that step.
 - `net`: Context-Comparison's classifier the torch net it had before the forest
   (`ContextComparison(classifier="net")`) in place of the forest, refitted in the trained library on the
   same scaled demonstrations with the same features, augmentation and seed (with its training activity
@@ -50,7 +52,7 @@ FIRST_DRAW = 11_001
 DRAW_STEP = 1_009
 """Draw k is FIRST_DRAW + k · DRAW_STEP: far enough apart that no two draws share a simulated task."""
 
-OPTIONS = ("counts", "ros", "anchor", "quantile", "net")
+OPTIONS = ("counts", "ros", "anchor", "quantile", "net", "unaligned")
 
 
 @dataclass(frozen=True)
@@ -62,6 +64,7 @@ class Variant:
     rest_anchor: bool
     quantile: bool
     net: bool = False
+    unaligned: bool = False
 
 
 def parse_variant(text: str) -> Variant:
@@ -72,7 +75,9 @@ def parse_variant(text: str) -> Variant:
         raise argparse.ArgumentTypeError(
             f"a variant joins {', '.join(OPTIONS)} with '+' (counts or ros, not both); got {text!r}"
         )
-    return Variant(text, "ros" in words, "anchor" in words, "quantile" in words, "net" in words)
+    return Variant(
+        text, "ros" in words, "anchor" in words, "quantile" in words, "net" in words, "unaligned" in words
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -121,6 +126,8 @@ def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
     library = trained_on(demos, variant.quantile, variant.rest_anchor)
     if variant.net:
         with_net(library, *demonstration_views(library, demos))
+    if variant.unaligned:
+        library.rest_alignment = None
     task_list = build_tasks(draw, tasks, paper_seeds=[draw + i for i in (1, 2, 3)], randomized=True)
     if variant.ros_units:
         task_list = [dataclasses.replace(t, stream=in_ros_units(t.stream)) for t in task_list]

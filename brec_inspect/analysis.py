@@ -94,6 +94,28 @@ def clipping_warning(stream: EventStream, library: SkillLibrary) -> str | None:
     )
 
 
+REST_SHIFT_NOTED = 0.05
+"""A sensor whose rest level the library moves by at least this much (scaled units: several times a
+resting sensor's noise) is named in the analysis' notes."""
+
+
+def rest_alignment_note(stream: EventStream, library: SkillLibrary) -> str | None:
+    """A note naming the sensors of `stream` (on the library clock) whose rest levels lay noticeably off
+    the library's and were moved onto them (brec_inspect.rest_alignment): the user learns that this
+    robot or day reads differently from the demonstrations, and by how much."""
+    shifts = library.rest_shifts(stream)
+    if shifts is None:
+        return None
+    moved = [f"{name} {shift:+.2f}" for name, shift in zip(library.sensor_names, shifts, strict=True)
+             if abs(shift) >= REST_SHIFT_NOTED]  # fmt: skip
+    if not moved:
+        return None
+    return (
+        "sensors resting away from the skill library's rest levels were moved onto them (another robot's "
+        f"ambient light or calibration): {', '.join(moved)} of their scaled range"
+    )
+
+
 DEFAULT_SEGMENTATION = "default parameters"
 GIVEN_SEGMENTATION = "given parameters"
 
@@ -161,7 +183,7 @@ def analyse(
     warnings = tuple(
         f"no new sample for {g.duration_s:.3g} s from t={g.start_s:.6g} s (values held)"
         for g in on_clock.gaps
-    ) + tuple(w for w in [clipping_warning(on_clock, library)] if w)
+    ) + tuple(w for w in [clipping_warning(on_clock, library), rest_alignment_note(on_clock, library)] if w)
     return Analysis(
         log=stream.source.path,
         stream=on_clock,

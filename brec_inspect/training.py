@@ -1,5 +1,5 @@
 """Training a skill library as brec-inspect uses it: the recognizers, the quiet-frame statistics the
-segmentation needs, and the robot's side sensors.
+segmentation needs, the robot's side sensors, and each log's rest levels moved onto the library's.
 
 Each part has its owner: `SkillLibrary.train` fits the recognizers (models), `quiet_statistics` and
 `side_sensor_mask` describe the scaled demonstrations (segmentation). Models never import segmentation, so
@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from brec_inspect.rest_alignment import DEFAULT_BAND
 from brec_inspect.scaling import ChannelScaler
 from brec_inspect.segmentation.quiet import quiet_statistics
 from brec_inspect.stream import EventStream
@@ -32,12 +33,15 @@ def train_skill_library(
     quantile_scaling: bool | None = None,
     methods: Sequence[str] | None = None,
     rest_anchoring: bool | None = None,
+    rest_alignment: bool = True,
 ) -> SkillLibrary:
     """A library of every skill in `demos` (raw units, each on its own clock), with its quiet statistics.
 
     `params`, `progress`, `scaler`, `methods`: as `SkillLibrary.train`; `quantile_scaling` and
     `rest_anchoring` too (None: its defaults, min–max, not anchored). `side_sensors`: the sensors that look
-    sideways; None: learned from the scaled demonstrations (`side_sensor_mask`).
+    sideways; None: learned from the scaled demonstrations (`side_sensor_mask`). `rest_alignment`: whether
+    the library moves each log's sensor rest levels onto its own before the recognizers read the log
+    (brec_inspect.rest_alignment, `DEFAULT_BAND`); the demonstrations are trained on as scaled either way.
 
     Raises:
         LibraryError: as `SkillLibrary.train`.
@@ -57,4 +61,5 @@ def train_skill_library(
         library.side_sensors = tuple(np.asarray(library.sensor_names, dtype=object)[statistics.side])
     library.sensor_rest, library.quiet_hold_s = statistics.rest, statistics.hold_s
     library.sensor_noise = statistics.noise
+    library.rest_alignment = DEFAULT_BAND if rest_alignment else None
     return library

@@ -317,7 +317,12 @@ def test_a_library_extended_with_new_skills_scores_the_old_ones_unchanged(librar
     assert both.skills == ("LEFT", "RIGHT", "RIGHT2")
     assert len(both.training_files) == 4
     probe = _probe(logs)
-    old, new = library.score(probe), both.score(probe)
+    # the merged rest level lies between the two libraries' (`_merged_rest`), so a log aligned to it reads
+    # a little differently; read as scaled, the old skills' recognizers score exactly as before
+    assert both.rest_alignment == library.rest_alignment is not None
+    as_scaled = library.calibrated(library.calibration)
+    as_scaled.rest_alignment = both.rest_alignment = None
+    old, new = as_scaled.score(probe), both.score(probe)
     # Context-Comparison is one classifier over all of a library's skills: a merged library goes without it
     assert both.methods == ("beta", "aann", "s") and "context" in library.methods
     for method in both.methods:
@@ -376,12 +381,15 @@ def test_a_member_twice_is_refused(library, tmp_path):
 
 
 def test_training_activity_is_each_models_mean_on_each_skills_demos(library, logs, tmp_path):
-    # M[i, j] = mean over skill i's training demos (on the library clock) of skill j's activity
+    # M[i, j] = mean over skill i's training demos (on the library clock, scaled as the recognizers were
+    # trained on them: not moved onto the rest level, which only logs read later are) of skill j's activity
     demos = {"LEFT": [logs["left1"], logs["left2"]], "RIGHT": [logs["right"]]}
+    as_trained = library.calibrated(library.calibration)
+    as_trained.rest_alignment = None
     for method, matrix in library.training_activity.items():
         assert matrix.shape == (2, 2)
         for i, skill in enumerate(library.skills):
-            levels = np.vstack([library.score(resample(load_log(p), 10.0))[method] for p in demos[skill]])
+            levels = np.vstack([as_trained.score(resample(load_log(p), 10.0))[method] for p in demos[skill]])
             np.testing.assert_allclose(matrix[i], levels.mean(axis=0))
     reloaded = SkillLibrary.load(_save(library, tmp_path / "lib.brec"))
     for method, matrix in library.training_activity.items():
@@ -403,7 +411,7 @@ def test_the_rest_level_is_what_the_sensors_read_most_and_marks_quiet_frames(lib
     """The rest level is each scaled sensor's median over all training samples; a frame is quiet only
     where every sensor is within the tolerance of it."""
     demos = [load_log(logs[k]) for k in ("left1", "left2", "right")]
-    scaled = np.vstack([library.scale(resample(d, 10.0))[0].x for d in demos])
+    scaled = np.vstack([library.scaler.transform(resample(d, 10.0))[0].x for d in demos])
     np.testing.assert_allclose(library.sensor_rest, np.median(scaled, axis=0))
     probe = _probe(logs)
     assert not _quiet_frames(library, probe, 0.05).any()  # the right wall is in sight the whole time
@@ -452,6 +460,7 @@ def test_merged_libraries_keep_a_rest_level(library, logs):
     )  # fmt: skip
     both = library.merged(extra)
     assert both.sensor_rest is not None
+    assert both.rest_alignment == library.rest_alignment is not None  # both read logs aligned
     low = np.minimum(library.sensor_rest, extra.sensor_rest)
     high = np.maximum(library.sensor_rest, extra.sensor_rest)
     assert np.all((low - 1e-12 <= both.sensor_rest) & (both.sensor_rest <= high + 1e-12))
@@ -550,8 +559,9 @@ def test_a_missing_or_bad_hold_array(library, tmp_path):
 
 
 def _as_older_file(library: SkillLibrary, path: Path) -> Path:
-    """The library as a file written before the quantile scaler and Context-Comparison: min–max scaler,
-    three recognizers (the same manifest and arrays, less what is new)."""
+    """The library as a file written before the quantile scaler, Context-Comparison and the rest
+    alignment: min–max scaler, three recognizers, logs read as scaled (the same manifest and arrays, less
+    what is new)."""
     with zipfile.ZipFile(io.BytesIO(library.to_bytes())) as z:
         manifest = json.loads(z.read("manifest.json"))
         with np.load(io.BytesIO(z.read("arrays.npz")), allow_pickle=False) as npz:
@@ -560,7 +570,7 @@ def _as_older_file(library: SkillLibrary, path: Path) -> Path:
     for k in new:
         del arrays[k]
     manifest["arrays"] = sorted(arrays)
-    del manifest["recognizers"]["context"], manifest["scaler"]["kind"]
+    del manifest["recognizers"]["context"], manifest["scaler"]["kind"], manifest["rest_alignment"]
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)
     with zipfile.ZipFile(path, "w") as z:

@@ -81,6 +81,10 @@ QUIET_HOLD = "rest/hold_s"
 SEGMENTATION = "segmentation"
 """Manifest section: the calibrated segmentation (`brec_inspect.segmentation.calibration`; optional,
 a library without it is not calibrated). The recognizers' arrays do not change with it."""
+REST_ALIGNMENT = "rest_alignment"
+"""Manifest section {"band": b}: each log's sensors have their rest levels moved onto the library's,
+looked for within b of it (`SkillLibrary.rest_alignment`, brec_inspect.rest_alignment; optional, a
+library without it reads logs as scaled, as every library written before it did)."""
 SCALER_KNOTS = "scaler/knots"
 """Array: the quantile scaler's knots (n_channels × knots); libraries without it scale min–max."""
 SCALER_ANCHOR = "scaler/anchor"
@@ -112,6 +116,7 @@ class LibraryContents:
     side_sensors: tuple[str, ...]
     calibration: Calibration | None = None
     sensor_noise: np.ndarray | None = None
+    rest_alignment: float | None = None
 
     def as_arguments(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -168,6 +173,8 @@ def library_bytes(library: SkillLibrary) -> bytes:
     manifest["arrays"] = sorted(arrays)
     if library.calibration is not None:
         manifest[SEGMENTATION] = library.calibration.to_dict()
+    if library.rest_alignment is not None:
+        manifest[REST_ALIGNMENT] = {"band": library.rest_alignment}
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr(_member(MANIFEST), json.dumps(manifest, indent=1, ensure_ascii=False) + "\n")
@@ -338,7 +345,21 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
         skills, sensors, actions, scaler, params, files, recognizers,
         manifest.get("brec_inspect_version", ""), samples if len(samples) == len(files) else (),
         training_activity, sensor_rest, quiet_hold, side, calibration, noise,
+        _read_rest_alignment(manifest, where),
     )  # fmt: skip
+
+
+def _read_rest_alignment(manifest: Mapping, where: str) -> float | None:
+    """The rest alignment's band, a number in (0, 1]; None where the manifest has no such section."""
+    if REST_ALIGNMENT not in manifest:
+        return None
+    entry = manifest[REST_ALIGNMENT]
+    band = entry.get("band") if isinstance(entry, dict) else None
+    if not (_is_number(band) and 0.0 < band <= 1.0):
+        raise LibraryError(
+            f'{where}: bad manifest: {REST_ALIGNMENT} must be {{"band": a number in (0, 1]}}, got {entry!r}'
+        )
+    return float(band)
 
 
 def _read_scaler(

@@ -10,7 +10,8 @@ compute segmentation, so `brec_inspect.training.train_skill_library` (above both
 here, then has the segmentation describe the scaled demonstrations (`prepared`) and stores the result.
 Likewise it carries the segmentation parameters that `calibrate` fitted to labelled logs as the
 segmentation's own value type (`segmentation.calibration.Calibration`), the one thing models import from
-segmentation.
+segmentation. Once it has the rest levels, `scale` reads every log with its sensors' own rest levels moved
+onto them (`rest_alignment`, brec_inspect.rest_alignment), what each recognizer sees.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from brec_inspect.models.base import Recognizer, TrainingProgress
 from brec_inspect.models.brec_format import SKILL_NAME
 from brec_inspect.models.channels import align_channels, roles_in_order
 from brec_inspect.models.training_params import TrainingParams
+from brec_inspect.rest_alignment import aligned_to_rest, rest_shifts
 from brec_inspect.results import LibrarySummary
 from brec_inspect.scaling import QUANTILE_SCALING, REST_ANCHORING, ChannelScaler, rest_anchor
 from brec_inspect.segmentation.calibration import Calibration  # the value type only (module docstring)
@@ -73,6 +75,7 @@ class SkillLibrary:
         side_sensors: Sequence[str] = (),
         calibration: Calibration | None = None,
         sensor_noise: np.ndarray | None = None,
+        rest_alignment: float | None = None,
     ) -> None:
         self.skills: tuple[str, ...] = tuple(skills)
         self.sensor_names: tuple[str, ...] = tuple(sensor_names)
@@ -110,6 +113,10 @@ class SkillLibrary:
         )
         """(n_sensors,) each scaled sensor's noise round its rest level (segmentation.quiet.noise_level):
         on quiet frames a sensor may read anywhere in its noise band. None like `sensor_rest`."""
+        self.rest_alignment: float | None = None if rest_alignment is None else float(rest_alignment)
+        """The band (scaled units) within which each log's own sensor rest levels are looked for and
+        moved onto `sensor_rest` before the recognizers read it (brec_inspect.rest_alignment); None: logs
+        are read as scaled (libraries written before it, or trained without it)."""
         self.calibration: Calibration | None = calibration
         """The segmentation fitted to the user's labelled logs (`brec-inspect calibrate`); None: not
         calibrated, the defaults apply."""
@@ -218,7 +225,9 @@ class SkillLibrary:
         labeled. Every skill's models are independent, so this is sound when both were trained on the
         same channels, scaler, clock and hyper-parameters. It holds the recognizers both hold that keep
         one model per skill (`registry.mergeable`); one with a single model over all skills of its library
-        is not kept (retrain on all skills to have it).
+        is not kept (retrain on all skills to have it). Its rest level lies between the two (`_merged_rest`);
+        it aligns logs to that level where both align them (`rest_alignment`), so a log may read a little
+        differently to the old skills' models than through this library alone.
 
         Raises:
             LibraryError: one line naming what differs, or the skill that is in both.
@@ -264,6 +273,7 @@ class SkillLibrary:
             else self.quiet_hold_s + other.quiet_hold_s,
             self.side_sensors,
             sensor_noise=_merged_noise(self, other),
+            rest_alignment=self.rest_alignment if self.rest_alignment == other.rest_alignment else None,
         )  # fmt: skip
 
     def calibrated(self, calibration: Calibration | None) -> SkillLibrary:
@@ -285,8 +295,21 @@ class SkillLibrary:
 
     def scale(self, stream: EventStream) -> tuple[EventStream, int]:
         """The stream aligned to the library's channels and scaled to [0, 1] with its scaler (values
-        outside the training range are clipped), and how many values were clipped."""
-        return self.scaler.transform(self.align(stream))
+        outside the training range are clipped), its sensors' rest levels moved onto the library's where
+        it says so (`rest_alignment`), and how many values the scaler clipped."""
+        scaled, clipped = self.scaler.transform(self.align(stream))
+        if self.rest_alignment is None or self.sensor_rest is None:
+            return scaled, clipped
+        x = aligned_to_rest(scaled.x, self.sensor_rest, self.rest_alignment)
+        return dataclasses.replace(scaled, x=x), clipped
+
+    def rest_shifts(self, stream: EventStream) -> np.ndarray | None:
+        """(n_sensors,) how far (scaled units) `scale` moves each sensor of this log to put its rest level
+        on the library's (brec_inspect.rest_alignment); None where the library reads logs as scaled."""
+        if self.rest_alignment is None or self.sensor_rest is None:
+            return None
+        scaled, _ = self.scaler.transform(self.align(stream))
+        return rest_shifts(scaled.x, self.sensor_rest, self.rest_alignment)
 
     def score(
         self, stream: EventStream, methods: Sequence[str] | None = None, device: str = "cpu"
@@ -350,6 +373,7 @@ class SkillLibrary:
 _ARGUMENTS = (
     "skills", "sensor_names", "action_names", "scaler", "params", "training_files", "recognizers", "version",
     "training_samples", "training_activity", "sensor_rest", "quiet_hold_s", "side_sensors", "sensor_noise",
+    "rest_alignment",
 )  # fmt: skip
 """SkillLibrary's constructor arguments, each kept as an attribute of the same name."""
 
