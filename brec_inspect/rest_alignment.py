@@ -14,8 +14,9 @@ readings in the fullest bin). A sensor rests for long stretches of almost any lo
 the mode finds it where a mean or a low percentile finds a wall or an obstacle instead. It is taken for
 the rest level only where it is a pile: at least `MIN_PILE` of the log's frames within a bin of it. A wall
 that an operator follows reads over a spread of levels as the distance changes: the side sensors of the
-sample FLW, FRW and CORRIDOR demonstrations hold 0.04–0.22 of their frames within a bin of their fullest,
-the resting sensors of all five 0.72–1.0 (and half the sensors of our random draws' tasks more than 0.73).
+sample FLW, FRW and CORRIDOR demonstrations, which see a wall the whole log, hold 0.04–0.22 of their
+frames within a bin of their fullest, the sensors that rest for most of a demonstration 0.72–1.0 (and
+half the sensors of our random draws' tasks more than 0.73).
 So a sensor that sees a wall the whole log is left as it is, and so is a log shorter than `MIN_FRAMES`.
 
 What it cannot do: a sensor that sees one thing at one steady level for most of a log and never rests is

@@ -347,6 +347,9 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
         lambda: with_array("calibration/s", np.zeros((len(manifest["skills"]), 10**6))),
     )
     yield "quiet hold -1 s", lambda: with_array("rest/hold_s", -np.ones_like(arrays["rest/hold_s"]))
+    yield "rest alignment band 2", lambda: with_manifest(rest_alignment={"band": 2.0})
+    yield "rest alignment band a string", lambda: with_manifest(rest_alignment={"band": "wide"})
+    yield "rest alignment not an object", lambda: with_manifest(rest_alignment=[0.3])
     yield (
         "50,000 npz members",
         lambda: library_bytes(manifest, npz_bytes(arrays, {f"x{k}.npy": b"" for k in range(50_000)})),

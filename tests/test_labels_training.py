@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import sys
 from pathlib import Path
@@ -181,3 +182,34 @@ def test_base_library_is_extended_with_the_labeled_skills_and_its_own_skills_sta
         np.testing.assert_array_equal(extended.score(stream)[method][:, :2], scores[method])
     clash = run_cli("train", "-o", out, "--from-labels", log, "--base", out, "-q")
     assert_clean_error(clash, "already has skill(s) 'left wall', 'right wall', 'corridor'")
+
+
+def test_an_extension_learns_its_demonstrations_as_the_base_reads_them():
+    """A user's robot whose sensors rest elsewhere: the new skill is learned from its demonstration moved
+    onto the base library's rest levels, the extended library keeps those levels, and the base skills
+    score exactly as before, aligned as the base aligns."""
+    from brec_inspect.labels.training import as_the_base_reads, extend_library
+    from brec_inspect.models.library import TrainingParams
+    from brec_inspect.rest_alignment import HISTOGRAM_BIN
+    from brec_inspect.stream import resample
+    from brec_inspect.training import train_skill_library
+    from lab.simulator import simulate_skill_demo
+
+    params = TrainingParams(epochs=10)
+    demos = {k: [simulate_skill_demo(k, seed=0, n_samples=600).to_stream()] for k in ("AVOID", "SLALOM")}
+    base = train_skill_library(demos, params, methods=("beta", "aann", "s"))
+    assert base.rest_alignment is not None
+    wall = simulate_skill_demo("FLW", seed=1, n_samples=600).to_stream()
+    brighter = dataclasses.replace(wall, x=wall.x + np.array([0, 0, 90, 90, 0, 0, 0, 0.0]))
+    on_clock = resample(brighter, base.params.rate_hz)
+    moved = base.rest_shifts(on_clock)
+    assert np.all(np.abs(moved[[2, 3]]) >= 0.05)  # the front sensors rest 90 counts up
+    read = as_the_base_reads(base, brighter)
+    # as the base reads it: on its rest levels, to within the estimate's one histogram bin
+    assert np.all(np.abs(base.rest_shifts(read)) < HISTOGRAM_BIN)
+    extended = extend_library(base, {"wall": [brighter]})
+    assert extended.skills == ("AVOID", "SLALOM", "wall")
+    np.testing.assert_array_equal(extended.sensor_rest, base.sensor_rest)
+    assert extended.rest_alignment == base.rest_alignment
+    for method, levels in base.score(on_clock).items():
+        np.testing.assert_array_equal(extended.score(on_clock)[method][:, :2], levels)

@@ -87,6 +87,9 @@ REASONS = {
     "2,000,000 patterns": "got (800,) and (2000000, 10)",
     "calibration 1e6 long": "'calibration/s' has shape (5, 1000000), expected (5, 5)",
     "quiet hold -1 s": "'rest/hold_s' must hold durations ≥ 0 s",
+    "rest alignment band 2": "rest_alignment must be",
+    "rest alignment band a string": "rest_alignment must be",
+    "rest alignment not an object": "rest_alignment must be",
     "50,000 npz members": "in arrays.npz: a zip directory of 50",  # 50,000 and the library's own arrays
     "member name ../escape": "unexpected member '../escape'",
     "member twice": "a member appears twice",

@@ -8,6 +8,7 @@ with minimum durations tuned for a mobile robot's half-minute sections.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -19,7 +20,7 @@ from brec_inspect.importers.base import ImportOptions
 from brec_inspect.labels.spans import TOUCH_S
 from brec_inspect.labels.store import labelled_import_options, labels_path_for, read_labels
 from brec_inspect.results import Segment
-from brec_inspect.stream import EventStream
+from brec_inspect.stream import EventStream, resample
 
 if TYPE_CHECKING:
     from brec_inspect.models.base import TrainingProgress
@@ -114,6 +115,11 @@ def extend_library(
     so the base skills score exactly as before. It holds the base's recognizers that keep one model per
     skill (brec_inspect.models.registry.mergeable): Context-Comparison is left out.
 
+    The new skills learn their demonstrations as the base library reads them (`as_the_base_reads`: their
+    sensors' rest levels moved onto the base's, brec_inspect.rest_alignment), and the extended library
+    keeps the base's rest levels: a user's own robot, whose sensors rest elsewhere, then reads alike to
+    the base skills and the new ones.
+
     Raises:
         LibraryError: a label name that is already a skill of the base library, or channels that differ.
     """
@@ -130,11 +136,25 @@ def extend_library(
             base.check_compatible(stream)
     from brec_inspect.models import registry
 
+    read = {name: [as_the_base_reads(base, s) for s in streams] for name, streams in demos.items()}
     new = train_skill_library(
-        demos, base.params, progress=progress, scaler=base.scaler, side_sensors=base.side_sensors,
+        read, base.params, progress=progress, scaler=base.scaler, side_sensors=base.side_sensors,
         methods=registry.mergeable(base.methods),  # what the merge keeps: the others are not trained
     )  # fmt: skip
-    return base.merged(new)
+    extended = base.merged(new)
+    if base.sensor_rest is not None and base.rest_alignment is not None:
+        extended.sensor_rest = base.sensor_rest  # the new skills learned on it
+    return extended
+
+
+def as_the_base_reads(base: SkillLibrary, stream: EventStream) -> EventStream:
+    """A demonstration on the base library's clock and channel order, its sensors' rest levels moved onto
+    the base's as `SkillLibrary.scale` moves a log's (and clipped to the base's range as it clips), back
+    in raw units; the stream as it is on that clock where the base reads logs as scaled."""
+    on_clock = base.align(resample(stream, base.params.rate_hz))
+    if base.rest_alignment is None or base.sensor_rest is None:
+        return on_clock
+    return dataclasses.replace(on_clock, x=base.scaler.raw_values(base.scale(on_clock)[0].x))
 
 
 def _joined(segments: Sequence[Segment]) -> list[Segment]:
