@@ -142,7 +142,7 @@ def extend_library(
         methods=registry.mergeable(base.methods),  # what the merge keeps: the others are not trained
     )  # fmt: skip
     extended = base.merged(new)
-    if base.sensor_rest is not None and base.rest_alignment is not None:
+    if base.aligns_logs:
         extended.sensor_rest = base.sensor_rest  # the new skills learned on it
     return extended
 
@@ -152,7 +152,7 @@ def as_the_base_reads(base: SkillLibrary, stream: EventStream) -> EventStream:
     the base's as `SkillLibrary.scale` moves a log's (and clipped to the base's range as it clips), back
     in raw units; the stream as it is on that clock where the base reads logs as scaled."""
     on_clock = base.align(resample(stream, base.params.rate_hz))
-    if base.rest_alignment is None or base.sensor_rest is None:
+    if not base.aligns_logs:
         return on_clock
     return dataclasses.replace(on_clock, x=base.scaler.raw_values(base.scale(on_clock)[0].x))
 

@@ -293,12 +293,17 @@ class SkillLibrary:
         """The stream with its channels in the library's order (same names and roles required)."""
         return align_channels(stream, self.sensor_names, self.action_names)
 
+    @property
+    def aligns_logs(self) -> bool:
+        """Whether `scale` moves each log's sensor rest levels onto `sensor_rest` (`rest_alignment`)."""
+        return self.rest_alignment is not None and self.sensor_rest is not None
+
     def scale(self, stream: EventStream) -> tuple[EventStream, int]:
         """The stream aligned to the library's channels and scaled to [0, 1] with its scaler (values
         outside the training range are clipped), its sensors' rest levels moved onto the library's where
         it says so (`rest_alignment`), and how many values the scaler clipped."""
         scaled, clipped = self.scaler.transform(self.align(stream))
-        if self.rest_alignment is None or self.sensor_rest is None:
+        if not self.aligns_logs:
             return scaled, clipped
         x = aligned_to_rest(scaled.x, self.sensor_rest, self.rest_alignment)
         return dataclasses.replace(scaled, x=x), clipped
@@ -306,7 +311,7 @@ class SkillLibrary:
     def rest_shifts(self, stream: EventStream) -> np.ndarray | None:
         """(n_sensors,) how far (scaled units) `scale` moves each sensor of this log to put its rest level
         on the library's (brec_inspect.rest_alignment); None where the library reads logs as scaled."""
-        if self.rest_alignment is None or self.sensor_rest is None:
+        if not self.aligns_logs:
             return None
         scaled, _ = self.scaler.transform(self.align(stream))
         return rest_shifts(scaled.x, self.sensor_rest, self.rest_alignment)
