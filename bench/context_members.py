@@ -87,11 +87,16 @@ def parse_variant(text: str) -> tuple[int, int]:
 
 def context_training_activity(library, on_clock: Mapping[str, Sequence[EventStream]]) -> np.ndarray:
     """Context-Comparison's mean activity over each skill's demonstrations, as the library records it
-    for the calibrated combination (`SkillLibrary.train`), for its current recognizer."""
-    return np.vstack(
-        [np.vstack([library.score(s, ["context"])["context"] for s in on_clock[skill]]).mean(axis=0)
-         for skill in library.skills]
-    )  # fmt: skip
+    for the calibrated combination (`SkillLibrary.train`: the demonstrations as scaled, not moved onto
+    the library's rest levels), for its current recognizer."""
+    alignment, library.rest_alignment = library.rest_alignment, None
+    try:
+        return np.vstack(
+            [np.vstack([library.score(s, ["context"])["context"] for s in on_clock[skill]]).mean(axis=0)
+             for skill in library.skills]
+        )  # fmt: skip
+    finally:
+        library.rest_alignment = alignment
 
 
 def headline(scored: Sequence[Scored]) -> tuple[float, float, float]:
@@ -148,8 +153,8 @@ def draw_fits(
     demos = randomized_demos(draw)
     library = trained_on(demos)
     rate = library.params.rate_hz
+    with_net(library, demos)  # the nets' baseline: the library as it was before the forest
     on_clock, scaled = demonstration_views(library, demos)
-    with_net(library, on_clock, scaled)  # the nets' baseline: the library as it was before the forest
     task_list = build_tasks(draw, tasks, paper_seeds=[draw + i for i in (1, 2, 3)], randomized=True)
     scored = score_tasks(task_list, library)
     task_streams = [resample(t.stream, rate, DEFAULT_MAX_GAP_S) for t in task_list]

@@ -27,6 +27,11 @@ arg-max (bench.context_members.headline). A variant is a `+`-joined set of:
   (`ContextComparison(classifier="net")`) in place of the forest, refitted in the trained library on the
   same scaled demonstrations with the same features, augmentation and seed (with its training activity
   for the calibrated combination).
+- `forest5`: Context-Comparison's forest grown on five augmentation draws of the demonstrations, 10 of
+  its 50 trees on each (`ContextComparison(members=5)`), refitted the same way.
+- `reseeded`: Context-Comparison refitted the same way with the library's seed + 1 (its augmentation,
+  splice and tree draws), its settings unchanged: what the seed alone moves, the spread a setting's
+  difference must stand out of.
 
 The first variant is the baseline every other is compared with. The default draws are spaced (DRAW_STEP)
 so that no two share the L- and slalom tasks `--randomized` simulates from DRAW + 1 to DRAW + 3, and
@@ -52,7 +57,7 @@ FIRST_DRAW = 11_001
 DRAW_STEP = 1_009
 """Draw k is FIRST_DRAW + k · DRAW_STEP: far enough apart that no two draws share a simulated task."""
 
-OPTIONS = ("counts", "ros", "anchor", "quantile", "net", "unaligned")
+OPTIONS = ("counts", "ros", "anchor", "quantile", "net", "unaligned", "forest5", "reseeded")
 
 
 @dataclass(frozen=True)
@@ -65,6 +70,8 @@ class Variant:
     quantile: bool
     net: bool = False
     unaligned: bool = False
+    forest5: bool = False
+    reseeded: bool = False
 
 
 def parse_variant(text: str) -> Variant:
@@ -76,7 +83,8 @@ def parse_variant(text: str) -> Variant:
             f"a variant joins {', '.join(OPTIONS)} with '+' (counts or ros, not both); got {text!r}"
         )
     return Variant(
-        text, "ros" in words, "anchor" in words, "quantile" in words, "net" in words, "unaligned" in words
+        text, "ros" in words, "anchor" in words, "quantile" in words, "net" in words, "unaligned" in words,
+        "forest5" in words, "reseeded" in words,
     )  # fmt: skip
 
 
@@ -95,21 +103,35 @@ def demonstration_views(
     library, demos: Mapping[str, Sequence[EventStream]]
 ) -> tuple[dict[str, list[EventStream]], dict[str, list[EventStream]]]:
     """The library's demonstrations (raw units, as it was trained on them) on its clock, and scaled as
-    its recognizers train on them: what refitting Context-Comparison in it needs."""
+    its recognizers train on them (as scaled, not moved onto the library's rest levels, as
+    brec_inspect.training reads them): what refitting Context-Comparison in it needs."""
     rate = library.params.rate_hz
     on_clock = {skill: [resample(s, rate) for s in streams] for skill, streams in demos.items()}
-    scaled = {skill: [library.prepared(s) for s in streams] for skill, streams in demos.items()}
+    alignment, library.rest_alignment = library.rest_alignment, None
+    try:
+        scaled = {skill: [library.prepared(s) for s in streams] for skill, streams in demos.items()}
+    finally:
+        library.rest_alignment = alignment
     return on_clock, scaled
 
 
-def with_net(library, on_clock, scaled) -> None:
+def with_net(library, demos: Mapping[str, Sequence[EventStream]]) -> None:
     """Replace the library's Context-Comparison by one with the net for its classifier, fitted on its
-    scaled demonstrations (`demonstration_views`), with its training activity for the combination."""
+    demonstrations, with its training activity for the combination (`with_context`)."""
+    with_context(library, demos, classifier="net")
+
+
+def with_context(library, demos: Mapping[str, Sequence[EventStream]], **settings) -> None:
+    """Replace the library's Context-Comparison by one with these settings (its own defaults otherwise,
+    the library's clock, and its seed unless `seed` is given), fitted on the library's demonstrations
+    and its training activity recorded, both as training does them: on the demonstrations as scaled, not
+    moved onto the library's rest levels (brec_inspect.training)."""
     from bench.context_members import context_training_activity
 
-    rate = library.params.rate_hz
-    net = ContextComparison(classifier="net", seed=library.params.seed, rate_hz=rate)
-    library.recognizers["context"] = net.fit(scaled)
+    on_clock, scaled = demonstration_views(library, demos)
+    settings = {"seed": library.params.seed, **settings}
+    model = ContextComparison(rate_hz=library.params.rate_hz, **settings)
+    library.recognizers["context"] = model.fit(scaled)
     library.training_activity = {
         **library.training_activity, "context": context_training_activity(library, on_clock)
     }  # fmt: skip
@@ -125,7 +147,10 @@ def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
     demos = randomized_demos(draw, variant.ros_units)
     library = trained_on(demos, variant.quantile, variant.rest_anchor)
     if variant.net:
-        with_net(library, *demonstration_views(library, demos))
+        with_net(library, demos)
+    if variant.forest5 or variant.reseeded:
+        members, seed = (5 if variant.forest5 else 1), library.params.seed + variant.reseeded
+        with_context(library, demos, members=members, seed=seed)
     if variant.unaligned:
         library.rest_alignment = None
     task_list = build_tasks(draw, tasks, paper_seeds=[draw + i for i in (1, 2, 3)], randomized=True)

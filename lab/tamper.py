@@ -297,6 +297,9 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
     yield "context/settings stride 0.5", lambda: with_array("context/settings", np.array([30, 4, 0, 0.5]))
     yield "recognizers.context.trees 10^9", lambda: with_manifest(recognizers__context__trees=10**9)
     yield "context/forest/settings leaves 0", lambda: with_array("context/forest/settings", np.array([0, 5]))
+    members = "context/forest/members"  # a one-member forest's file has none: added, and listed
+    yield "forest members 2.5", lambda: _listed(manifest, arrays, {members: np.array([2.5])})
+    yield "forest members past its trees", lambda: _listed(manifest, arrays, {members: np.array([1000])})
     left, right = arrays["context/forest/left"], arrays["context/forest/right"]
     split = int(np.flatnonzero(left >= 0)[0])
     yield (

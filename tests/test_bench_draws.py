@@ -1,11 +1,25 @@
 """The paired comparison the many-draws benchmark judges settings by (bench/draws.py)."""
 
 import argparse
+import dataclasses
 import math
 
+import numpy as np
 import pytest
 
-from bench.draws import DRAW_STEP, FIRST_DRAW, DrawFigures, paired_difference, parse_variant, summary
+from bench.draws import (
+    DRAW_STEP,
+    FIRST_DRAW,
+    DrawFigures,
+    demonstration_views,
+    paired_difference,
+    parse_variant,
+    summary,
+)
+from brec_inspect.importers import load_log
+from brec_inspect.models.library import SkillLibrary, default_library_path
+from brec_inspect.stream import resample
+from lab.default_library import sample_skill_paths
 
 
 def test_a_variant_joins_units_and_scaler_options():
@@ -13,6 +27,8 @@ def test_a_variant_joins_units_and_scaler_options():
     assert (v.ros_units, v.rest_anchor, v.quantile) == (True, True, False)
     assert not parse_variant("counts").ros_units
     assert parse_variant("counts+net").net and not parse_variant("ros").net
+    assert parse_variant("ros+forest5").forest5 and not parse_variant("ros").forest5
+    assert parse_variant("counts+reseeded").reseeded and not parse_variant("counts+forest5").reseeded
     for bad in ("counts+ros", "metres", "ros+"):
         with pytest.raises(argparse.ArgumentTypeError):
             parse_variant(bad)
@@ -50,3 +66,18 @@ def test_the_summary_reports_each_variant_against_the_first():
     text = summary(rows, variants)
     assert "ros − counts" in text
     assert "frame accuracy: -0.100 ± 0.100 (0 up, 1 down)" in text
+
+
+def test_a_refit_reads_the_demonstrations_as_training_did_and_leaves_the_library_aligning_logs():
+    # Context-Comparison refitted in a trained library (the `net` and `forest5` variants) must learn from
+    # the demonstrations as training read them, as scaled: not moved onto the library's rest levels, as
+    # a log is. A demonstration under another robot's ambient light tells the two apart.
+    library = SkillLibrary.load(default_library_path())
+    stream = load_log(sample_skill_paths()["FLW"])
+    ambient = np.array([0.0, 200.0, 200.0, 100.0, 200.0, 0.0, 120.0, 160.0])
+    brighter = dataclasses.replace(stream, x=stream.x + ambient)
+    _, scaled = demonstration_views(library, {"FLW": [brighter]})
+    as_trained, _ = library.scaler.transform(library.align(resample(brighter, library.params.rate_hz)))
+    np.testing.assert_array_equal(scaled["FLW"][0].x, as_trained.x)
+    assert library.aligns_logs  # restored
+    assert not np.allclose(library.prepared(brighter).x, as_trained.x, atol=0.02)  # a log is moved

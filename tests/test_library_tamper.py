@@ -68,6 +68,8 @@ REASONS = {
     "context/settings stride 0.5": "'context/settings' gives stride 0.5, not a whole number",
     "recognizers.context.trees 10^9": "'recognizers.context.trees' is 1e+09, outside 1 … 10000",
     "context/forest/settings leaves 0": "'context/forest/settings' gives leaves 0, not a whole number in 2",
+    "forest members 2.5": "'context/forest/members' gives members 2.5, not a whole number in 1",
+    "forest members past its trees": "a forest of 50 trees grown on 1000 members",
     "forest child before its parent": "the forest is inconsistent (a child before its parent",
     "forest child outside the forest": "the forest is inconsistent (a child before its parent, or outside",
     "forest split on feature 10^6": "the forest splits on a feature outside the",

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from brec_inspect.errors import BrecError
-from brec_inspect.models.context import COUPLING_LEVEL, ContextComparison
+from brec_inspect.models.context import COUPLING_LEVEL, FOREST, ContextComparison
 from brec_inspect.models.context_net import EXTRA_MEMBERS, member_seed
 from brec_inspect.models.window_features import window_features
 from brec_inspect.stream import EventStream, StreamSource
@@ -254,3 +254,53 @@ def test_a_recognizer_without_coupling_features_loads_as_trained_and_one_with_th
     del arrays["context/coupling_level"]  # a file that lost it: its features no longer fit
     with pytest.raises(BrecError, match=r"do not fit|sensor rest levels, expected"):
         ContextComparison.from_library_state(newer.skills_, ("left", "right"), arrays, None)
+
+
+def alternate_and_steady() -> dict[str, list[EventStream]]:
+    return {"ALTERNATE": [turning_stream(2000, 4.0, 1)], "STEADY": [turning_stream(2000, None, 2)]}
+
+
+@pytest.fixture(scope="module")
+def grown_in_three() -> tuple[ContextComparison, list[tuple[int, int]]]:
+    """A forest of 10 trees grown on three augmentation draws, and its progress reports."""
+    seen: list[tuple[int, int]] = []
+    model = ContextComparison(copies=1, members=3, trees=10, seed=4).fit(
+        alternate_and_steady(), lambda done, total: seen.append((done, total))
+    )
+    return model, seen
+
+
+def test_a_forests_members_grow_its_trees_each_on_its_own_augmentation_draw(model, grown_in_three):
+    assert model.members == 1 and f"{FOREST}members" not in model.state_arrays()  # as before the setting
+    assert "members" not in model.manifest_entry()
+    three, seen = grown_in_three
+    one = ContextComparison(copies=1, members=1, trees=10, seed=4).fit(alternate_and_steady())
+    assert seen == [(4, 10), (7, 10), (10, 10)]  # 4 + 3 + 3 trees: the first member grows the extra one
+    assert len(three.forest_.roots) == 10 and len(one.forest_.roots) == 10
+    # the first member learns from the draw a one-member forest learns from (the recognizer's own seed):
+    # its 4 trees are that forest's first 4; the others grew on other draws
+    first = slice(0, three.forest_.roots[4])
+    assert np.array_equal(three.forest_.feature[first], one.forest_.feature[first])
+    assert np.array_equal(three.forest_.threshold[first], one.forest_.threshold[first])
+    later = slice(three.forest_.roots[4], None)
+    assert len(three.forest_.feature[later]) != len(one.forest_.feature[later]) or not np.array_equal(
+        three.forest_.threshold[later], one.forest_.threshold[later]
+    )
+    probe = turning_stream(300, 3.0, 7)
+    restored = ContextComparison.from_state(three.skills_, three.state_arrays())
+    assert restored.members == 3 and three.manifest_entry()["members"] == 3
+    assert np.array_equal(restored.activity(probe), three.activity(probe))
+
+
+def test_a_forest_without_its_member_count_loads_as_one_and_a_bad_count_is_refused(grown_in_three):
+    three, _ = grown_in_three
+    arrays = three.state_arrays()
+    older = {k: v for k, v in arrays.items() if k != f"{FOREST}members"}
+    probe = turning_stream(300, 3.0, 7)
+    restored = ContextComparison.from_state(three.skills_, older)
+    assert restored.members == 1 and np.array_equal(restored.activity(probe), three.activity(probe))
+    for members in (0, 11):
+        with pytest.raises(BrecError, match=f"a forest of 10 trees grown on {members} members"):
+            ContextComparison.from_state(three.skills_, {**arrays, f"{FOREST}members": np.array([members])})
+    with pytest.raises(BrecError, match="grows its 4 trees on 1 to 4 members, not 5"):
+        ContextComparison(trees=4, members=5)

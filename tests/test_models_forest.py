@@ -127,3 +127,17 @@ def test_scoring_the_default_library_needs_neither_scikit_learn_nor_torch() -> N
     )
     done = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
     assert done.stdout.strip() == "[]"
+
+
+def test_joined_forests_score_the_mean_over_all_their_trees_and_pass_the_check(fitted):
+    z, labels = problem(1500, 4)
+    other = fit_forest(z, labels, 3, seed=8, trees=5, leaves=32)
+    both = trees.joined([fitted, other])
+    assert len(both.roots) == 30 and len(both.feature) == len(fitted.feature) + len(other.feature)
+    probe, _ = problem(500, 5)
+    mean = (25 * fitted.probabilities(probe) + 5 * other.probabilities(probe)) / 30
+    np.testing.assert_allclose(both.probabilities(probe), mean, rtol=0, atol=1e-12)
+    again = forest_from_arrays(both.arrays("f/"), "f/", 8, 3)  # checked: children after parents, inside
+    np.testing.assert_array_equal(again.probabilities(probe), both.probabilities(probe))
+    with pytest.raises(ForestError, match="no forests"):
+        trees.joined([])

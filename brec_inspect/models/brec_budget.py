@@ -47,7 +47,8 @@ QUANTILE_RANGE = (0.0, 1.0)
 COPIES_RANGE = (1, 1024)
 STRIDE_RANGE = (1, 1024)
 MEMBERS_RANGE = (1, 1024)
-"""Nets in Context-Comparison's seed ensemble (the manifest's record; the arrays hold the members)."""
+"""Members of Context-Comparison's ensemble: nets (the manifest's record; the arrays hold them), or the
+augmentation draws a forest's trees were grown on (`context/forest/members`)."""
 SEED_RANGE = (0, 2**64 - 1)
 SCALE_S_RANGE = (0.01, 3600.0)
 """Context-Comparison's window lengths (s): the feature windows are scale × rate samples long."""
@@ -78,6 +79,8 @@ CONTEXT_SETTINGS = (("epochs", EPOCHS_RANGE), ("copies", COPIES_RANGE), ("seed",
 """`context/settings`, in its order: whole numbers."""
 FOREST_SETTINGS = (("leaves", LEAVES_RANGE), ("min_leaf", MIN_LEAF_RANGE))
 """`context/forest/settings`, in its order: whole numbers."""
+FOREST_MEMBERS = (("members", MEMBERS_RANGE),)
+"""`context/forest/members`: a whole number (at most the forest's trees, checked where it is read)."""
 MAX_PATTERNS = 200_000
 """Patterns of one skill's S-Comparison tree (the shipped library has at most about 1,000)."""
 MAX_PATTERN_DEPTH = 2_000
@@ -270,6 +273,7 @@ def check_state_ranges(arrays: Mapping[str, np.ndarray], where: str) -> None:
     for name, layout in (
         ("context/settings", CONTEXT_SETTINGS),
         ("context/forest/settings", FOREST_SETTINGS),
+        ("context/forest/members", FOREST_MEMBERS),
     ):
         settings = arrays.get(name)
         if settings is None or settings.size != len(layout):

@@ -22,9 +22,15 @@ operator speed as a time-warp and reaction delay), and the variations are cut in
 in random order, so the classifier also sees windows that span two skills, as every boundary of a task
 has them.
 
-With the net, `members` > 1 is a seed ensemble: each member is such a net with its own start and its own
-augmentation and splice draws (`member_seed`), all on the first member's feature standardisation, and
-α_t is the mean of the members' softmax. A forest is an ensemble already (its trees); it has one member.
+`members` > 1 is an ensemble over the augmentation: each member learns from its own varied and spliced
+copies of the demonstrations (`member_seed`), all on the first member's feature standardisation. With the
+net, each member is a net with its own start, and α_t is the mean of the members' softmax. With the
+forest, each member grows its share of the forest's trees, stored as one forest, so α_t is again the mean
+over all the trees and scoring costs what one forest of as many trees costs. The default is one member:
+five members of 10 trees, against one of 50, measured no better on 16 random draws (counts −0.018 ± 0.011,
+ROS units +0.021 ± 0.019 frame accuracy; docs/experiments.md, "A forest grown on five augmentation
+draws (not kept)"). A one-member recognizer writes the arrays and manifest entry it wrote before the
+setting.
 
 A library may go without it (registry entry "context": optional, not mergeable): files written before it
 existed, and libraries merged from two (`SkillLibrary.merged`, e.g. a base library extended with labelled
@@ -86,8 +92,10 @@ on the tuning draws, worse on every check (docs/experiments.md, "How the robot t
 CLASSIFIERS = ("forest", "net")
 FOREST = "context/forest/"
 """Where a forest's arrays are stored (`context/forest/feature` …, brec_inspect.models.forest), with
-`context/forest/settings`: its leaves and frames per leaf (its tree count is its roots')."""
-FOREST_ARRAYS = tuple(f"{FOREST}{name}" for name in (*forests.FOREST_ARRAYS, "settings"))
+`context/forest/settings`: its leaves and frames per leaf (its tree count is its roots'), and
+`context/forest/members`: how many augmentation draws its trees were grown on (only where more than
+one; files written before that was a setting lack it too)."""
+FOREST_ARRAYS = tuple(f"{FOREST}{name}" for name in (*forests.FOREST_ARRAYS, "settings", "members"))
 
 
 class ContextComparison:
@@ -126,8 +134,10 @@ class ContextComparison:
         if classifier not in CLASSIFIERS:
             known = ", ".join(CLASSIFIERS)
             raise BrecError(f"Context-Comparison's classifier is one of {known}, not {classifier!r}")
-        if classifier == "forest" and members != 1:
-            raise BrecError("Context-Comparison's forest is one member (its trees are the ensemble)")
+        if classifier == "forest" and not 1 <= members <= trees:
+            raise BrecError(
+                f"Context-Comparison's forest grows its {trees} trees on 1 to {trees} members, not {members}"
+            )
         self.classifier = classifier
         """"forest" (brec_inspect.models.forest) or "net" (brec_inspect.models.context_net)."""
         self.scales_s = tuple(float(s) for s in scales_s)
@@ -145,7 +155,8 @@ class ContextComparison:
         self.augmentation = augmentation or Augmentation()
         self.batch_size = batch_size
         self.members = members
-        """Nets in the seed ensemble (1: one net); `hidden`, `epochs` and `batch_size` are each net's."""
+        """The ensemble's members, each trained on its own augmentation draw (1: one): nets (`hidden`,
+        `epochs` and `batch_size` are each net's), or groups of the forest's `trees`."""
         self.coupling_level = None if coupling_level is None else float(coupling_level)
         """The coupling features' level (window_features); None: none (files written before them)."""
         self.trees, self.leaves, self.min_leaf = trees, leaves, min_leaf
@@ -187,6 +198,7 @@ class ContextComparison:
         self.sensor_rest_ = np.median(np.vstack([s.x for s, _ in streams]), axis=0)
         self.members_: list[Layers] = []
         self.forest_: forests.Forest | None = None
+        groves: list[forests.Forest] = []
         for member in range(self.members):
             seed = member_seed(self.seed, member)
             z, labels = self._training_set(streams, np.random.default_rng(seed))
@@ -196,9 +208,7 @@ class ContextComparison:
             z = (z - self.feature_mean_) / self.feature_scale_
             k = len(self.skills_)
             if self.classifier == "forest":
-                self.forest_ = forests.fit_forest(
-                    z, labels, k, seed, self.trees, self.leaves, self.min_leaf, progress
-                )
+                groves.append(self._grove(z, labels, k, seed, member, progress))
                 continue
             done = member * self.epochs
             member_progress = None if progress is None else (
@@ -207,7 +217,22 @@ class ContextComparison:
             self.members_.append(
                 train_net(z, labels, k, self.hidden, self.epochs, self.batch_size, seed, member_progress)
             )
+        if groves:
+            self.forest_ = forests.joined(groves)
         return self
+
+    def _grove(
+        self, z: np.ndarray, labels: np.ndarray, k: int, seed: int, member: int, progress: ProgressFn | None
+    ) -> forests.Forest:
+        """Member `member`'s share of the forest's trees, grown on its own training set (the first
+        members grow one more where the trees do not divide evenly), progress counted over all trees."""
+        share, extra = divmod(self.trees, self.members)
+        done = member * share + min(member, extra)
+        grove_progress = None if progress is None else (
+            lambda grown, _total: progress(done + grown, self.trees)
+        )  # fmt: skip
+        trees = share + (member < extra)
+        return forests.fit_forest(z, labels, k, seed, trees, self.leaves, self.min_leaf, grove_progress)
 
     def _training_set(
         self, streams: Sequence[tuple[EventStream, int]], rng: np.random.Generator
@@ -244,10 +269,11 @@ class ContextComparison:
 
     def member(self, j: int) -> ContextComparison:
         """Member j of a net ensemble alone: a one-net recognizer with the same features and
-        standardisation, seeded as that member was (a forest's one member is itself)."""
+        standardisation, seeded as that member was. A forest holds its members' trees as one forest: it
+        is its only member."""
         if self.forest_ is not None:
             if j != 0:
-                raise BrecError("Context-Comparison's forest has one member")
+                raise BrecError("Context-Comparison's forest holds its members' trees as one forest")
             return self
         alone = copying.copy(self)
         alone.members_, alone.members, alone.seed = [self.members_[j]], 1, member_seed(self.seed, j)
@@ -275,14 +301,14 @@ class ContextComparison:
                   "stride": self.stride, "sight_levels": list(self.sight_levels), **coupling}  # fmt: skip
         if self.classifier == "forest":
             return {"classifier": "forest", "trees": self.trees, "leaves": self.leaves,
-                    "min_leaf": self.min_leaf, **shared}  # fmt: skip
+                    "min_leaf": self.min_leaf, **shared, "members": self.members}  # fmt: skip
         return {"hidden": self.hidden, "epochs": self.epochs, **shared, "members": self.members}
 
     def manifest_entry(self) -> dict:
-        """The settings, less `members` for one net: a one-net library writes the file it wrote before
-        ensembles (and before forests), byte for byte."""
+        """The settings, less `members` where there is one: a one-net or one-member forest library writes
+        the file it wrote before ensembles (and before forests), byte for byte."""
         entry = self.hyper_parameters()
-        if self.classifier == "net" and self.members == 1:
+        if self.members == 1:
             del entry["members"]
         return entry
 
@@ -304,6 +330,8 @@ class ContextComparison:
         if self.forest_ is not None:
             arrays |= self.forest_.arrays(FOREST)
             arrays[f"{FOREST}settings"] = np.asarray([self.leaves, self.min_leaf], dtype=np.int64)
+            if self.members > 1:
+                arrays[f"{FOREST}members"] = np.asarray([self.members], dtype=np.int64)
             return arrays
         return arrays | net_arrays(self.members_)
 
@@ -327,7 +355,7 @@ class ContextComparison:
             f"{EXTRA_MEMBERS}w1": (None, None, k), f"{EXTRA_MEMBERS}b1": (None, k),
             f"{FOREST}feature": (None,), f"{FOREST}threshold": (None,), f"{FOREST}left": (None,),
             f"{FOREST}right": (None,), f"{FOREST}value": (None, k), f"{FOREST}roots": (None,),
-            f"{FOREST}settings": (2,),
+            f"{FOREST}settings": (2,), f"{FOREST}members": (1,),
         }  # fmt: skip
 
     @classmethod
@@ -399,6 +427,13 @@ class ContextComparison:
                 model.trees = len(model.forest_.roots)
                 settings = np.asarray(arrays[f"{FOREST}settings"]).reshape(2)
                 model.leaves, model.min_leaf = (int(v) for v in settings)
+                members = arrays.get(f"{FOREST}members")  # none before the forest had members: one
+                model.members = 1 if members is None else int(np.asarray(members).reshape(-1)[0])
+                if not 1 <= model.members <= model.trees:
+                    raise BrecError(
+                        f"Context-Comparison state: a forest of {model.trees} trees grown on "
+                        f"{model.members} members"
+                    )
             else:
                 model.members_ = nets_from_arrays(arrays, width, k)
                 first = model.members_[0]

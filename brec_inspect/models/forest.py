@@ -21,6 +21,7 @@ ends, within the forest's deepest path, whatever a file holds.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -103,26 +104,39 @@ def fit_forest(
         if progress is not None:
             progress(model.n_estimators, trees)
     columns = np.asarray(model.classes_, dtype=np.int64)  # a class without frames has no column
-    parts, offset = [], 0
+    parts = []
     for tree in (estimator.tree_ for estimator in model.estimators_):
         leaf = tree.children_left < 0
         shares = np.zeros((tree.node_count, n_classes))
         counts = tree.value[:, 0, :]
         shares[:, columns] = counts / np.maximum(counts.sum(axis=1, keepdims=True), 1e-300)
         shares[~leaf] = 0.0
-        parts.append((
-            np.where(leaf, -1, tree.feature), np.where(leaf, 0.0, tree.threshold),
-            np.where(leaf, -1, tree.children_left + offset), np.where(leaf, -1, tree.children_right + offset),
-            shares, offset,
+        parts.append(Forest(
+            feature=np.where(leaf, -1, tree.feature), threshold=np.where(leaf, 0.0, tree.threshold),
+            left=np.where(leaf, -1, tree.children_left), right=np.where(leaf, -1, tree.children_right),
+            value=shares, roots=np.zeros(1, dtype=np.int32),
         ))  # fmt: skip
-        offset += tree.node_count
+    return joined(parts)
+
+
+def joined(forests: Sequence[Forest]) -> Forest:
+    """One forest of all the given forests' trees, in order (each one's nodes after the previous one's,
+    its children and roots moved with them): its probabilities are the mean over all the trees, so each
+    forest weighs as many trees as it has. `fit_forest` joins its trees so."""
+    if not forests:
+        raise ForestError("no forests to join")
+    offsets = np.cumsum([0] + [len(f.feature) for f in forests[:-1]], dtype=np.int64)
+
+    def moved(children: np.ndarray, by: int) -> np.ndarray:  # a leaf's −1 stays −1
+        return np.where(children < 0, -1, children + by).astype(np.int32)
+
     return Forest(
-        feature=np.concatenate([p[0] for p in parts]).astype(np.int32),
-        threshold=np.concatenate([p[1] for p in parts]).astype(np.float64),
-        left=np.concatenate([p[2] for p in parts]).astype(np.int32),
-        right=np.concatenate([p[3] for p in parts]).astype(np.int32),
-        value=np.vstack([p[4] for p in parts]),
-        roots=np.asarray([p[5] for p in parts], dtype=np.int32),
+        feature=np.concatenate([f.feature for f in forests]).astype(np.int32),
+        threshold=np.concatenate([f.threshold for f in forests]).astype(np.float64),
+        left=np.concatenate([moved(f.left, by) for f, by in zip(forests, offsets, strict=True)]),
+        right=np.concatenate([moved(f.right, by) for f, by in zip(forests, offsets, strict=True)]),
+        value=np.vstack([f.value for f in forests]),
+        roots=np.concatenate([f.roots + by for f, by in zip(forests, offsets, strict=True)]).astype(np.int32),
     )
 
 
