@@ -27,10 +27,10 @@ copies of the demonstrations (`member_seed`), all on the first member's feature 
 net, each member is a net with its own start, and α_t is the mean of the members' softmax. With the
 forest, each member grows its share of the forest's trees, stored as one forest, so α_t is again the mean
 over all the trees and scoring costs what one forest of as many trees costs. The default is one member:
-five members of 10 trees, against one of 50, measured no better on 16 random draws (counts −0.018 ± 0.011,
-ROS units +0.021 ± 0.019 frame accuracy; docs/experiments.md, "A forest grown on five augmentation
-draws (not kept)"). A one-member recognizer writes the arrays and manifest entry it wrote before the
-setting.
+five members of 10 trees, against one of 50, gained in ROS units and lost in counts on 16 random draws
+(frame accuracy +0.021 ± 0.011 and −0.018 ± 0.011; docs/experiments.md, "A forest grown on several
+augmentation draws (not kept)"). A one-member recognizer writes the arrays and manifest entry it wrote
+before the setting.
 
 A library may go without it (registry entry "context": optional, not mergeable): files written before it
 existed, and libraries merged from two (`SkillLibrary.merged`, e.g. a base library extended with labelled
