@@ -29,9 +29,9 @@ arg-max (bench.context_members.headline). A variant is a `+`-joined set of:
   for the calibrated combination).
 - `forest5`: Context-Comparison's forest grown on five augmentation draws of the demonstrations, 10 of
   its 50 trees on each (`ContextComparison(members=5)`), refitted the same way.
-- `reseeded`: Context-Comparison refitted the same way with the library's seed + 1 (its augmentation,
-  splice and tree draws), its settings unchanged: what the seed alone moves, the spread a setting's
-  difference must stand out of.
+- `reseeded`: Context-Comparison (with `net`, the net; with `forest5`, that forest) refitted the same way
+  with the library's seed + 1 (its augmentation, splice and tree draws), its settings unchanged: what the
+  seed alone moves, the spread a setting's difference must stand out of.
 
 The first variant is the baseline every other is compared with. The default draws are spaced (DRAW_STEP)
 so that no two share the L- and slalom tasks `--randomized` simulates from DRAW + 1 to DRAW + 3, and
@@ -78,9 +78,10 @@ def parse_variant(text: str) -> Variant:
     """`counts`, `ros+anchor`, ...: see the module docstring."""
     words = text.split("+")
     unknown = [w for w in words if w not in OPTIONS]
-    if unknown or ("counts" in words and "ros" in words):
+    if unknown or ("counts" in words and "ros" in words) or ("net" in words and "forest5" in words):
         raise argparse.ArgumentTypeError(
-            f"a variant joins {', '.join(OPTIONS)} with '+' (counts or ros, not both); got {text!r}"
+            f"a variant joins {', '.join(OPTIONS)} with '+' (counts or ros, not both; net or forest5, not "
+            f"both); got {text!r}"
         )
     return Variant(
         text, "ros" in words, "anchor" in words, "quantile" in words, "net" in words, "unaligned" in words,
@@ -146,11 +147,11 @@ def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
     started = time.perf_counter()
     demos = randomized_demos(draw, variant.ros_units)
     library = trained_on(demos, variant.quantile, variant.rest_anchor)
+    seed = library.params.seed + variant.reseeded
     if variant.net:
-        with_net(library, demos)
-    if variant.forest5 or variant.reseeded:
-        members, seed = (5 if variant.forest5 else 1), library.params.seed + variant.reseeded
-        with_context(library, demos, members=members, seed=seed)
+        with_context(library, demos, classifier="net", seed=seed)
+    elif variant.forest5 or variant.reseeded:
+        with_context(library, demos, members=5 if variant.forest5 else 1, seed=seed)
     if variant.unaligned:
         library.rest_alignment = None
     task_list = build_tasks(draw, tasks, paper_seeds=[draw + i for i in (1, 2, 3)], randomized=True)

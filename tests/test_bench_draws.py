@@ -29,7 +29,7 @@ def test_a_variant_joins_units_and_scaler_options():
     assert parse_variant("counts+net").net and not parse_variant("ros").net
     assert parse_variant("ros+forest5").forest5 and not parse_variant("ros").forest5
     assert parse_variant("counts+reseeded").reseeded and not parse_variant("counts+forest5").reseeded
-    for bad in ("counts+ros", "metres", "ros+"):
+    for bad in ("counts+ros", "metres", "ros+", "counts+net+forest5"):
         with pytest.raises(argparse.ArgumentTypeError):
             parse_variant(bad)
 

@@ -27,9 +27,14 @@ def turning_stream(n: int, period_s: float | None, seed: int) -> EventStream:
                        StreamSource("hand-made", "test"))  # fmt: skip
 
 
+def alternate_and_steady(n: int = 2000) -> dict[str, list[EventStream]]:
+    """Two skills' demonstrations of n frames: turns alternating every 4 s, and one steady turn."""
+    return {"ALTERNATE": [turning_stream(n, 4.0, 1)], "STEADY": [turning_stream(n, None, 2)]}
+
+
 @pytest.fixture(scope="module")
 def model() -> ContextComparison:
-    demos = {"ALTERNATE": [turning_stream(2000, 4.0, 1)], "STEADY": [turning_stream(2000, None, 2)]}
+    demos = alternate_and_steady()
     return ContextComparison(epochs=15, copies=2).fit(demos)
 
 
@@ -101,7 +106,7 @@ def test_sight_features_are_each_sensors_share_of_frames_away_from_rest():
 
 
 def test_a_model_with_sight_levels_round_trips_and_one_without_them_still_loads():
-    demos = {"ALTERNATE": [turning_stream(1000, 4.0, 1)], "STEADY": [turning_stream(1000, None, 2)]}
+    demos = alternate_and_steady(1000)
     sighted = ContextComparison(epochs=3, copies=1, sight_levels=(0.05, 0.15)).fit(demos)
     model = ContextComparison(epochs=3, copies=1, sight_levels=()).fit(demos)
     arrays = sighted.state_arrays()
@@ -123,7 +128,7 @@ def test_a_model_with_sight_levels_round_trips_and_one_without_them_still_loads(
 
 @pytest.fixture(scope="module")
 def ensemble() -> ContextComparison:
-    demos = {"ALTERNATE": [turning_stream(1000, 4.0, 1)], "STEADY": [turning_stream(1000, None, 2)]}
+    demos = alternate_and_steady(1000)
     return ContextComparison(classifier="net", epochs=3, copies=1, members=3, seed=5).fit(demos)
 
 
@@ -148,7 +153,7 @@ def test_an_ensembles_members_differ_and_its_activity_is_their_mean(ensemble):
         assert ensemble.member(j).seed == member_seed(5, j) and ensemble.member(j).members == 1
     np.testing.assert_allclose(ensemble.activity(probe).sum(axis=1), 1.0)
     # its first member is the one net of its seed; its others are no other seed's first member
-    demos = {"ALTERNATE": [turning_stream(1000, 4.0, 1)], "STEADY": [turning_stream(1000, None, 2)]}
+    demos = alternate_and_steady(1000)
     single = ContextComparison(classifier="net", epochs=3, copies=1, seed=5).fit(demos)
     for (w, b), (w_single, b_single) in zip(ensemble.members_[0], single.members_[0], strict=True):
         assert np.array_equal(w, w_single) and np.array_equal(b, b_single)
@@ -169,7 +174,7 @@ def test_an_ensemble_round_trips_through_its_arrays_and_the_library_check(ensemb
 
 @pytest.fixture(scope="module")
 def net_model() -> ContextComparison:
-    demos = {"ALTERNATE": [turning_stream(2000, 4.0, 1)], "STEADY": [turning_stream(2000, None, 2)]}
+    demos = alternate_and_steady()
     return ContextComparison(classifier="net", epochs=15, copies=2).fit(demos)
 
 
@@ -240,7 +245,7 @@ def test_coupling_features_tell_turning_away_from_what_is_seen_from_turning_to_i
 
 
 def test_a_recognizer_without_coupling_features_loads_as_trained_and_one_with_them_is_checked():
-    demos = {"ALTERNATE": [turning_stream(800, 4.0, 1)], "STEADY": [turning_stream(800, None, 2)]}
+    demos = alternate_and_steady(800)
     older = ContextComparison(epochs=3, copies=1, coupling_level=None).fit(demos)
     arrays = older.state_arrays()
     assert "context/coupling_level" not in arrays
@@ -254,10 +259,6 @@ def test_a_recognizer_without_coupling_features_loads_as_trained_and_one_with_th
     del arrays["context/coupling_level"]  # a file that lost it: its features no longer fit
     with pytest.raises(BrecError, match=r"do not fit|sensor rest levels, expected"):
         ContextComparison.from_library_state(newer.skills_, ("left", "right"), arrays, None)
-
-
-def alternate_and_steady() -> dict[str, list[EventStream]]:
-    return {"ALTERNATE": [turning_stream(2000, 4.0, 1)], "STEADY": [turning_stream(2000, None, 2)]}
 
 
 @pytest.fixture(scope="module")
