@@ -89,14 +89,11 @@ def context_training_activity(library, on_clock: Mapping[str, Sequence[EventStre
     """Context-Comparison's mean activity over each skill's demonstrations, as the library records it
     for the calibrated combination (`SkillLibrary.train`: the demonstrations as scaled, not moved onto
     the library's rest levels), for its current recognizer."""
-    alignment, library.rest_alignment = library.rest_alignment, None
-    try:
-        return np.vstack(
-            [np.vstack([library.score(s, ["context"])["context"] for s in on_clock[skill]]).mean(axis=0)
-             for skill in library.skills]
-        )  # fmt: skip
-    finally:
-        library.rest_alignment = alignment
+    as_trained = library.reading_logs_as_scaled()
+    return np.vstack(
+        [np.vstack([as_trained.score(s, ["context"])["context"] for s in on_clock[skill]]).mean(axis=0)
+         for skill in library.skills]
+    )  # fmt: skip
 
 
 def headline(scored: Sequence[Scored]) -> tuple[float, float, float]:

@@ -108,11 +108,8 @@ def demonstration_views(
     brec_inspect.training reads them): what refitting Context-Comparison in it needs."""
     rate = library.params.rate_hz
     on_clock = {skill: [resample(s, rate) for s in streams] for skill, streams in demos.items()}
-    alignment, library.rest_alignment = library.rest_alignment, None
-    try:
-        scaled = {skill: [library.prepared(s) for s in streams] for skill, streams in demos.items()}
-    finally:
-        library.rest_alignment = alignment
+    as_trained = library.reading_logs_as_scaled()
+    scaled = {skill: [as_trained.prepared(s) for s in streams] for skill, streams in demos.items()}
     return on_clock, scaled
 
 

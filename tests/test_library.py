@@ -65,13 +65,6 @@ def _quiet_frames(
     return scaled_quiet_frames(scaled, library.sensor_rest, library.side_mask, tolerance, side_tolerance)
 
 
-def _reading_logs_as_scaled(library: SkillLibrary) -> SkillLibrary:
-    """The library (its recognizers shared) reading every log as scaled, its rest levels not moved."""
-    copy = library.calibrated(library.calibration)
-    copy.rest_alignment = None
-    return copy
-
-
 def _probe(logs) -> EventStream:
     return resample(load_log(logs["probe"]), 10.0)
 
@@ -327,7 +320,7 @@ def test_a_library_extended_with_new_skills_scores_the_old_ones_unchanged(librar
     # the merged rest level lies between the two libraries' (`_merged_rest`), so a log aligned to it reads
     # a little differently; read as scaled, the old skills' recognizers score exactly as before
     assert both.rest_alignment == library.rest_alignment is not None
-    as_scaled = _reading_logs_as_scaled(library)
+    as_scaled = library.reading_logs_as_scaled()
     both.rest_alignment = None
     old, new = as_scaled.score(probe), both.score(probe)
     # Context-Comparison is one classifier over all of a library's skills: a merged library goes without it
@@ -391,7 +384,7 @@ def test_training_activity_is_each_models_mean_on_each_skills_demos(library, log
     # M[i, j] = mean over skill i's training demos (on the library clock, scaled as the recognizers were
     # trained on them: not moved onto the rest level, which only logs read later are) of skill j's activity
     demos = {"LEFT": [logs["left1"], logs["left2"]], "RIGHT": [logs["right"]]}
-    as_trained = _reading_logs_as_scaled(library)
+    as_trained = library.reading_logs_as_scaled()
     for method, matrix in library.training_activity.items():
         assert matrix.shape == (2, 2)
         for i, skill in enumerate(library.skills):

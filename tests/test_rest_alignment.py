@@ -102,8 +102,7 @@ def test_another_robots_ambient_light_leaves_the_segments_as_they_were(default_l
     original, moved = segments(default_library, stream), segments(default_library, brighter)
     assert [k for k, _ in moved] == [k for k, _ in original]
     np.testing.assert_allclose([t for _, t in moved], [t for _, t in original], atol=0.5)
-    unaligned = SkillLibrary.load(default_library_path())
-    unaligned.rest_alignment = None
+    unaligned = default_library.reading_logs_as_scaled()
     assert segments(unaligned, stream) == original  # the sample log's own levels are the library's
     assert [k for k, _ in segments(unaligned, brighter)] != [k for k, _ in original]
 

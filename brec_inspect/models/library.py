@@ -278,8 +278,19 @@ class SkillLibrary:
 
     def calibrated(self, calibration: Calibration | None) -> SkillLibrary:
         """This library with another calibration (None: not calibrated); the recognizers are shared."""
+        return self._with(calibration=calibration)
+
+    def reading_logs_as_scaled(self) -> SkillLibrary:
+        """This library reading every log as scaled, its sensors' rest levels not moved onto the
+        library's (`rest_alignment` None): as training reads the demonstrations. The recognizers are
+        shared."""
+        return self._with(rest_alignment=None)
+
+    def _with(self, **changes) -> SkillLibrary:
+        """A library of this one's contents (the recognizers shared) with some constructor arguments
+        changed."""
         contents = {name: getattr(self, name) for name in _ARGUMENTS}
-        return SkillLibrary(**{**contents, "calibration": calibration})
+        return SkillLibrary(**{**contents, "calibration": self.calibration, **changes})
 
     # Scoring -------------------------------------------------------------------------------------------
     def check_compatible(self, stream: EventStream) -> None:
