@@ -296,12 +296,26 @@ def test_the_default_library_loads_and_matches_the_sample_demonstrations():
 
 
 def test_the_default_library_is_what_its_documented_command_writes(tmp_path):
-    """`python -m lab.default_library` (`make library`) writes the shipped file byte for byte: its
-    Context-Comparison is the forest, as plain arrays."""
+    """`python -m lab.default_library` (`make library`) writes the shipped file: byte for byte on the
+    kind of CPU that wrote it. On another, torch's and numpy's kernels round in other places (the
+    networks' weights move by up to 5e-4 of their size, Context-Comparison's feature means by 1e-16), so
+    the manifest must be the same and every array the same within 2e-3 of its largest value. A setting
+    changed without `make library` moves whole arrays, far more than that. Its Context-Comparison is
+    the forest, as plain arrays."""
     from lab.default_library import main as write_default_library
 
     assert write_default_library(["--quiet", "-o", str(tmp_path / "again.brec")]) == 0
-    assert (tmp_path / "again.brec").read_bytes() == default_library_path().read_bytes(), "run `make library`"
+    again, shipped = (zipfile.ZipFile(p) for p in (tmp_path / "again.brec", default_library_path()))
+    assert again.namelist() == shipped.namelist()
+    assert again.read("manifest.json") == shipped.read("manifest.json"), "run `make library`"
+    new, old = (np.load(io.BytesIO(z.read("arrays.npz"))) for z in (again, shipped))
+    assert sorted(new.files) == sorted(old.files)
+    for name in old.files:
+        a, b = new[name], old[name]
+        assert (a.shape, a.dtype) == (b.shape, b.dtype), name
+        scale = max(float(np.max(np.abs(b), initial=0.0)), 1e-12)
+        moved = float(np.max(np.abs(a.astype(np.float64) - b), initial=0.0))
+        assert moved <= 2e-3 * scale, f"{name}: run `make library`"
     context = SkillLibrary.load(default_library_path()).recognizers["context"]
     assert context.classifier == "forest" and context.forest_ is not None and not context.members_
 
