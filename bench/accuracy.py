@@ -116,6 +116,10 @@ def composite_tasks(seed: int, count: int) -> list[tuple[list[str], int, int]]:
     return tasks
 
 
+DomainOf = Callable[[int], Domain]
+"""The domain a task simulated from a seed is simulated in."""
+
+
 def random_domain(seed: int) -> Domain:
     """The domain (robot, operator, arena family member) of `seed`'s draw."""
     return Domain.sample(np.random.default_rng([seed, 0xD0]))
@@ -146,10 +150,13 @@ def randomized_library(seed: int, quantile: bool = False, ros_units: bool = Fals
     return trained_on(randomized_demos(seed, ros_units), quantile, rest_anchor)
 
 
-def paper_tasks(paper_seeds: Sequence[int] | None, randomized: bool = False) -> list[Task]:
+def paper_tasks(
+    paper_seeds: Sequence[int] | None, randomized: bool = False, domain_of: DomainOf | None = None
+) -> list[Task]:
     """The paper's two test cases: the sample logs and their truth (`paper_seeds` None), or simulated
     anew with other demonstrators and noise, one pair per seed (for tuning); `randomized`: each in the
-    random domain of its seed."""
+    random domain of its seed (`domain_of(seed)` where given, else `random_domain`)."""
+    domain_of = domain_of or random_domain
     tasks = []
     cases = (("L-demonstration", "L", "l_demonstration", simulate_l_demonstration),
              ("Slalom", "slalom", "slalom_demonstration", simulate_slalom_demonstration))  # fmt: skip
@@ -160,7 +167,7 @@ def paper_tasks(paper_seeds: Sequence[int] | None, randomized: bool = False) -> 
             tasks.append(Task(name, kind, load_log(log), readings))
             continue
         for seed in paper_seeds or [None]:
-            run = make() if seed is None else make(seed, domain=random_domain(seed) if randomized else None)
+            run = make() if seed is None else make(seed, domain=domain_of(seed) if randomized else None)
             label = name if seed is None else f"{name} (seed {seed})"
             tasks.append(
                 Task(label, kind, run.to_stream(), tuple((r.name, tuple(r.segments)) for r in run.readings))
@@ -169,13 +176,19 @@ def paper_tasks(paper_seeds: Sequence[int] | None, randomized: bool = False) -> 
 
 
 def build_tasks(
-    seed: int, count: int, paper_seeds: Sequence[int] | None, randomized: bool = False
+    seed: int,
+    count: int,
+    paper_seeds: Sequence[int] | None,
+    randomized: bool = False,
+    domain_of: DomainOf | None = None,
 ) -> list[Task]:
     """The paper's two test cases and `count` composite tasks drawn from `seed` (`randomized`: each in
-    the random domain of its simulator seed, with a new demonstrator per task)."""
-    tasks = paper_tasks(paper_seeds, randomized)
+    the random domain of its simulator seed, or `domain_of(seed)` where given, with a new demonstrator
+    per task)."""
+    tasks = paper_tasks(paper_seeds, randomized, domain_of)
+    domain_of = domain_of or random_domain
     for sequence, sim_seed, samples in composite_tasks(seed, count):
-        domain = random_domain(sim_seed) if randomized else None
+        domain = domain_of(sim_seed) if randomized else None
         run = simulate_composite_task(
             sequence, sim_seed, target_samples=samples, max_samples=3000, domain=domain,
             demonstrator=None if randomized else 0,

@@ -32,6 +32,17 @@ arg-max (bench.context_members.headline). A variant is a `+`-joined set of:
 - `reseeded`: Context-Comparison (with `net`, the net; with `forest5`, that forest) refitted the same way
   with the library's seed + 1 (its augmentation, splice and tree draws), its settings unchanged: what the
   seed alone moves, the spread a setting's difference must stand out of.
+- `operator`: Context-Comparison refitted the same way with another operator's pace in its augmentation
+  (`Augmentation(operator_gain=OPERATOR_GAIN)`: the actions scaled about standstill, the stream read
+  as much faster or slower).
+- `falloff`: refitted with another sensor falloff in its augmentation (`Augmentation(**FALLOFF)`, see
+  brec_inspect.models.augment.falloff).
+- `demo-domain`: every task simulated in the demonstrations' own random domain (robot, operator,
+  arenas; still a new demonstrator per task), not its own: what is left when the domain does not shift.
+- `own-PART` (`own-sensors`, `own-operator`, `own-geometry`, or a part of the sensors: `own-curve`,
+  `own-gain`, `own-ambient`, `own-noise`): the demonstrations' domain with that part of the task's own
+  (lab.simulator.domain.Domain.with_parts_of; several may be joined). Against `demo-domain`, what that
+  part's shift costs.
 
 The first variant is the baseline every other is compared with. The default draws are spaced (DRAW_STEP)
 so that no two share the L- and slalom tasks `--randomized` simulates from DRAW + 1 to DRAW + 3, and
@@ -50,14 +61,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from brec_inspect.models.augment import Augmentation
 from brec_inspect.models.context import ContextComparison
 from brec_inspect.stream import EventStream, resample
+from lab.simulator.domain import PARTS
 
 FIRST_DRAW = 11_001
 DRAW_STEP = 1_009
 """Draw k is FIRST_DRAW + k · DRAW_STEP: far enough apart that no two draws share a simulated task."""
 
-OPTIONS = ("counts", "ros", "anchor", "quantile", "net", "unaligned", "forest5", "reseeded")
+OPTIONS = (
+    "counts", "ros", "anchor", "quantile", "net", "unaligned", "forest5", "reseeded", "operator", "falloff",
+    "demo-domain", *(f"own-{part}" for part in PARTS),
+)  # fmt: skip
+FALLOFF = {"falloff_scale": (0.33, 3.0), "falloff_power": (0.5, 2.0)}
+"""The `falloff` variant's ranges of another sensor response (Augmentation.falloff_scale, falloff_power)."""
+OPERATOR_GAIN = (0.625, 1.6)
+"""The `operator` variant's range of another operator's pace (Augmentation.operator_gain)."""
 
 
 @dataclass(frozen=True)
@@ -72,6 +92,11 @@ class Variant:
     unaligned: bool = False
     forest5: bool = False
     reseeded: bool = False
+    operator: bool = False
+    falloff: bool = False
+    task_parts: tuple[str, ...] | None = None
+    """None: every task in its own random domain; else in the demonstrations' domain with these parts of
+    its own (`demo-domain`, `own-...`; lab.simulator.domain.Domain.with_parts_of)."""
 
 
 def parse_variant(text: str) -> Variant:
@@ -83,9 +108,12 @@ def parse_variant(text: str) -> Variant:
             f"a variant joins {', '.join(OPTIONS)} with '+' (counts or ros, not both; net or forest5, not "
             f"both); got {text!r}"
         )
+    own = tuple(w.removeprefix("own-") for w in words if w.startswith("own-"))
+    shifted = own or "demo-domain" in words
     return Variant(
         text, "ros" in words, "anchor" in words, "quantile" in words, "net" in words, "unaligned" in words,
-        "forest5" in words, "reseeded" in words,
+        "forest5" in words, "reseeded" in words, "operator" in words, "falloff" in words,
+        own if shifted else None,
     )  # fmt: skip
 
 
@@ -137,7 +165,7 @@ def with_context(library, demos: Mapping[str, Sequence[EventStream]], **settings
 
 def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
     """One draw in one variant, end to end (library training, simulation, scoring)."""
-    from bench.accuracy import build_tasks, randomized_demos, score_tasks, trained_on
+    from bench.accuracy import build_tasks, random_domain, randomized_demos, score_tasks, trained_on
     from bench.context_members import headline
     from lab.simulator.ros_units import in_ros_units
 
@@ -147,11 +175,20 @@ def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
     seed = library.params.seed + variant.reseeded
     if variant.net:
         with_context(library, demos, classifier="net", seed=seed)
-    elif variant.forest5 or variant.reseeded:
-        with_context(library, demos, members=5 if variant.forest5 else 1, seed=seed)
+    elif variant.forest5 or variant.reseeded or variant.operator or variant.falloff:
+        paced = {"operator_gain": OPERATOR_GAIN} if variant.operator else {}
+        curve = FALLOFF if variant.falloff else {}
+        standstill = library.scaler.zero_levels()[len(library.sensor_names) :]
+        with_context(library, demos, members=5 if variant.forest5 else 1, seed=seed,
+                     augmentation=Augmentation(**paced, **curve), action_standstill=standstill)  # fmt: skip
     if variant.unaligned:
         library.rest_alignment = None
-    task_list = build_tasks(draw, tasks, paper_seeds=[draw + i for i in (1, 2, 3)], randomized=True)
+    domain_of = None
+    if variant.task_parts is not None:
+        demo_domain = random_domain(draw)
+        domain_of = lambda seed: demo_domain.with_parts_of(random_domain(seed), variant.task_parts)  # noqa: E731
+    paper_seeds = [draw + i for i in (1, 2, 3)]
+    task_list = build_tasks(draw, tasks, paper_seeds, randomized=True, domain_of=domain_of)
     if variant.ros_units:
         task_list = [dataclasses.replace(t, stream=in_ros_units(t.stream)) for t in task_list]
     scored = score_tasks(task_list, library)

@@ -144,6 +144,11 @@ class ChannelScaler:
                 out[:, c] = np.interp(events[:, c], values, mid)
         return out
 
+    def zero_levels(self) -> np.ndarray:
+        """Every channel's scaled level of a raw 0, on [0, 1]: for a velocity command (wheel speeds, a
+        twist, in any unit), standing still."""
+        return np.clip(self.scale_values(np.zeros((1, len(self.channel_names))))[0], 0.0, 1.0)
+
     def raw_values(self, levels: np.ndarray) -> np.ndarray:
         """The raw values that scale to `levels` (T × k, the first k channels): `scale_values` undone."""
         levels = np.atleast_2d(np.asarray(levels, dtype=np.float64))

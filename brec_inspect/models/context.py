@@ -130,6 +130,7 @@ class ContextComparison:
         trees: int = forests.DEFAULT_TREES,
         leaves: int = forests.DEFAULT_LEAVES,
         min_leaf: int = forests.DEFAULT_MIN_LEAF,
+        action_standstill: Sequence[float] | None = None,
     ) -> None:
         if classifier not in CLASSIFIERS:
             known = ", ".join(CLASSIFIERS)
@@ -161,6 +162,9 @@ class ContextComparison:
         """The coupling features' level (window_features); None: none (files written before them)."""
         self.trees, self.leaves, self.min_leaf = trees, leaves, min_leaf
         """The forest's trees, its most leaves a tree and fewest frames a leaf."""
+        self.action_standstill = None if action_standstill is None else np.asarray(action_standstill, float)
+        """Each action's scaled level at rest, which the augmentation's operator pace scales the actions
+        about (augment.augmented; training only, not stored)."""
 
     @classmethod
     def from_params(cls, params: TrainingParams) -> ContextComparison:
@@ -243,7 +247,7 @@ class ContextComparison:
         for copy in range(self.copies + 1):
             pieces = []
             for s, k in streams:
-                x, y = (s.x, s.y) if copy == 0 else augmented(s.x, s.y, self.rate_hz_, self.augmentation, rng)
+                x, y = self._varied(s, rng) if copy else (s.x, s.y)
                 pieces.append((x, y, k))
             x, y, skill = spliced(pieces, self.rate_hz_, self.piece_s, rng)
             z = window_features(x, y, self.rate_hz_, self.scales_s, self.turn_median_, *options)
@@ -251,6 +255,13 @@ class ContextComparison:
             features.append(z[start :: self.stride])
             labels.append(skill[start :: self.stride])
         return np.vstack(features), np.concatenate(labels)
+
+    def _varied(self, s: EventStream, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """One augmented copy of a scaled demonstration (augment.augmented), about the actions'
+        standstill and the sensors' training rest levels."""
+        return augmented(
+            s.x, s.y, self.rate_hz_, self.augmentation, rng, self.action_standstill, self.sensor_rest_
+        )  # fmt: skip
 
     # ------------------------------------------------------------------------------------------------
     def activity(self, stream: EventStream, device: str | None = None) -> np.ndarray:

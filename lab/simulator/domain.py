@@ -11,9 +11,23 @@ generator, so the nominal domain reproduces the sample logs bit for bit.
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
+
+SENSOR_PARTS: dict[str, tuple[str, ...]] = {
+    "curve": ("d0_m", "shape"),
+    "gain": ("gain", "sensor_gain"),
+    "ambient": ("ambient", "drift", "drift_period_s"),
+    "noise": ("noise_floor", "noise_share", "spike_rate"),
+}
+"""The sensor model's parts (`Domain.with_parts_of`): the response curve (its range and shape), the
+gains, the ambient light (offsets and drift), the noise (and spikes)."""
+
+PARTS = ("sensors", "operator", "geometry", *SENSOR_PARTS)
+"""What `Domain.with_parts_of` can take from another domain: a whole group, or one part of the sensors."""
 
 N_SENSORS = 8
 NOMINAL_AMBIENT = (9.0, 4.0, 12.0, 6.0, 10.0, 3.0, 14.0, 7.0)
@@ -120,3 +134,16 @@ class Domain:
     @classmethod
     def sample(cls, rng: np.random.Generator) -> Domain:
         return cls(SensorModel.sample(rng), Operator.sample(rng), Geometry.sample(rng))
+
+    def with_parts_of(self, other: Domain, parts: Iterable[str]) -> Domain:
+        """This domain with `parts` (`PARTS`) of `other`: "sensors", "operator" or "geometry" whole, or
+        one part of the sensor model (`SENSOR_PARTS`). What it costs a library that tasks differ from its
+        demonstrations in one part only (bench.draws' `own-` variants)."""
+        parts = tuple(parts)
+        unknown = [p for p in parts if p not in PARTS]
+        if unknown:
+            raise ValueError(f"a domain's parts are {', '.join(PARTS)}, not {', '.join(unknown)}")
+        groups = {p: getattr(other, p) for p in parts if p not in SENSOR_PARTS}
+        sensors = groups.pop("sensors", self.sensors)
+        fields = {f: getattr(other.sensors, f) for p in parts if p in SENSOR_PARTS for f in SENSOR_PARTS[p]}
+        return dataclasses.replace(self, sensors=dataclasses.replace(sensors, **fields), **groups)
