@@ -29,7 +29,10 @@ def test_a_variant_joins_units_and_scaler_options():
     assert parse_variant("counts+net").net and not parse_variant("ros").net
     assert parse_variant("ros+forest5").forest5 and not parse_variant("ros").forest5
     assert parse_variant("counts+reseeded").reseeded and not parse_variant("counts+forest5").reseeded
-    for bad in ("counts+ros", "metres", "ros+", "counts+net+forest5"):
+    assert parse_variant("counts+operator").operator and parse_variant("ros+falloff").falloff
+    assert parse_variant("counts").task_parts is None and parse_variant("ros+demo-domain").task_parts == ()
+    assert parse_variant("counts+own-curve+own-operator").task_parts == ("curve", "operator")
+    for bad in ("counts+ros", "metres", "ros+", "counts+net+forest5", "counts+own-wheels"):
         with pytest.raises(argparse.ArgumentTypeError):
             parse_variant(bad)
 
@@ -81,3 +84,22 @@ def test_a_refit_reads_the_demonstrations_as_training_did_and_leaves_the_library
     np.testing.assert_array_equal(scaled["FLW"][0].x, as_trained.x)
     assert library.aligns_logs  # restored
     assert not np.allclose(library.prepared(brighter).x, as_trained.x, atol=0.02)  # a log is moved
+
+
+def test_tasks_are_simulated_in_the_domain_asked_for():
+    """`demo-domain` and `own-PART` hand build_tasks the domain of every simulated task."""
+    from bench.accuracy import build_tasks, composite_tasks, random_domain
+    from lab.simulator.domain import Domain
+
+    asked: list[int] = []
+
+    def nominal_for(seed: int) -> Domain:
+        asked.append(seed)
+        return Domain.nominal()
+
+    tasks = build_tasks(77, 1, paper_seeds=[5], randomized=True, domain_of=nominal_for)
+    assert asked == [5, 5, composite_tasks(77, 1)[0][1]]  # L-demonstration, slalom, the composite task
+    again = build_tasks(77, 1, paper_seeds=[5], randomized=True, domain_of=lambda seed: random_domain(seed))
+    plain = build_tasks(77, 1, paper_seeds=[5], randomized=True)
+    assert all(np.array_equal(a.stream.x, b.stream.x) for a, b in zip(again, plain, strict=True))
+    assert not np.array_equal(tasks[-1].stream.x, plain[-1].stream.x[: len(tasks[-1].stream.x)])

@@ -244,3 +244,22 @@ def test_random_domains_change_the_robot_the_operator_and_the_track():
         assert response(0.02, model=domain.sensors) != pytest.approx(response(0.02))
     task = simulate_composite_task(["CORRIDOR", "SLALOM"], 5, target_samples=600, domain=draws[0])
     assert task.n_samples > 100 and [s.skill for s in task.readings[0].segments] == ["CORRIDOR", "SLALOM"]
+
+
+def test_a_domain_takes_only_the_named_parts_of_another():
+    from lab.simulator.domain import SENSOR_PARTS, Domain
+
+    base, other = (Domain.sample(np.random.default_rng(seed)) for seed in (4, 5))
+    assert base.with_parts_of(other, ()) == base
+    assert base.with_parts_of(other, ("sensors", "operator", "geometry")) == other
+    mixed = base.with_parts_of(other, ("operator",))
+    assert (mixed.operator, mixed.sensors, mixed.geometry) == (other.operator, base.sensors, base.geometry)
+    curve = base.with_parts_of(other, ("curve",))
+    assert (curve.sensors.d0_m, curve.sensors.shape) == (other.sensors.d0_m, other.sensors.shape)
+    for part in set(SENSOR_PARTS) - {"curve"}:
+        assert all(getattr(curve.sensors, f) == getattr(base.sensors, f) for f in SENSOR_PARTS[part])
+    assert curve.operator == base.operator and curve.geometry == base.geometry
+    everything = base.with_parts_of(other, tuple(SENSOR_PARTS))
+    assert everything.sensors == other.sensors and everything.operator == base.operator
+    with pytest.raises(ValueError, match="not wheels"):
+        base.with_parts_of(other, ("wheels",))
