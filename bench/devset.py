@@ -196,7 +196,7 @@ class FormatScore:
 
 def score_format(
     data: Path, manifest: Mapping, fmt: str, console: Console, quantile: bool = False,
-    rest_anchor: bool = False, rest_alignment: bool = True,
+    rest_anchor: bool = False, rest_alignment: bool = True, sight_alignment: bool = True,
 ) -> FormatScore:  # fmt: skip
     started = time.perf_counter()
     demos = {skill: [data / entry[fmt]] for skill, entry in manifest["demos"].items() if fmt in entry}
@@ -209,6 +209,8 @@ def score_format(
         library = train_library(demos)
     if not rest_alignment:  # logs read as scaled, as before brec_inspect.rest_alignment, for comparison
         library.rest_alignment = None
+    if not sight_alignment:  # in-sight levels read as they are, as before brec_inspect.sight_alignment
+        library.sight_alignment = None
     trained = time.perf_counter()
     logs = []
     for name, entry in manifest["tasks"].items():
@@ -289,6 +291,10 @@ def main(argv: list[str] | None = None) -> int:
         "--no-rest-alignment", action="store_true",
         help="read every log as scaled, its rest levels not moved onto the library's, to compare",
     )  # fmt: skip
+    parser.add_argument(
+        "--no-sight-alignment", action="store_true",
+        help="read every log's in-sight levels as they are, not mapped onto the library's, to compare",
+    )  # fmt: skip
     args = parser.parse_args(argv)
     console = Console(highlight=False, width=220)
     manifest_path = args.data / "manifest.json"
@@ -302,7 +308,8 @@ def main(argv: list[str] | None = None) -> int:
     results = []
     for fmt in formats:  # each format's tables as soon as it is scored
         results.append(score_format(
-            args.data, manifest, fmt, console, args.quantile, args.rest_anchor, not args.no_rest_alignment
+            args.data, manifest, fmt, console, args.quantile, args.rest_anchor, not args.no_rest_alignment,
+            not args.no_sight_alignment,
         ))  # fmt: skip
         if args.per_log:
             console.print(log_table(results[-1]))

@@ -23,6 +23,8 @@ arg-max (bench.context_members.headline). A variant is a `+`-joined set of:
 - `quantile`: the quantile scaler (`SkillLibrary.train(quantile_scaling=True)`).
 - `unaligned`: every log read as scaled, its sensors' rest levels not moved onto the library's
   (`SkillLibrary.rest_alignment` None; brec_inspect.rest_alignment), as before that step.
+- `unsighted`: every log's in-sight levels read as they are, not mapped onto the library's
+  (`SkillLibrary.sight_alignment` None; brec_inspect.sight_alignment), as before that step.
 - `net`: Context-Comparison's classifier the torch net it had before the forest
   (`ContextComparison(classifier="net")`) in place of the forest, refitted in the trained library on the
   same scaled demonstrations with the same features, augmentation and seed (with its training activity
@@ -72,7 +74,7 @@ DRAW_STEP = 1_009
 
 OPTIONS = (
     "counts", "ros", "anchor", "quantile", "net", "unaligned", "forest5", "reseeded", "operator", "falloff",
-    "demo-domain", *(f"own-{part}" for part in PARTS),
+    "unsighted", "demo-domain", *(f"own-{part}" for part in PARTS),
 )  # fmt: skip
 FALLOFF = {"falloff_scale": (0.33, 3.0), "falloff_power": (0.5, 2.0)}
 """The `falloff` variant's ranges of another sensor response (Augmentation.falloff_scale, falloff_power)."""
@@ -94,6 +96,7 @@ class Variant:
     reseeded: bool = False
     operator: bool = False
     falloff: bool = False
+    unsighted: bool = False
     task_parts: tuple[str, ...] | None = None
     """None: every task in its own random domain; else in the demonstrations' domain with these parts of
     its own (`demo-domain`, `own-...`; lab.simulator.domain.Domain.with_parts_of)."""
@@ -113,7 +116,7 @@ def parse_variant(text: str) -> Variant:
     return Variant(
         text, "ros" in words, "anchor" in words, "quantile" in words, "net" in words, "unaligned" in words,
         "forest5" in words, "reseeded" in words, "operator" in words, "falloff" in words,
-        own if shifted else None,
+        "unsighted" in words, own if shifted else None,
     )  # fmt: skip
 
 
@@ -183,6 +186,8 @@ def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
                      augmentation=Augmentation(**paced, **curve), action_standstill=standstill)  # fmt: skip
     if variant.unaligned:
         library.rest_alignment = None
+    if variant.unsighted:
+        library.sight_alignment = None
     domain_of = None
     if variant.task_parts is not None:
         demo_domain = random_domain(draw)

@@ -17,6 +17,7 @@ import numpy as np
 from brec_inspect.rest_alignment import DEFAULT_BAND
 from brec_inspect.scaling import ChannelScaler
 from brec_inspect.segmentation.quiet import quiet_statistics
+from brec_inspect.sight_alignment import SightAlignment
 from brec_inspect.stream import EventStream
 
 if TYPE_CHECKING:
@@ -34,6 +35,7 @@ def train_skill_library(
     methods: Sequence[str] | None = None,
     rest_anchoring: bool | None = None,
     rest_alignment: bool = True,
+    sight_alignment: bool = True,
 ) -> SkillLibrary:
     """A library of every skill in `demos` (raw units, each on its own clock), with its quiet statistics.
 
@@ -41,7 +43,9 @@ def train_skill_library(
     `rest_anchoring` too (None: its defaults, min–max, not anchored). `side_sensors`: the sensors that look
     sideways; None: learned from the scaled demonstrations (`side_sensor_mask`). `rest_alignment`: whether
     the library moves each log's sensor rest levels onto its own before the recognizers read the log
-    (brec_inspect.rest_alignment, `DEFAULT_BAND`); the demonstrations are trained on as scaled either way.
+    (brec_inspect.rest_alignment, `DEFAULT_BAND`); `sight_alignment`: whether it then maps each log's
+    in-sight levels onto its demonstrations' (brec_inspect.sight_alignment). The demonstrations are trained
+    on as scaled either way.
 
     Raises:
         LibraryError: as `SkillLibrary.train`.
@@ -62,4 +66,7 @@ def train_skill_library(
     library.sensor_rest, library.quiet_hold_s = statistics.rest, statistics.hold_s
     library.sensor_noise = statistics.noise
     library.rest_alignment = DEFAULT_BAND if rest_alignment else None
+    if sight_alignment:  # the demonstrations as scaled, as the recognizers were trained on them
+        readings = np.vstack([s.x for streams in scaled.values() for s in streams])
+        library.sight_alignment = SightAlignment.learned(readings, statistics.rest)
     return library

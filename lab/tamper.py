@@ -353,6 +353,17 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
     yield "rest alignment band 2", lambda: with_manifest(rest_alignment={"band": 2.0})
     yield "rest alignment band a string", lambda: with_manifest(rest_alignment={"band": "wide"})
     yield "rest alignment not an object", lambda: with_manifest(rest_alignment=[0.3])
+    sight = {"levels": [0.25, 0.5, 0.75], "quantiles": [0.2, 0.3, 0.5], "floor": 0.05, "min_values": 300}
+    yield (
+        "sight quantiles falling",
+        lambda: with_manifest(sight_alignment={**sight, "quantiles": [0.5, 0.3, 0.2]}),
+    )
+    yield "sight levels a string", lambda: with_manifest(sight_alignment={**sight, "levels": "quartiles"})
+    many = [float(v) for v in np.linspace(0.01, 0.99, 10_000)]
+    yield (
+        "sight alignment 10,000 levels",
+        lambda: with_manifest(sight_alignment={**sight, "levels": many, "quantiles": many}),
+    )
     yield (
         "50,000 npz members",
         lambda: library_bytes(manifest, npz_bytes(arrays, {f"x{k}.npy": b"" for k in range(50_000)})),

@@ -92,6 +92,9 @@ REASONS = {
     "rest alignment band 2": "rest_alignment must be",
     "rest alignment band a string": "rest_alignment must be",
     "rest alignment not an object": "rest_alignment must be",
+    "sight quantiles falling": "bad manifest: sight alignment quantiles must rise strictly",
+    "sight levels a string": "bad manifest: sight alignment levels and quantiles must be lists of numbers",
+    "sight alignment 10,000 levels": "bad manifest: sight alignment needs 1 to 99 levels",
     "50,000 npz members": "in arrays.npz: a zip directory of 50",  # 50,000 and the library's own arrays
     "member name ../escape": "unexpected member '../escape'",
     "member twice": "a member appears twice",

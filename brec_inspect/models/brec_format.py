@@ -57,6 +57,7 @@ from brec_inspect.models import registry
 from brec_inspect.models.training_params import TrainingParams
 from brec_inspect.scaling import ChannelScaler
 from brec_inspect.segmentation.calibration import Calibration
+from brec_inspect.sight_alignment import SightAlignment
 
 if TYPE_CHECKING:
     from brec_inspect.models.base import Recognizer
@@ -85,6 +86,10 @@ REST_ALIGNMENT = "rest_alignment"
 """Manifest section {"band": b}: each log's sensors have their rest levels moved onto the library's,
 looked for within b of it (`SkillLibrary.rest_alignment`, brec_inspect.rest_alignment; optional, a
 library without it reads logs as scaled, as every library written before it did)."""
+SIGHT_ALIGNMENT = "sight_alignment"
+"""Manifest section {"levels", "quantiles", "floor", "min_values"}: each log's in-sight levels are mapped
+onto the library's quantiles (`SkillLibrary.sight_alignment`, brec_inspect.sight_alignment; optional, a
+library without it reads them as they are, as every library written before it did)."""
 SCALER_KNOTS = "scaler/knots"
 """Array: the quantile scaler's knots (n_channels × knots); libraries without it scale min–max."""
 SCALER_ANCHOR = "scaler/anchor"
@@ -117,6 +122,7 @@ class LibraryContents:
     calibration: Calibration | None = None
     sensor_noise: np.ndarray | None = None
     rest_alignment: float | None = None
+    sight_alignment: SightAlignment | None = None
 
     def as_arguments(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -175,6 +181,8 @@ def library_bytes(library: SkillLibrary) -> bytes:
         manifest[SEGMENTATION] = library.calibration.to_dict()
     if library.rest_alignment is not None:
         manifest[REST_ALIGNMENT] = {"band": library.rest_alignment}
+    if library.sight_alignment is not None:
+        manifest[SIGHT_ALIGNMENT] = library.sight_alignment.to_dict()
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr(_member(MANIFEST), json.dumps(manifest, indent=1, ensure_ascii=False) + "\n")
@@ -345,7 +353,7 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
         skills, sensors, actions, scaler, params, files, recognizers,
         manifest.get("brec_inspect_version", ""), samples if len(samples) == len(files) else (),
         training_activity, sensor_rest, quiet_hold, side, calibration, noise,
-        _read_rest_alignment(manifest, where),
+        _read_rest_alignment(manifest, where), _read_sight_alignment(manifest, sensor_rest, where),
     )  # fmt: skip
 
 
@@ -360,6 +368,20 @@ def _read_rest_alignment(manifest: Mapping, where: str) -> float | None:
             f'{where}: bad manifest: {REST_ALIGNMENT} must be {{"band": a number in (0, 1]}}, got {entry!r}'
         )
     return float(band)
+
+
+def _read_sight_alignment(manifest: Mapping, rest: np.ndarray | None, where: str) -> SightAlignment | None:
+    """The sight alignment; None where the manifest has no such section. It reads signals from the rest
+    level, so a file with one and without `rest/sensors` is refused."""
+    if SIGHT_ALIGNMENT not in manifest:
+        return None
+    try:
+        alignment = SightAlignment.from_dict(manifest[SIGHT_ALIGNMENT])
+    except BrecError as err:
+        raise LibraryError(f"{where}: bad manifest: {err}") from err
+    if rest is None:
+        raise LibraryError(f"{where}: bad manifest: {SIGHT_ALIGNMENT} without the array {SENSOR_REST!r}")
+    return alignment
 
 
 def _read_scaler(

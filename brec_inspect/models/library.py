@@ -34,6 +34,7 @@ from brec_inspect.rest_alignment import aligned_to_rest, rest_shifts
 from brec_inspect.results import LibrarySummary
 from brec_inspect.scaling import QUANTILE_SCALING, REST_ANCHORING, ChannelScaler, rest_anchor
 from brec_inspect.segmentation.calibration import Calibration  # the value type only (module docstring)
+from brec_inspect.sight_alignment import SightAlignment
 from brec_inspect.stream import EventStream, resample
 
 __all__ = ["METHODS", "SkillLibrary", "TrainingParams", "default_library_path"]
@@ -76,6 +77,7 @@ class SkillLibrary:
         calibration: Calibration | None = None,
         sensor_noise: np.ndarray | None = None,
         rest_alignment: float | None = None,
+        sight_alignment: SightAlignment | None = None,
     ) -> None:
         self.skills: tuple[str, ...] = tuple(skills)
         self.sensor_names: tuple[str, ...] = tuple(sensor_names)
@@ -117,6 +119,10 @@ class SkillLibrary:
         """The band (scaled units) within which each log's own sensor rest levels are looked for and
         moved onto `sensor_rest` before the recognizers read it (brec_inspect.rest_alignment); None: logs
         are read as scaled (libraries written before it, or trained without it)."""
+        self.sight_alignment: SightAlignment | None = sight_alignment
+        """The training demonstrations' in-sight quantiles, onto which each log's are mapped after its
+        rest alignment (brec_inspect.sight_alignment); None: not (libraries written before it, trained
+        without it, or that saw too little). It needs `sensor_rest`."""
         self.calibration: Calibration | None = calibration
         """The segmentation fitted to the user's labelled logs (`brec-inspect calibrate`); None: not
         calibrated, the defaults apply."""
@@ -274,6 +280,7 @@ class SkillLibrary:
             self.side_sensors,
             sensor_noise=_merged_noise(self, other),
             rest_alignment=self.rest_alignment if self.rest_alignment == other.rest_alignment else None,
+            sight_alignment=self.sight_alignment if self.sight_alignment == other.sight_alignment else None,
         )  # fmt: skip
 
     def calibrated(self, calibration: Calibration | None) -> SkillLibrary:
@@ -282,9 +289,9 @@ class SkillLibrary:
 
     def reading_logs_as_scaled(self) -> SkillLibrary:
         """This library reading every log as scaled, its sensors' rest levels not moved onto the
-        library's (`rest_alignment` None): as training reads the demonstrations. The recognizers are
-        shared."""
-        return self._with(rest_alignment=None)
+        library's (`rest_alignment` None) nor its in-sight levels (`sight_alignment` None): as training
+        reads the demonstrations. The recognizers are shared."""
+        return self._with(rest_alignment=None, sight_alignment=None)
 
     def _with(self, **changes) -> SkillLibrary:
         """A library of this one's contents (the recognizers shared) with some constructor arguments
@@ -312,12 +319,15 @@ class SkillLibrary:
     def scale(self, stream: EventStream) -> tuple[EventStream, int]:
         """The stream aligned to the library's channels and scaled to [0, 1] with its scaler (values
         outside the training range are clipped), its sensors' rest levels moved onto the library's where
-        it says so (`rest_alignment`), and how many values the scaler clipped."""
+        it says so (`rest_alignment`), then its in-sight levels (`sight_alignment`), and how many values
+        the scaler clipped."""
         scaled, clipped = self.scaler.transform(self.align(stream))
-        if not self.aligns_logs:
-            return scaled, clipped
-        x = aligned_to_rest(scaled.x, self.sensor_rest, self.rest_alignment)
-        return dataclasses.replace(scaled, x=x), clipped
+        x = scaled.x
+        if self.aligns_logs:
+            x = aligned_to_rest(x, self.sensor_rest, self.rest_alignment)
+        if self.sight_alignment is not None and self.sensor_rest is not None:
+            x = self.sight_alignment.aligned(x, self.sensor_rest)
+        return (scaled, clipped) if x is scaled.x else (dataclasses.replace(scaled, x=x), clipped)
 
     def rest_shifts(self, stream: EventStream) -> np.ndarray | None:
         """(n_sensors,) how far (scaled units) `scale` moves each sensor of this log to put its rest level
@@ -389,7 +399,7 @@ class SkillLibrary:
 _ARGUMENTS = (
     "skills", "sensor_names", "action_names", "scaler", "params", "training_files", "recognizers", "version",
     "training_samples", "training_activity", "sensor_rest", "quiet_hold_s", "side_sensors", "sensor_noise",
-    "rest_alignment",
+    "rest_alignment", "sight_alignment",
 )  # fmt: skip
 """SkillLibrary's constructor arguments, each kept as an attribute of the same name."""
 
