@@ -455,6 +455,7 @@ def test_a_library_without_a_rest_level_loads_and_has_no_quiet_frames(library, l
     members = _with_arrays(library, lambda arrays: arrays.pop("rest/sensors"))
     manifest = json.loads(members["manifest.json"])
     manifest["arrays"].remove("rest/sensors")
+    manifest.pop("sight_alignment", None)  # written after the rest level, and read from it
     members["manifest.json"] = json.dumps(manifest).encode()
     old = SkillLibrary.load(_write_zip(tmp_path / "old.brec", members))
     assert old.sensor_rest is None and _quiet_frames(old, _probe(logs), 0.02) is None
@@ -572,8 +573,8 @@ def test_a_missing_or_bad_hold_array(library, tmp_path):
 
 
 def _as_older_file(library: SkillLibrary, path: Path) -> Path:
-    """The library as a file written before the quantile scaler, Context-Comparison and the rest
-    alignment: min–max scaler, three recognizers, logs read as scaled (the same manifest and arrays, less
+    """The library as a file written before the quantile scaler, Context-Comparison and the rest and sight
+    alignments: min–max scaler, three recognizers, logs read as scaled (the same manifest and arrays, less
     what is new)."""
     with zipfile.ZipFile(io.BytesIO(library.to_bytes())) as z:
         manifest = json.loads(z.read("manifest.json"))
@@ -584,6 +585,7 @@ def _as_older_file(library: SkillLibrary, path: Path) -> Path:
         del arrays[k]
     manifest["arrays"] = sorted(arrays)
     del manifest["recognizers"]["context"], manifest["scaler"]["kind"], manifest["rest_alignment"]
+    manifest.pop("sight_alignment", None)
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)
     with zipfile.ZipFile(path, "w") as z:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 import zipfile
@@ -102,7 +103,8 @@ def test_another_robots_ambient_light_leaves_the_segments_as_they_were(default_l
     original, moved = segments(default_library, stream), segments(default_library, brighter)
     assert [k for k, _ in moved] == [k for k, _ in original]
     np.testing.assert_allclose([t for _, t in moved], [t for _, t in original], atol=0.5)
-    unaligned = default_library.reading_logs_as_scaled()
+    unaligned = copy.copy(default_library)  # its in-sight levels still mapped (sight_alignment)
+    unaligned.rest_alignment = None
     assert segments(unaligned, stream) == original  # the sample log's own levels are the library's
     assert [k for k, _ in segments(unaligned, brighter)] != [k for k, _ in original]
 
@@ -141,7 +143,10 @@ def test_the_band_round_trips_and_a_library_without_it_reads_logs_as_scaled(defa
     assert older.rest_alignment is None
     stream = load_log(SAMPLES / "l_demonstration.csv")
     brighter = dataclasses.replace(stream, x=stream.x + AMBIENT)
-    np.testing.assert_array_equal(older.scale(brighter)[0].x, older.scaler.transform(brighter)[0].x)
+    plain = older.scaler.transform(brighter)[0].x  # its in-sight levels still mapped, from there
+    np.testing.assert_array_equal(
+        older.scale(brighter)[0].x, older.sight_alignment.aligned(plain, older.sensor_rest)
+    )
     assert not np.array_equal(default_library.scale(brighter)[0].x, older.scale(brighter)[0].x)
 
 
