@@ -211,5 +211,6 @@ def test_an_extension_learns_its_demonstrations_as_the_base_reads_them():
     assert extended.skills == ("AVOID", "SLALOM", "wall")
     np.testing.assert_array_equal(extended.sensor_rest, base.sensor_rest)
     assert extended.rest_alignment == base.rest_alignment
+    assert extended.sight_alignment is not None and extended.sight_alignment == base.sight_alignment
     for method, levels in base.score(on_clock).items():
         np.testing.assert_array_equal(extended.score(on_clock)[method][:, :2], levels)

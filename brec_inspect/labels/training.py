@@ -116,8 +116,9 @@ def extend_library(
     skill (brec_inspect.models.registry.mergeable): Context-Comparison is left out.
 
     The new skills learn their demonstrations as the base library reads them (`as_the_base_reads`: their
-    sensors' rest levels moved onto the base's, brec_inspect.rest_alignment), and the extended library
-    keeps the base's rest levels: a user's own robot, whose sensors rest elsewhere, then reads alike to
+    sensors' rest levels moved onto the base's, brec_inspect.rest_alignment, and their in-sight levels,
+    brec_inspect.sight_alignment), and the extended library keeps the base's rest levels and in-sight
+    quantiles: a user's own robot, whose sensors rest elsewhere or respond otherwise, then reads alike to
     the base skills and the new ones.
 
     Raises:
@@ -144,15 +145,17 @@ def extend_library(
     extended = base.merged(new)
     if base.aligns_logs:
         extended.sensor_rest = base.sensor_rest  # the new skills learned on it
+    extended.sight_alignment = base.sight_alignment  # and on its in-sight levels
     return extended
 
 
 def as_the_base_reads(base: SkillLibrary, stream: EventStream) -> EventStream:
-    """A demonstration on the base library's clock and channel order, its sensors' rest levels moved onto
-    the base's as `SkillLibrary.scale` moves a log's (and clipped to the base's range as it clips), back
-    in raw units; the stream as it is on that clock where the base reads logs as scaled."""
+    """A demonstration on the base library's clock and channel order, its sensors' rest levels and
+    in-sight levels moved onto the base's as `SkillLibrary.scale` moves a log's (and clipped to the base's
+    range as it clips), back in raw units; the stream as it is on that clock where the base reads logs as
+    scaled."""
     on_clock = base.align(resample(stream, base.params.rate_hz))
-    if not base.aligns_logs:
+    if not base.aligns_logs and base.sight_alignment is None:
         return on_clock
     return dataclasses.replace(on_clock, x=base.scaler.raw_values(base.scale(on_clock)[0].x))
 

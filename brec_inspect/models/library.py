@@ -233,7 +233,8 @@ class SkillLibrary:
         one model per skill (`registry.mergeable`); one with a single model over all skills of its library
         is not kept (retrain on all skills to have it). Its rest level lies between the two (`_merged_rest`);
         it aligns logs to that level where both align them (`rest_alignment`), so a log may read a little
-        differently to the old skills' models than through this library alone.
+        differently to the old skills' models than through this library alone; it maps in-sight levels
+        where both hold the same quantiles (`sight_alignment`; `extend_library` keeps the base's).
 
         Raises:
             LibraryError: one line naming what differs, or the skill that is in both.
