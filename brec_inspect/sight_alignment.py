@@ -30,8 +30,8 @@ at the demonstrations' distances. What it cannot do: follow a response that chan
 apart a sensor that reads lower from a wall that is farther.
 
 The levels (the quartiles), the floor (0.05) and the least count (300) were set before measuring and not
-tuned: measured once on 16 spaced random-domain draws (frame accuracy +0.052 in counts, +0.057 in ROS
-units, docs/experiments.md "Each log's in-sight levels mapped onto the library's"). Nothing here knows the
+tuned: on 16 spaced random-domain draws, frame accuracy +0.040 ± 0.012 in counts and +0.046 ± 0.015 in
+ROS units (docs/experiments.md "Each log's in-sight levels mapped onto the library's"). Nothing here knows the
 robot: the sensors, their rest levels and the reference quantiles are the library's, learned from its
 demonstrations.
 """
