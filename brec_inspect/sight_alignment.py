@@ -44,6 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from brec_inspect.errors import BrecError
+from brec_inspect.json_values import is_finite_number
 
 DEFAULT_LEVELS = (0.25, 0.5, 0.75)
 """The quantile levels of the pooled in-sight signal that are mapped onto the library's."""
@@ -111,10 +112,10 @@ class SightAlignment:
     def aligned(self, scaled_x: np.ndarray, rest: np.ndarray) -> np.ndarray:
         """The readings with their in-sight signals mapped onto the library's quantiles (unchanged where
         the log has too few of them)."""
-        own = log_quantiles(scaled_x, rest, self.levels, self.floor, self.min_values)
+        toward_high, room, signal = sight_signal(np.asarray(scaled_x, dtype=np.float64), rest)
+        own = signal_quantiles(signal, self.levels, self.floor, self.min_values)
         if own is None:
             return scaled_x
-        toward_high, room, signal = sight_signal(scaled_x, rest)
         in_sight = signal > self.floor
         moved = np.interp(signal, np.r_[self.floor, own, 1.0], np.r_[self.floor, self.quantiles, 1.0])
         rest = np.asarray(rest, dtype=np.float64)
@@ -131,9 +132,9 @@ class SightAlignment:
         if not isinstance(entry, Mapping) or set(entry) != {"levels", "quantiles", "floor", "min_values"}:
             raise BrecError("sight alignment must be {levels, quantiles, floor, min_values}")
         levels, quantiles = entry["levels"], entry["quantiles"]
-        if not all(isinstance(v, list) and all(_is_number(q) for q in v) for v in (levels, quantiles)):
+        if not all(isinstance(v, list) and all(is_finite_number(q) for q in v) for v in (levels, quantiles)):
             raise BrecError("sight alignment levels and quantiles must be lists of numbers")
-        if not _is_number(entry["floor"]):
+        if not is_finite_number(entry["floor"]):
             raise BrecError(f"sight alignment floor must be a number, got {entry['floor']!r}")
         return cls(tuple(quantiles), tuple(levels), float(entry["floor"]), entry["min_values"])
 
@@ -141,9 +142,17 @@ class SightAlignment:
 def log_quantiles(
     scaled_x: np.ndarray, rest: np.ndarray, levels: tuple[float, ...], floor: float, min_values: int
 ) -> np.ndarray | None:
-    """The quantiles at `levels` of the signals above `floor`, pooled over sensors and frames; None with
-    fewer than `min_values` of them or quantiles that do not rise strictly from the floor."""
+    """The quantiles at `levels` of the readings' signals above `floor` (`signal_quantiles`)."""
     _, _, signal = sight_signal(np.asarray(scaled_x, dtype=np.float64), rest)
+    return signal_quantiles(signal, levels, floor, min_values)
+
+
+def signal_quantiles(
+    signal: np.ndarray, levels: tuple[float, ...], floor: float, min_values: int
+) -> np.ndarray | None:
+    """The quantiles at `levels` of the signals (`sight_signal`) above `floor`, pooled over sensors and
+    frames; None with fewer than `min_values` of them or quantiles that do not rise strictly from the
+    floor."""
     seen = signal[signal > floor]
     if seen.size < min_values:
         return None
@@ -151,7 +160,3 @@ def log_quantiles(
     if np.any(np.diff(np.r_[floor, quantiles, 1.0]) <= 0):
         return None
     return quantiles
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and np.isfinite(value)

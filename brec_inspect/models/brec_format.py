@@ -52,6 +52,7 @@ import numpy as np
 
 from brec_inspect import __version__
 from brec_inspect.errors import BrecError, LibraryError
+from brec_inspect.json_values import is_finite_number
 from brec_inspect.models import brec_budget as budget_of
 from brec_inspect.models import registry
 from brec_inspect.models.training_params import TrainingParams
@@ -277,7 +278,7 @@ def _parse_manifest(data: bytes, where: str) -> dict:
     n = len(manifest["channels"])
     for key in ("low", "high"):
         values = manifest["scaler"].get(key)
-        if not (isinstance(values, list) and len(values) == n and all(_is_number(v) for v in values)):
+        if not (isinstance(values, list) and len(values) == n and all(is_finite_number(v) for v in values)):
             raise LibraryError(f"{where}: bad manifest: scaler {key!r} must be {n} numbers")
     for entry in manifest["training_files"]:
         if not (
@@ -363,7 +364,7 @@ def _read_rest_alignment(manifest: Mapping, where: str) -> float | None:
         return None
     entry = manifest[REST_ALIGNMENT]
     band = entry.get("band") if isinstance(entry, dict) else None
-    if not (_is_number(band) and 0.0 < band <= 1.0):
+    if not (is_finite_number(band) and 0.0 < band <= 1.0):
         raise LibraryError(
             f'{where}: bad manifest: {REST_ALIGNMENT} must be {{"band": a number in (0, 1]}}, got {entry!r}'
         )
@@ -480,7 +481,3 @@ def _read_calibration(
 def _require(manifest: dict, key: str, kind: type, where: str) -> None:
     if not isinstance(manifest.get(key), kind):
         raise LibraryError(f"{where}: bad manifest: {key!r} is missing or not a {kind.__name__}")
-
-
-def _is_number(v: object) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool) and bool(np.isfinite(v))

@@ -23,6 +23,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from brec_inspect.errors import BrecError
+from brec_inspect.json_values import is_finite_number
 from brec_inspect.segmentation.combine import COMBINATION_WEIGHTS, RECOGNIZERS
 from brec_inspect.segmentation.grid import REFERENCE_SPAN_S, TIMED
 from brec_inspect.segmentation.segmenter import SegmentationParams
@@ -128,7 +129,7 @@ class Calibration:
             raise BrecError(f"{where}: the segmentation section is not an object")
         params = _params_from(data.get("params"), where)
         weights = data.get("weights")
-        if not isinstance(weights, Mapping) or not all(_is_number(v) for v in weights.values()):
+        if not isinstance(weights, Mapping) or not all(is_finite_number(v) for v in weights.values()):
             raise BrecError(f"{where}: segmentation weights must be numbers per recognizer, got {weights!r}")
         for method, value in weights.items():
             _check_range(value, WEIGHT_RANGE, f"segmentation weight {method!r}", where)
@@ -187,7 +188,7 @@ def _params_from(data: object, where: str) -> SegmentationParams:
     values = {}
     for name, value in data.items():
         wants_bool = isinstance(getattr(SegmentationParams(), name), bool)
-        if wants_bool != isinstance(value, bool) or not (wants_bool or _is_number(value)):
+        if wants_bool != isinstance(value, bool) or not (wants_bool or is_finite_number(value)):
             raise BrecError(f"{where}: segmentation parameter {name!r} has a bad value {value!r}")
         if name in SEGMENTATION_RANGES:
             _check_range(value, SEGMENTATION_RANGES[name], f"segmentation parameter {name!r}", where)
@@ -201,12 +202,8 @@ def _check_range(value: float, bounds: tuple[float, float], name: str, where: st
         raise BrecError(f"{where}: {name} is {value:g}, outside {low:g} … {high:g}")
 
 
-def _is_number(value: object) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
 def _is_fraction(value: object) -> bool:
-    return _is_number(value) and 0.0 <= float(value) <= 1.0  # type: ignore[arg-type]
+    return is_finite_number(value) and 0.0 <= float(value) <= 1.0  # type: ignore[arg-type]
 
 
 def with_values(params: SegmentationParams, values: Mapping[str, object]) -> SegmentationParams:
