@@ -544,6 +544,10 @@ def main(argv: list[str] | None = None) -> int:
         help="read every log's in-sight levels as they are, not mapped onto the library's, to compare",
     )  # fmt: skip
     parser.add_argument(
+        "--no-pace-alignment", action="store_true",
+        help="read every log's actions as they are, not at the library's pace, to compare",
+    )  # fmt: skip
+    parser.add_argument(
         "--ros-units",
         action="store_true",
         help="with --randomized: every log as a ROS driver publishes it (ranges in metres, a twist)",
@@ -573,6 +577,8 @@ def main(argv: list[str] | None = None) -> int:
         library.rest_alignment = None
     if args.no_sight_alignment:
         library.sight_alignment = None
+    if args.no_pace_alignment:
+        library.pace_alignment = None
     started = time.perf_counter()
     if args.tune:
         tasks = build_tasks(TUNE_SEED, args.tasks, paper_seeds=TUNE_PAPER_SEEDS)

@@ -197,6 +197,7 @@ class FormatScore:
 def score_format(
     data: Path, manifest: Mapping, fmt: str, console: Console, quantile: bool = False,
     rest_anchor: bool = False, rest_alignment: bool = True, sight_alignment: bool = True,
+    pace_alignment: bool = True,
 ) -> FormatScore:  # fmt: skip
     started = time.perf_counter()
     demos = {skill: [data / entry[fmt]] for skill, entry in manifest["demos"].items() if fmt in entry}
@@ -211,6 +212,8 @@ def score_format(
         library.rest_alignment = None
     if not sight_alignment:  # in-sight levels read as they are, as before brec_inspect.sight_alignment
         library.sight_alignment = None
+    if not pace_alignment:  # actions read as they are, as before brec_inspect.pace_alignment
+        library.pace_alignment = None
     trained = time.perf_counter()
     logs = []
     for name, entry in manifest["tasks"].items():
@@ -295,6 +298,10 @@ def main(argv: list[str] | None = None) -> int:
         "--no-sight-alignment", action="store_true",
         help="read every log's in-sight levels as they are, not mapped onto the library's, to compare",
     )  # fmt: skip
+    parser.add_argument(
+        "--no-pace-alignment", action="store_true",
+        help="read every log's actions as they are, not at the library's pace, to compare",
+    )  # fmt: skip
     args = parser.parse_args(argv)
     console = Console(highlight=False, width=220)
     manifest_path = args.data / "manifest.json"
@@ -309,7 +316,7 @@ def main(argv: list[str] | None = None) -> int:
     for fmt in formats:  # each format's tables as soon as it is scored
         results.append(score_format(
             args.data, manifest, fmt, console, args.quantile, args.rest_anchor, not args.no_rest_alignment,
-            not args.no_sight_alignment,
+            not args.no_sight_alignment, not args.no_pace_alignment,
         ))  # fmt: skip
         if args.per_log:
             console.print(log_table(results[-1]))

@@ -25,6 +25,8 @@ arg-max (bench.context_members.headline). A variant is a `+`-joined set of:
   (`SkillLibrary.rest_alignment` None; brec_inspect.rest_alignment), as before that step.
 - `unsighted`: every log's in-sight levels read as they are, not mapped onto the library's
   (`SkillLibrary.sight_alignment` None; brec_inspect.sight_alignment), as before that step.
+- `unpaced`: every log's actions read as they are, not at the library's pace (`SkillLibrary.pace_alignment`
+  None; brec_inspect.pace_alignment), as before that step.
 - `net`: Context-Comparison's classifier the torch net it had before the forest
   (`ContextComparison(classifier="net")`) in place of the forest, refitted in the trained library on the
   same scaled demonstrations with the same features, augmentation and seed (with its training activity
@@ -74,7 +76,7 @@ DRAW_STEP = 1_009
 
 OPTIONS = (
     "counts", "ros", "anchor", "quantile", "net", "unaligned", "forest5", "reseeded", "operator", "falloff",
-    "unsighted", "demo-domain", *(f"own-{part}" for part in PARTS),
+    "unsighted", "unpaced", "demo-domain", *(f"own-{part}" for part in PARTS),
 )  # fmt: skip
 FALLOFF = {"falloff_scale": (0.33, 3.0), "falloff_power": (0.5, 2.0)}
 """The `falloff` variant's ranges of another sensor response (Augmentation.falloff_scale, falloff_power)."""
@@ -97,6 +99,7 @@ class Variant:
     operator: bool = False
     falloff: bool = False
     unsighted: bool = False
+    unpaced: bool = False
     task_parts: tuple[str, ...] | None = None
     """None: every task in its own random domain; else in the demonstrations' domain with these parts of
     its own (`demo-domain`, `own-...`; lab.simulator.domain.Domain.with_parts_of)."""
@@ -116,7 +119,7 @@ def parse_variant(text: str) -> Variant:
     return Variant(
         text, "ros" in words, "anchor" in words, "quantile" in words, "net" in words, "unaligned" in words,
         "forest5" in words, "reseeded" in words, "operator" in words, "falloff" in words,
-        "unsighted" in words, own if shifted else None,
+        "unsighted" in words, "unpaced" in words, own if shifted else None,
     )  # fmt: skip
 
 
@@ -188,6 +191,8 @@ def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
         library.rest_alignment = None
     if variant.unsighted:
         library.sight_alignment = None
+    if variant.unpaced:
+        library.pace_alignment = None
     domain_of = None
     if variant.task_parts is not None:
         demo_domain = random_domain(draw)

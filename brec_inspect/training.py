@@ -14,11 +14,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from brec_inspect.pace_alignment import PaceAlignment
 from brec_inspect.rest_alignment import DEFAULT_BAND
 from brec_inspect.scaling import ChannelScaler
 from brec_inspect.segmentation.quiet import quiet_statistics
 from brec_inspect.sight_alignment import SightAlignment
-from brec_inspect.stream import EventStream
+from brec_inspect.stream import EventStream, resample
 
 if TYPE_CHECKING:
     from brec_inspect.models.base import TrainingProgress
@@ -36,6 +37,7 @@ def train_skill_library(
     rest_anchoring: bool | None = None,
     rest_alignment: bool = True,
     sight_alignment: bool = True,
+    pace_alignment: bool = True,
 ) -> SkillLibrary:
     """A library of every skill in `demos` (raw units, each on its own clock), with its quiet statistics.
 
@@ -44,8 +46,9 @@ def train_skill_library(
     sideways; None: learned from the scaled demonstrations (`side_sensor_mask`). `rest_alignment`: whether
     the library moves each log's sensor rest levels onto its own before the recognizers read the log
     (brec_inspect.rest_alignment, `DEFAULT_BAND`); `sight_alignment`: whether it then maps each log's
-    in-sight levels onto its demonstrations' (brec_inspect.sight_alignment). The demonstrations are trained
-    on as scaled either way.
+    in-sight levels onto its demonstrations' (brec_inspect.sight_alignment); `pace_alignment`: whether it
+    reads each log's actions at its demonstrations' pace first (brec_inspect.pace_alignment). The
+    demonstrations are trained on as scaled either way.
 
     Raises:
         LibraryError: as `SkillLibrary.train`.
@@ -69,4 +72,9 @@ def train_skill_library(
     if sight_alignment:  # the demonstrations as scaled, as the recognizers were trained on them
         readings = np.vstack([s.x for streams in scaled.values() for s in streams])
         library.sight_alignment = SightAlignment.learned(readings, statistics.rest)
+    if pace_alignment:  # the demonstrations on the library's clock and channels, as `scale` reads a log
+        rate = library.params.rate_hz
+        on_clock = [library.align(resample(s, rate)) for streams in demos.values() for s in streams]
+        events = np.vstack([s.events for s in on_clock])
+        library.pace_alignment = PaceAlignment.learned(library.scaler, events, len(library.sensor_names))
     return library

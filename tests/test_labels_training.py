@@ -212,5 +212,14 @@ def test_an_extension_learns_its_demonstrations_as_the_base_reads_them():
     np.testing.assert_array_equal(extended.sensor_rest, base.sensor_rest)
     assert extended.rest_alignment == base.rest_alignment
     assert extended.sight_alignment is not None and extended.sight_alignment == base.sight_alignment
+    assert extended.pace_alignment is not None and extended.pace_alignment == base.pace_alignment
     for method, levels in base.score(on_clock).items():
         np.testing.assert_array_equal(extended.score(on_clock)[method][:, :2], levels)
+    # a wall followed twice as fast is read at the base's pace before the new skill learns it
+    faster = dataclasses.replace(brighter, y=brighter.y * 2.0)
+    pace = base.pace_alignment.pace(base.scaler, base.align(on_clock).events, len(base.sensor_names))
+    fast_pace = base.pace_alignment.pace(
+        base.scaler, base.align(resample(faster, base.params.rate_hz)).events, len(base.sensor_names)
+    )
+    assert fast_pace > pace
+    np.testing.assert_allclose(as_the_base_reads(base, faster).y, read.y * 2.0 * pace / fast_pace)

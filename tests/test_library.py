@@ -573,9 +573,9 @@ def test_a_missing_or_bad_hold_array(library, tmp_path):
 
 
 def _as_older_file(library: SkillLibrary, path: Path) -> Path:
-    """The library as a file written before the quantile scaler, Context-Comparison and the rest and sight
-    alignments: min–max scaler, three recognizers, logs read as scaled (the same manifest and arrays, less
-    what is new)."""
+    """The library as a file written before the quantile scaler, Context-Comparison and the rest, sight
+    and pace alignments: min–max scaler, three recognizers, logs read as scaled (the same manifest and
+    arrays, less what is new)."""
     with zipfile.ZipFile(io.BytesIO(library.to_bytes())) as z:
         manifest = json.loads(z.read("manifest.json"))
         with np.load(io.BytesIO(z.read("arrays.npz")), allow_pickle=False) as npz:
@@ -586,6 +586,7 @@ def _as_older_file(library: SkillLibrary, path: Path) -> Path:
     manifest["arrays"] = sorted(arrays)
     del manifest["recognizers"]["context"], manifest["scaler"]["kind"], manifest["rest_alignment"]
     manifest.pop("sight_alignment", None)
+    manifest.pop("pace_alignment", None)
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)
     with zipfile.ZipFile(path, "w") as z:

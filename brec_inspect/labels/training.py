@@ -117,9 +117,10 @@ def extend_library(
 
     The new skills learn their demonstrations as the base library reads them (`as_the_base_reads`: their
     sensors' rest levels moved onto the base's, brec_inspect.rest_alignment, and their in-sight levels,
-    brec_inspect.sight_alignment), and the extended library keeps the base's rest levels and in-sight
-    quantiles: a user's own robot, whose sensors rest elsewhere or respond otherwise, then reads alike to
-    the base skills and the new ones.
+    brec_inspect.sight_alignment, their actions read at the base's pace, brec_inspect.pace_alignment), and
+    the extended library keeps the base's rest levels, in-sight quantiles and pace: a user's own robot,
+    whose sensors rest elsewhere or respond otherwise, then reads alike to the base skills and the new
+    ones.
 
     Raises:
         LibraryError: a label name that is already a skill of the base library, or channels that differ.
@@ -146,18 +147,20 @@ def extend_library(
     if base.aligns_logs:
         extended.sensor_rest = base.sensor_rest  # the new skills learned on it
     extended.sight_alignment = base.sight_alignment  # and on its in-sight levels
+    extended.pace_alignment = base.pace_alignment  # and at its pace
     return extended
 
 
 def as_the_base_reads(base: SkillLibrary, stream: EventStream) -> EventStream:
-    """A demonstration on the base library's clock and channel order, its sensors' rest levels and
-    in-sight levels moved onto the base's as `SkillLibrary.scale` moves a log's (and clipped to the base's
-    range as it clips), back in raw units; the stream as it is on that clock where the base reads logs as
-    scaled."""
+    """A demonstration on the base library's clock and channel order, its actions read at the base's
+    pace, its sensors' rest levels and in-sight levels moved onto the base's as `SkillLibrary.scale` moves
+    a log's (and clipped to the base's range as it clips), back in raw units; the stream as it is on that
+    clock where the base reads logs as scaled."""
     on_clock = base.align(resample(stream, base.params.rate_hz))
+    read = on_clock if base.pace_alignment is None else base.pace_alignment.aligned(on_clock, base.scaler)
     if not base.aligns_logs and base.sight_alignment is None:
-        return on_clock
-    return dataclasses.replace(on_clock, x=base.scaler.raw_values(base.scale(on_clock)[0].x))
+        return read
+    return dataclasses.replace(read, x=base.scaler.raw_values(base.scale(on_clock)[0].x))  # x: pace-free
 
 
 def _joined(segments: Sequence[Segment]) -> list[Segment]:

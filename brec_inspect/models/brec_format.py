@@ -56,6 +56,7 @@ from brec_inspect.json_values import is_finite_number
 from brec_inspect.models import brec_budget as budget_of
 from brec_inspect.models import registry
 from brec_inspect.models.training_params import TrainingParams
+from brec_inspect.pace_alignment import PaceAlignment
 from brec_inspect.scaling import ChannelScaler
 from brec_inspect.segmentation.calibration import Calibration
 from brec_inspect.sight_alignment import SightAlignment
@@ -91,6 +92,10 @@ SIGHT_ALIGNMENT = "sight_alignment"
 """Manifest section {"levels", "quantiles", "floor", "min_values"}: each log's in-sight levels are mapped
 onto the library's quantiles (`SkillLibrary.sight_alignment`, brec_inspect.sight_alignment; optional, a
 library without it reads them as they are, as every library written before it did)."""
+PACE_ALIGNMENT = "pace_alignment"
+"""Manifest section {"reference", "moving_floor", "min_frames", "bounds"}: each log's actions are read at
+the library's pace (`SkillLibrary.pace_alignment`, brec_inspect.pace_alignment; optional, a library
+without it reads them as they are, as every library written before it did)."""
 SCALER_KNOTS = "scaler/knots"
 """Array: the quantile scaler's knots (n_channels × knots); libraries without it scale min–max."""
 SCALER_ANCHOR = "scaler/anchor"
@@ -124,6 +129,7 @@ class LibraryContents:
     sensor_noise: np.ndarray | None = None
     rest_alignment: float | None = None
     sight_alignment: SightAlignment | None = None
+    pace_alignment: PaceAlignment | None = None
 
     def as_arguments(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
@@ -184,6 +190,8 @@ def library_bytes(library: SkillLibrary) -> bytes:
         manifest[REST_ALIGNMENT] = {"band": library.rest_alignment}
     if library.sight_alignment is not None:
         manifest[SIGHT_ALIGNMENT] = library.sight_alignment.to_dict()
+    if library.pace_alignment is not None:
+        manifest[PACE_ALIGNMENT] = library.pace_alignment.to_dict()
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr(_member(MANIFEST), json.dumps(manifest, indent=1, ensure_ascii=False) + "\n")
@@ -355,6 +363,7 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
         manifest.get("brec_inspect_version", ""), samples if len(samples) == len(files) else (),
         training_activity, sensor_rest, quiet_hold, side, calibration, noise,
         _read_rest_alignment(manifest, where), _read_sight_alignment(manifest, sensor_rest, where),
+        _read_pace_alignment(manifest, where),
     )  # fmt: skip
 
 
@@ -383,6 +392,16 @@ def _read_sight_alignment(manifest: Mapping, rest: np.ndarray | None, where: str
     if rest is None:
         raise LibraryError(f"{where}: bad manifest: {SIGHT_ALIGNMENT} without the array {SENSOR_REST!r}")
     return alignment
+
+
+def _read_pace_alignment(manifest: Mapping, where: str) -> PaceAlignment | None:
+    """The pace alignment; None where the manifest has no such section."""
+    if PACE_ALIGNMENT not in manifest:
+        return None
+    try:
+        return PaceAlignment.from_dict(manifest[PACE_ALIGNMENT])
+    except BrecError as err:
+        raise LibraryError(f"{where}: bad manifest: {err}") from err
 
 
 def _read_scaler(

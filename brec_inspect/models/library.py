@@ -30,6 +30,7 @@ from brec_inspect.models.base import Recognizer, TrainingProgress
 from brec_inspect.models.brec_format import SKILL_NAME
 from brec_inspect.models.channels import align_channels, roles_in_order
 from brec_inspect.models.training_params import TrainingParams
+from brec_inspect.pace_alignment import PaceAlignment
 from brec_inspect.rest_alignment import aligned_to_rest, rest_shifts
 from brec_inspect.results import LibrarySummary
 from brec_inspect.scaling import QUANTILE_SCALING, REST_ANCHORING, ChannelScaler, rest_anchor
@@ -78,6 +79,7 @@ class SkillLibrary:
         sensor_noise: np.ndarray | None = None,
         rest_alignment: float | None = None,
         sight_alignment: SightAlignment | None = None,
+        pace_alignment: PaceAlignment | None = None,
     ) -> None:
         self.skills: tuple[str, ...] = tuple(skills)
         self.sensor_names: tuple[str, ...] = tuple(sensor_names)
@@ -123,6 +125,10 @@ class SkillLibrary:
         """The training demonstrations' in-sight quantiles, onto which each log's are mapped after its
         rest alignment (brec_inspect.sight_alignment); None: not (libraries written before it, trained
         without it, or that saw too little). It needs `sensor_rest`."""
+        self.pace_alignment: PaceAlignment | None = pace_alignment
+        """The training demonstrations' moving speed, onto which each log's actions are scaled before
+        anything else reads them (brec_inspect.pace_alignment); None: not (libraries written before it,
+        trained without it, or whose demonstrations hardly move)."""
         self.calibration: Calibration | None = calibration
         """The segmentation fitted to the user's labelled logs (`brec-inspect calibrate`); None: not
         calibrated, the defaults apply."""
@@ -234,7 +240,8 @@ class SkillLibrary:
         is not kept (retrain on all skills to have it). Its rest level lies between the two (`_merged_rest`);
         it aligns logs to that level where both align them (`rest_alignment`), so a log may read a little
         differently to the old skills' models than through this library alone; it maps in-sight levels
-        where both hold the same quantiles (`sight_alignment`; `extend_library` keeps the base's).
+        where both hold the same quantiles (`sight_alignment`; `extend_library` keeps the base's), its
+        pace alignment likewise.
 
         Raises:
             LibraryError: one line naming what differs, or the skill that is in both.
@@ -282,6 +289,7 @@ class SkillLibrary:
             sensor_noise=_merged_noise(self, other),
             rest_alignment=self.rest_alignment if self.rest_alignment == other.rest_alignment else None,
             sight_alignment=self.sight_alignment if self.sight_alignment == other.sight_alignment else None,
+            pace_alignment=self.pace_alignment if self.pace_alignment == other.pace_alignment else None,
         )  # fmt: skip
 
     def calibrated(self, calibration: Calibration | None) -> SkillLibrary:
@@ -290,9 +298,10 @@ class SkillLibrary:
 
     def reading_logs_as_scaled(self) -> SkillLibrary:
         """This library reading every log as scaled, its sensors' rest levels not moved onto the
-        library's (`rest_alignment` None) nor its in-sight levels (`sight_alignment` None): as training
-        reads the demonstrations. The recognizers are shared."""
-        return self._with(rest_alignment=None, sight_alignment=None)
+        library's (`rest_alignment` None) nor its in-sight levels (`sight_alignment` None), its actions not
+        read at the library's pace (`pace_alignment` None): as training reads the demonstrations. The
+        recognizers are shared."""
+        return self._with(rest_alignment=None, sight_alignment=None, pace_alignment=None)
 
     def _with(self, **changes) -> SkillLibrary:
         """A library of this one's contents (the recognizers shared) with some constructor arguments
@@ -318,11 +327,14 @@ class SkillLibrary:
         return self.rest_alignment is not None and self.sensor_rest is not None
 
     def scale(self, stream: EventStream) -> tuple[EventStream, int]:
-        """The stream aligned to the library's channels and scaled to [0, 1] with its scaler (values
-        outside the training range are clipped), its sensors' rest levels moved onto the library's where
-        it says so (`rest_alignment`), then its in-sight levels (`sight_alignment`), and how many values
-        the scaler clipped."""
-        scaled, clipped = self.scaler.transform(self.align(stream))
+        """The stream aligned to the library's channels, its actions read at the library's pace
+        (`pace_alignment`), scaled to [0, 1] with its scaler (values outside the training range are
+        clipped), its sensors' rest levels moved onto the library's where it says so (`rest_alignment`),
+        then its in-sight levels (`sight_alignment`), and how many values the scaler clipped."""
+        aligned = self.align(stream)
+        if self.pace_alignment is not None:
+            aligned = self.pace_alignment.aligned(aligned, self.scaler)
+        scaled, clipped = self.scaler.transform(aligned)
         x = scaled.x
         if self.aligns_logs:
             x = aligned_to_rest(x, self.sensor_rest, self.rest_alignment)
@@ -400,7 +412,7 @@ class SkillLibrary:
 _ARGUMENTS = (
     "skills", "sensor_names", "action_names", "scaler", "params", "training_files", "recognizers", "version",
     "training_samples", "training_activity", "sensor_rest", "quiet_hold_s", "side_sensors", "sensor_noise",
-    "rest_alignment", "sight_alignment",
+    "rest_alignment", "sight_alignment", "pace_alignment",
 )  # fmt: skip
 """SkillLibrary's constructor arguments, each kept as an attribute of the same name."""
 
