@@ -36,11 +36,13 @@ about one pace throughout, its mix of skills moving the mean speed little (the r
 every skill). What it does not do: read a faster log as a slower one in time (a faster operator passes
 the same walls sooner; the stream keeps its clock).
 
-The moving floor (0.02), the least count (100 frames) and the bounds (0.5–2: the simulator's
-operators differ by up to 2×) were set before measuring and not tuned: on 16 spaced random-domain draws,
-frame accuracy +0.002 ± 0.007 in IR counts and +0.017 ± 0.007 in ROS units, the two formats then 0.001
-apart (docs/experiments.md "Each log's operator pace mapped onto the library's"). Nothing here knows the
-robot: the action channels, their scaling and the reference speed are the library's.
+The moving floor (0.02), the least count (100 frames) and the bounds (0.5–2: the simulator's operators
+differ by up to 2×) were set before measuring accuracy; the tolerance was added after the version without
+it cost the nominal robot (above), its size taken from the spread of the library's own sample logs, not
+tuned. On 16 spaced random-domain draws, frame accuracy +0.009 ± 0.007 in IR
+counts and +0.012 ± 0.006 in ROS units; on the nominal robot unchanged (docs/experiments.md "Each log's
+operator pace mapped onto the library's"). Nothing here knows the robot: the action channels, their
+scaling and the reference speed are the library's.
 """
 
 from __future__ import annotations
