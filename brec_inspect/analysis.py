@@ -116,6 +116,24 @@ def rest_alignment_note(stream: EventStream, library: SkillLibrary) -> str | Non
     )
 
 
+def pace_alignment_note(stream: EventStream, library: SkillLibrary) -> str | None:
+    """A note where `stream`'s actions (on the library clock) were read at another pace than recorded
+    (brec_inspect.pace_alignment): the user learns that this operator drove faster or slower than the
+    demonstrations did, and by how much the commands were scaled."""
+    alignment = library.pace_alignment
+    if alignment is None:
+        return None
+    events, n_sensors = library.align(stream).events, len(library.sensor_names)
+    pace = alignment.pace(library.scaler, events, n_sensors)
+    if pace is None or pace == 1.0:
+        return None
+    ratio = alignment.speed_ratio(library.scaler, events, n_sensors)
+    return (
+        f"the commands move the robot at {ratio:.2f} times the skill library's demonstrations' mean speed "
+        f"(another operator's pace) and were read at 1/{pace:.2f} of their size"
+    )
+
+
 DEFAULT_SEGMENTATION = "default parameters"
 GIVEN_SEGMENTATION = "given parameters"
 
@@ -183,7 +201,10 @@ def analyse(
     warnings = tuple(
         f"no new sample for {g.duration_s:.3g} s from t={g.start_s:.6g} s (values held)"
         for g in on_clock.gaps
-    ) + tuple(w for w in [clipping_warning(on_clock, library), rest_alignment_note(on_clock, library)] if w)
+    ) + tuple(
+        w for w in [clipping_warning(on_clock, library), rest_alignment_note(on_clock, library),
+                    pace_alignment_note(on_clock, library)] if w
+    )  # fmt: skip
     return Analysis(
         log=stream.source.path,
         stream=on_clock,

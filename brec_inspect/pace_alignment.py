@@ -137,14 +137,19 @@ class PaceAlignment:
         return cls(reference, float(moving_floor), int(min_frames), (float(bounds[0]), float(bounds[1])),
                    float(tolerance))  # fmt: skip
 
-    def pace(self, scaler: ChannelScaler, events: np.ndarray, n_sensors: int) -> float | None:
-        """A log's pace against the demonstrations' (less the tolerance, bounded); None where too few
-        of its frames move."""
+    def speed_ratio(self, scaler: ChannelScaler, events: np.ndarray, n_sensors: int) -> float | None:
+        """A log's mean moving speed over the demonstrations'; None where too few of its frames move."""
         own = moving_speed(action_speeds(scaler, events, n_sensors), self.moving_floor, self.min_frames)
-        if own is None:
+        return None if own is None else own / self.reference
+
+    def pace(self, scaler: ChannelScaler, events: np.ndarray, n_sensors: int) -> float | None:
+        """A log's pace against the demonstrations' (its speed ratio less the tolerance, bounded); None
+        where too few of its frames move."""
+        ratio = self.speed_ratio(scaler, events, n_sensors)
+        if ratio is None:
             return None
-        ratio = np.log(own / self.reference)
-        beyond = np.sign(ratio) * max(abs(ratio) - np.log1p(self.tolerance), 0.0)
+        log_ratio = np.log(ratio)
+        beyond = np.sign(log_ratio) * max(abs(log_ratio) - np.log1p(self.tolerance), 0.0)
         return float(np.clip(np.exp(beyond), *self.bounds))
 
     def aligned(self, stream: EventStream, scaler: ChannelScaler) -> EventStream:

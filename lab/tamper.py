@@ -364,7 +364,7 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
         "sight alignment 10,000 levels",
         lambda: with_manifest(sight_alignment={**sight, "levels": many, "quantiles": many}),
     )
-    pace = {"reference": 0.7, "moving_floor": 0.02, "min_frames": 100, "bounds": [0.5, 2.0]}
+    pace = {"reference": 0.7, "moving_floor": 0.02, "min_frames": 100, "bounds": [0.5, 2.0], "tolerance": 0.1}
     yield "pace reference 0", lambda: with_manifest(pace_alignment={**pace, "reference": 0})
     yield "pace bounds reversed", lambda: with_manifest(pace_alignment={**pace, "bounds": [2.0, 0.5]})
     yield "pace min_frames a string", lambda: with_manifest(pace_alignment={**pace, "min_frames": "100"})

@@ -95,6 +95,9 @@ REASONS = {
     "sight quantiles falling": "bad manifest: sight alignment quantiles must rise strictly",
     "sight levels a string": "bad manifest: sight alignment levels and quantiles must be lists of numbers",
     "sight alignment 10,000 levels": "bad manifest: sight alignment needs 1 to 99 levels",
+    "pace reference 0": "bad manifest: pace alignment reference must be a number > 0",
+    "pace bounds reversed": "bad manifest: pace alignment bounds must be numbers, 0 < low ≤ 1 ≤ high",
+    "pace min_frames a string": "bad manifest: pace alignment min_frames must be a whole number ≥ 1",
     "50,000 npz members": "in arrays.npz: a zip directory of 50",  # 50,000 and the library's own arrays
     "member name ../escape": "unexpected member '../escape'",
     "member twice": "a member appears twice",

@@ -162,3 +162,16 @@ def test_a_bad_pace_alignment_in_a_file_is_refused_in_one_line(tmp_path: Path):
     with pytest.raises(LibraryError, match="bad manifest: pace alignment bounds") as err:
         SkillLibrary.load(bad)
     assert "\n" not in str(err.value)
+
+
+def test_an_analysis_names_another_operators_pace_in_its_notes():
+    from brec_inspect.analysis import analyse
+
+    library = SkillLibrary.load(default_library_path())
+    log = load_log(L_DEMO)
+    assert not [w for w in analyse(log, library).warnings if "pace" in w]  # the library's own operator
+    faster = dataclasses.replace(log, y=log.y * 1.6)
+    notes = [w for w in analyse(faster, library).warnings if "pace" in w]
+    assert len(notes) == 1 and "another operator's pace" in notes[0] and "\n" not in notes[0]
+    pace = library.pace_alignment.pace(library.scaler, library.align(faster).events, len(log.sensor_names))
+    assert f"1/{pace:.2f}" in notes[0]
