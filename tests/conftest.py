@@ -68,6 +68,22 @@ def compiled_kernels() -> None:
         analyse_log(SAMPLE_LOGS / "l_demonstration.csv")
 
 
+def rewritten_library(source: Path, target: Path, change) -> Path:
+    """A copy of a library file with its manifest changed by `change(manifest)` (an older or a tampered
+    file, for the tests of what the reader does with it)."""
+    import json
+    import zipfile
+
+    with zipfile.ZipFile(source) as z:
+        manifest = json.loads(z.read("manifest.json"))
+        arrays = z.read("arrays.npz")
+    change(manifest)
+    with zipfile.ZipFile(target, "w") as z:
+        z.writestr("manifest.json", json.dumps(manifest))
+        z.writestr("arrays.npz", arrays)
+    return target
+
+
 def assert_documents_close(written, expected, where: str = "") -> None:
     """The same JSON structure, keys, strings and segment boundaries; numbers within 1e-12: to the last
     bits only where both processes split their BLAS products alike (a test before may leave this process

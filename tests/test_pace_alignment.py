@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import json
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +16,7 @@ from brec_inspect.pace_alignment import DEFAULT_TOLERANCE, PaceAlignment, action
 from brec_inspect.scaling import ChannelScaler
 from brec_inspect.stream import EventStream, StreamSource
 from tests.conftest import SAMPLE_LOGS
+from tests.conftest import rewritten_library as rewritten
 
 SENSORS, ACTIONS = ("ir0", "ir1"), ("left", "right")
 L_DEMO = SAMPLE_LOGS / "l_demonstration.csv"
@@ -131,18 +130,6 @@ def test_the_default_library_reads_logs_at_its_pace_and_round_trips(tmp_path: Pa
     unpaced = copy.copy(library)
     unpaced.pace_alignment = None
     assert np.allclose(library.scale(faster)[0].y, unpaced.scale(as_if)[0].y)
-
-
-def rewritten(source: Path, target: Path, change) -> Path:
-    """A copy of a library file with its manifest changed by `change(manifest)`."""
-    with zipfile.ZipFile(source) as z:
-        manifest = json.loads(z.read("manifest.json"))
-        arrays = z.read("arrays.npz")
-    change(manifest)
-    with zipfile.ZipFile(target, "w") as z:
-        z.writestr("manifest.json", json.dumps(manifest))
-        z.writestr("arrays.npz", arrays)
-    return target
 
 
 def test_a_library_written_before_the_pace_alignment_loads_and_reads_actions_as_they_are(tmp_path: Path):

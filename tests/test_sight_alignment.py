@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import json
-import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import rewritten_library as rewritten
 
 from brec_inspect.errors import BrecError, LibraryError
 from brec_inspect.models.augment import falloff
@@ -81,18 +80,6 @@ def test_the_default_library_aligns_in_sight_levels_and_round_trips(tmp_path: Pa
     library.save(tmp_path / "again.brec")
     assert SkillLibrary.load(tmp_path / "again.brec").sight_alignment == library.sight_alignment
     assert library.reading_logs_as_scaled().sight_alignment is None
-
-
-def rewritten(source: Path, target: Path, change) -> Path:
-    """A copy of a library file with its manifest changed by `change(manifest)`."""
-    with zipfile.ZipFile(source) as z:
-        manifest = json.loads(z.read("manifest.json"))
-        arrays = z.read("arrays.npz")
-    change(manifest)
-    with zipfile.ZipFile(target, "w") as z:
-        z.writestr("manifest.json", json.dumps(manifest))
-        z.writestr("arrays.npz", arrays)
-    return target
 
 
 def test_a_library_written_before_the_sight_alignment_loads_and_reads_levels_as_they_are(tmp_path: Path):
