@@ -16,10 +16,9 @@ demonstrations':
   a velocity command: wheel speeds, a twist, in any unit; scaled units put the channels on one footing).
 - The log's pace is the mean speed of its moving frames (speed above `moving_floor`) over the training
   demonstrations', less the `tolerance` (below), bounded to `bounds`. A log with fewer than `min_frames`
-  moving frames is left as it is.
-  The mean, not the median: a keyboard operator's commands take a few values, and a median lands on one
-  of them (the default library's own sample logs read at 1.0 or 1.31 by the median, within 0.95–1.05 by
-  the mean).
+  moving frames is left as it is. The mean, not the median: a keyboard operator's commands take a few
+  values, and a median lands on one of them (the default library's own sample logs read at 1.0 or 1.31
+  by the median, within 0.95–1.05 by the mean).
 - A log's own mix of skills moves its mean speed a little: the default library's sample logs and
   demonstrations, all from its own robot and operator, read at 0.95–1.05 of its pace. A pace within a
   factor 1 + `tolerance` (1.1) of 1 is read as 1, one beyond it as that much less (1.5 as 1.5 / 1.1), so
@@ -39,10 +38,10 @@ the same walls sooner; the stream keeps its clock).
 The moving floor (0.02), the least count (100 frames) and the bounds (0.5–2: the simulator's operators
 differ by up to 2×) were set before measuring accuracy; the tolerance was added after the version without
 it cost the nominal robot (above), its size taken from the spread of the library's own sample logs, not
-tuned. On 16 spaced random-domain draws, frame accuracy +0.009 ± 0.007 in IR
-counts and +0.012 ± 0.006 in ROS units; on the nominal robot unchanged (docs/experiments.md "Each log's
-operator pace mapped onto the library's"). Nothing here knows the robot: the action channels, their
-scaling and the reference speed are the library's.
+tuned. On 16 spaced random-domain draws, frame accuracy +0.009 ± 0.007 in IR counts and +0.012 ± 0.006
+in ROS units; on the nominal robot unchanged (docs/experiments.md "Each log's operator pace mapped onto
+the library's"). Nothing here knows the robot: the action channels, their scaling and the reference speed
+are the library's.
 """
 
 from __future__ import annotations
