@@ -47,6 +47,7 @@ are the library's.
 from __future__ import annotations
 
 import dataclasses
+import reprlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -108,7 +109,9 @@ class PaceAlignment:
             raise BrecError(f"pace alignment moving_floor must be a number ≥ 0, got {self.moving_floor!r}")
         whole = isinstance(self.min_frames, int) and not isinstance(self.min_frames, bool)
         if not (whole and self.min_frames >= 1):
-            raise BrecError(f"pace alignment min_frames must be a whole number ≥ 1, got {self.min_frames!r}")
+            raise BrecError(
+                f"pace alignment min_frames must be a whole number ≥ 1, got {reprlib.repr(self.min_frames)}"
+            )
         low, high = self.bounds
         if not (is_finite_number(low) and is_finite_number(high) and 0 < low <= 1 <= high):
             raise BrecError(f"pace alignment bounds must be numbers, 0 < low ≤ 1 ≤ high; got {self.bounds!r}")
@@ -170,9 +173,11 @@ class PaceAlignment:
             raise BrecError(f"pace alignment must be {{{', '.join(FIELDS)}}}")
         bounds = entry["bounds"]
         if not (isinstance(bounds, list) and len(bounds) == 2 and all(is_finite_number(b) for b in bounds)):
-            raise BrecError(f"pace alignment bounds must be a list of two numbers, got {bounds!r}")
+            raise BrecError(
+                f"pace alignment bounds must be a list of two numbers, got {reprlib.repr(bounds)}"
+            )
         for name in ("reference", "moving_floor", "tolerance"):
             if not is_finite_number(entry[name]):
-                raise BrecError(f"pace alignment {name} must be a number, got {entry[name]!r}")
+                raise BrecError(f"pace alignment {name} must be a number, got {reprlib.repr(entry[name])}")
         return cls(float(entry["reference"]), float(entry["moving_floor"]), entry["min_frames"],
                    (float(bounds[0]), float(bounds[1])), float(entry["tolerance"]))  # fmt: skip

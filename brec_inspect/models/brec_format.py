@@ -42,6 +42,7 @@ from __future__ import annotations
 import io
 import json
 import re
+import reprlib
 import zipfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
@@ -376,7 +377,8 @@ def _read_rest_alignment(manifest: Mapping, where: str) -> float | None:
     band = entry.get("band") if isinstance(entry, dict) else None
     if not (is_finite_number(band) and 0.0 < band <= 1.0):
         raise LibraryError(
-            f'{where}: bad manifest: {REST_ALIGNMENT} must be {{"band": a number in (0, 1]}}, got {entry!r}'
+            f'{where}: bad manifest: {REST_ALIGNMENT} must be {{"band": a number in (0, 1]}}, '
+            f"got {reprlib.repr(entry)}"
         )
     return float(band)
 
