@@ -166,7 +166,8 @@ def test_an_analysis_names_another_operators_pace_in_its_notes():
 
 def test_a_huge_bad_field_is_refused_in_a_short_line():
     good = {"reference": 0.7, "moving_floor": 0.02, "min_frames": 100, "bounds": [0.5, 2.0], "tolerance": 0.1}
-    for bad in ({"bounds": list(range(100_000))}, {"reference": "x" * 1_000_000}, {"min_frames": "9" * 10**5}):
+    huge = ({"bounds": list(range(100_000))}, {"reference": "x" * 1_000_000}, {"min_frames": "9" * 10**5})
+    for bad in huge:
         with pytest.raises(BrecError, match="pace alignment") as err:
             PaceAlignment.from_dict({**good, **bad})
         assert len(str(err.value)) < 200
