@@ -40,6 +40,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from bench.alignments import add_alignment_switches, switched_off, without_alignments
 from brec_inspect.analysis import (
     analyse,
     interpret_activity,
@@ -535,18 +536,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--rest-anchor", action="store_true", help="with --randomized: sensors anchored at rest"
     )
-    parser.add_argument(
-        "--no-rest-alignment", action="store_true",
-        help="read every log as scaled, its rest levels not moved onto the library's, to compare",
-    )  # fmt: skip
-    parser.add_argument(
-        "--no-sight-alignment", action="store_true",
-        help="read every log's in-sight levels as they are, not mapped onto the library's, to compare",
-    )  # fmt: skip
-    parser.add_argument(
-        "--no-pace-alignment", action="store_true",
-        help="read every log's actions as they are, not at the library's pace, to compare",
-    )  # fmt: skip
+    add_alignment_switches(parser)
     parser.add_argument(
         "--ros-units",
         action="store_true",
@@ -573,12 +563,7 @@ def main(argv: list[str] | None = None) -> int:
                       f"{time.perf_counter() - started:.1f} s")  # fmt: skip
     else:
         library = load_library(args.skills)
-    if args.no_rest_alignment:
-        library.rest_alignment = None
-    if args.no_sight_alignment:
-        library.sight_alignment = None
-    if args.no_pace_alignment:
-        library.pace_alignment = None
+    without_alignments(library, switched_off(args))
     started = time.perf_counter()
     if args.tune:
         tasks = build_tasks(TUNE_SEED, args.tasks, paper_seeds=TUNE_PAPER_SEEDS)

@@ -37,6 +37,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from bench.alignments import add_alignment_switches, switched_off, without_alignments
 from brec_inspect.analysis import analyse
 from brec_inspect.api import train_library
 from brec_inspect.importers import load_log
@@ -196,9 +197,10 @@ class FormatScore:
 
 def score_format(
     data: Path, manifest: Mapping, fmt: str, console: Console, quantile: bool = False,
-    rest_anchor: bool = False, rest_alignment: bool = True, sight_alignment: bool = True,
-    pace_alignment: bool = True,
+    rest_anchor: bool = False, without: Sequence[str] = (),
 ) -> FormatScore:  # fmt: skip
+    """One format's library trained and its logs scored (`without`: alignments the library reads logs
+    without, to compare; bench.alignments)."""
     started = time.perf_counter()
     demos = {skill: [data / entry[fmt]] for skill, entry in manifest["demos"].items() if fmt in entry}
     if quantile or rest_anchor:  # another scaler, for comparison with the default
@@ -208,12 +210,7 @@ def score_format(
         )
     else:
         library = train_library(demos)
-    if not rest_alignment:  # logs read as scaled, as before brec_inspect.rest_alignment, for comparison
-        library.rest_alignment = None
-    if not sight_alignment:  # in-sight levels read as they are, as before brec_inspect.sight_alignment
-        library.sight_alignment = None
-    if not pace_alignment:  # actions read as they are, as before brec_inspect.pace_alignment
-        library.pace_alignment = None
+    without_alignments(library, without)
     trained = time.perf_counter()
     logs = []
     for name, entry in manifest["tasks"].items():
@@ -290,18 +287,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--rest-anchor", action="store_true", help="train with sensors anchored at rest, to compare"
     )
-    parser.add_argument(
-        "--no-rest-alignment", action="store_true",
-        help="read every log as scaled, its rest levels not moved onto the library's, to compare",
-    )  # fmt: skip
-    parser.add_argument(
-        "--no-sight-alignment", action="store_true",
-        help="read every log's in-sight levels as they are, not mapped onto the library's, to compare",
-    )  # fmt: skip
-    parser.add_argument(
-        "--no-pace-alignment", action="store_true",
-        help="read every log's actions as they are, not at the library's pace, to compare",
-    )  # fmt: skip
+    add_alignment_switches(parser)
     args = parser.parse_args(argv)
     console = Console(highlight=False, width=220)
     manifest_path = args.data / "manifest.json"
@@ -315,8 +301,7 @@ def main(argv: list[str] | None = None) -> int:
     results = []
     for fmt in formats:  # each format's tables as soon as it is scored
         results.append(score_format(
-            args.data, manifest, fmt, console, args.quantile, args.rest_anchor, not args.no_rest_alignment,
-            not args.no_sight_alignment, not args.no_pace_alignment,
+            args.data, manifest, fmt, console, args.quantile, args.rest_anchor, switched_off(args),
         ))  # fmt: skip
         if args.per_log:
             console.print(log_table(results[-1]))

@@ -65,6 +65,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bench.alignments import without_alignments
 from brec_inspect.models.augment import Augmentation
 from brec_inspect.models.context import ContextComparison
 from brec_inspect.stream import EventStream, resample
@@ -187,12 +188,8 @@ def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
         standstill = library.scaler.zero_levels()[len(library.sensor_names) :]
         with_context(library, demos, members=5 if variant.forest5 else 1, seed=seed,
                      augmentation=Augmentation(**paced, **curve), action_standstill=standstill)  # fmt: skip
-    if variant.unaligned:
-        library.rest_alignment = None
-    if variant.unsighted:
-        library.sight_alignment = None
-    if variant.unpaced:
-        library.pace_alignment = None
+    off = {"rest": variant.unaligned, "sight": variant.unsighted, "pace": variant.unpaced}
+    without_alignments(library, [name for name, is_off in off.items() if is_off])
     domain_of = None
     if variant.task_parts is not None:
         demo_domain = random_domain(draw)

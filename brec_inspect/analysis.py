@@ -123,11 +123,10 @@ def pace_alignment_note(stream: EventStream, library: SkillLibrary) -> str | Non
     alignment = library.pace_alignment
     if alignment is None:
         return None
-    events, n_sensors = library.align(stream).events, len(library.sensor_names)
-    pace = alignment.pace(library.scaler, events, n_sensors)
+    ratio = alignment.speed_ratio(library.scaler, library.align(stream).events, len(library.sensor_names))
+    pace = None if ratio is None else alignment.pace_at(ratio)
     if pace is None or pace == 1.0:
         return None
-    ratio = alignment.speed_ratio(library.scaler, events, n_sensors)
     return (
         f"the commands move the robot at {ratio:.2f} times the skill library's demonstrations' mean speed "
         f"(another operator's pace) and were read at 1/{pace:.2f} of their size"

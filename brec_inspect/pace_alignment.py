@@ -148,8 +148,10 @@ class PaceAlignment:
         """A log's pace against the demonstrations' (its speed ratio less the tolerance, bounded); None
         where too few of its frames move."""
         ratio = self.speed_ratio(scaler, events, n_sensors)
-        if ratio is None:
-            return None
+        return None if ratio is None else self.pace_at(ratio)
+
+    def pace_at(self, ratio: float) -> float:
+        """The pace a speed ratio is read at: less the tolerance, bounded."""
         log_ratio = np.log(ratio)
         beyond = np.sign(log_ratio) * max(abs(log_ratio) - np.log1p(self.tolerance), 0.0)
         return float(np.clip(np.exp(beyond), *self.bounds))
