@@ -349,6 +349,18 @@ def test_batch_writes_pages_and_files(inline_run: Path) -> None:
     assert process["busy_s"] <= timings["wall_s"] and timings["index_s"] >= 0
 
 
+def test_a_process_is_never_busier_than_the_batch_ran() -> None:
+    """One process whose log filled the whole batch: its busy time, rounded as timings.json rounds it,
+    must not exceed the batch's wall time (rounded up, 0.29476 s read 0.2948 against an unrounded wall)."""
+    from types import SimpleNamespace
+
+    from brec_inspect.reports.batch_timings import batch_timings
+
+    log = SimpleNamespace(log="a.csv", timings_s={}, span=(7, 100.0, 100.29476))
+    timings = batch_timings("--jobs 1", (), 100.0, 0.29476, 0.0, [log])
+    assert timings["processes"][0]["busy_s"] <= timings["wall_s"]
+
+
 def test_a_broken_log_is_in_the_index_and_the_others_go_on(inline_run: Path) -> None:
     index = (inline_run / "index.html").read_text()
     text = "".join(TextOf.of(index).text)

@@ -352,13 +352,16 @@ def run_batch(
     options = dataclasses.replace(options, out_dir=str(out.resolve()))
     runner = runner_for(jobs, scheduler, len(tasks))
     start_workers(jobs, scheduler, len(tasks))
-    started_at, start = time.time(), time.perf_counter()
+    # The workers stamp each log's span in epoch time, the one clock that processes share by definition;
+    # the batch's own times are read off the same clock, or a process's busy time (a sum of its spans) can
+    # exceed the batch's wall time when the system clock is stepped or slewed against the monotonic one.
+    started_at = time.time()
     by_stem: dict[str, LogResult] = {}
     with _progress(progress, len(tasks)) as advance:
         for result in runner(tasks, options):
             by_stem[result.stem] = result
             advance(result)
-    wall_s = time.perf_counter() - start
+    wall_s = time.time() - started_at
     results = tuple(by_stem[t.stem] for t in tasks)
 
     from brec_inspect.reports.page import IndexEntry, render_index
@@ -380,7 +383,7 @@ def run_batch(
     atomic_write_text(index_path, index)
     atomic_write_text(out / "index.json", json.dumps([r.to_dict() for r in results], indent=1) + "\n")
     runner_name = f"dask {scheduler}" if scheduler else f"--jobs {runner_jobs(jobs, len(tasks))}"
-    index_s = time.perf_counter() - start - wall_s
+    index_s = time.time() - started_at - wall_s
     timings = batch_timings(runner_name, PHASES, started_at, wall_s, index_s, results)
     atomic_write_text(out / "timings.json", json.dumps(timings, indent=1) + "\n")
     return BatchResult(results, wall_s, index_path)

@@ -41,8 +41,8 @@ def batch_timings(
     per_process.sort(key=lambda p: p["first_log_at_s"])
     return {
         "runner": runner,
-        "wall_s": wall_s,
-        "index_s": index_s,
+        "wall_s": round(wall_s, 4),  # rounded as the spans are: rounding keeps busy_s <= wall_s
+        "index_s": round(index_s, 4),
         "processes": per_process,
         "logs": [
             {"log": r.log, **{f"{p}_s": r.timings_s.get(p, 0.0) for p in phases}, "process": r.span[0]}
