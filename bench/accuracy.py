@@ -22,7 +22,8 @@ from TUNE_SEED.
 Per task and overall: frame accuracy of the default segmentation (ignoring ±1 s around true boundaries),
 boundary F1 (±2 s) with a 95 % bootstrap interval over the tasks, the number of segments found vs the
 truth, each recognizer's frame-wise arg-max accuracy and the accuracy of segmenting each recognizer's
-activity alone; per skill, how its true ends were found (within ±2 s, early or late, the median offset);
+activity alone; per skill, how its true ends were found (within ±2 s, early or late, the median offset)
+and how its quiet frames and its frames with something in sight read (bench.quiet_breakdown);
 for the Slalom-demonstration, which interpretations among the top three match each of its two readings.
 """
 
@@ -32,6 +33,7 @@ import argparse
 import dataclasses
 import itertools
 import time
+from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +43,7 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.alignments import add_alignment_switches, switched_off, without_alignments
+from bench.quiet_breakdown import quiet_confusion, quiet_table
 from brec_inspect.analysis import (
     analyse,
     interpret_activity,
@@ -355,6 +358,7 @@ def report(scored: Sequence[Scored], console: Console) -> None:
     best_offered: list[Figures] = []
     per_method: dict[str, list[Figures]] = {m: [] for m in methods}
     argmax_right: dict[str, list[tuple[int, int]]] = {m: [] for m in (*methods, "combined")}
+    by_sight: Counter = Counter()
     for s in scored:
         if s.task.kind == "slalom":
             continue
@@ -364,6 +368,10 @@ def report(scored: Sequence[Scored], console: Console) -> None:
         row = figures(ranked[0].segments, truth, s.time_s)
         composite_rows.append(row)
         offsets += boundary_offsets(ranked[0].segments, truth)
+        if quiet is not None:
+            keep = ~near_boundaries(s.time_s, boundaries_of(truth), 1.0)
+            found = frame_labels(ranked[0].segments, s.time_s)
+            by_sight += quiet_confusion(frame_labels(truth, s.time_s)[keep], found[keep], quiet[keep])
         offered = max((figures(i.segments, truth, s.time_s) for i in ranked[:TOP]), key=lambda f: f.accuracy)
         best_offered.append(offered)
         cells = [f"{offered.accuracy:.1%}"]
@@ -398,6 +406,8 @@ def report(scored: Sequence[Scored], console: Console) -> None:
     console.print(f"95 % bootstrap interval over these {len(composite_rows)} tasks: frame accuracy "
                   f"{acc_low:.1%}–{acc_high:.1%}, boundary F1 {f1_low:.2f}–{f1_high:.2f}")  # fmt: skip
     console.print(offset_table(offsets))
+    if by_sight:
+        console.print(quiet_table(by_sight, "Composite tasks per true skill: quiet frames, frames in sight"))
     console.print(f"target frame accuracy ≥ 95 %: {'met' if acc >= 0.95 else 'NOT met'} ({acc:.1%}); "
                   f"target boundary F1 ≥ 0.9: {'met' if f1 >= 0.9 else 'NOT met'} ({f1:.2f})")  # fmt: skip
     slalom = next(s for s in scored if s.task.kind == "slalom")

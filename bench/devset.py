@@ -19,7 +19,8 @@ where they have one):
   most active skill;
 - slalom_demo: scored against both readings, the better one kept; whether any interpretation matches the
   other reading (frame accuracy ≥ 0.75), and the rank of each reading among the interpretations;
-- per true skill, the share of its frames the segments label right and what the rest are labelled.
+- per true skill, the share of its frames the segments label right and what the rest are labelled, and
+  the same on the quiet frames (nothing in sight) and on the others (bench.quiet_breakdown).
 The metrics themselves are brec_inspect.segmentation.metrics, as in bench/accuracy.py.
 """
 
@@ -38,6 +39,7 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.alignments import add_alignment_switches, switched_off, without_alignments
+from bench.quiet_breakdown import quiet_confusion, quiet_table
 from brec_inspect.analysis import analyse
 from brec_inspect.api import train_library
 from brec_inspect.importers import load_log
@@ -84,7 +86,7 @@ class LogScore:
     reading: int = 0  # which reading was kept (slalom_demo)
     other_matched: bool | None = None  # slalom_demo: any interpretation matches the other reading
     reading_ranks: tuple[int | None, ...] = ()  # slalom_demo: each reading's rank among the interpretations
-    confusion: Counter = field(default_factory=Counter)  # (true skill, found skill) -> frames
+    confusion: Counter = field(default_factory=Counter)  # (true skill, found skill, quiet) -> frames
 
 
 def read_truth(path: Path, name: str) -> Truth:
@@ -123,12 +125,17 @@ def covered_labels(segments: Sequence[Segment], time_s: np.ndarray) -> np.ndarra
     return labels
 
 
+def at_truth_frames(analysis: Analysis, truth: Truth, by_s: float) -> np.ndarray:
+    """For every truth frame, the index of the analysis frame nearest it (`by_s`: `offset_s`)."""
+    t = analysis.stream.time_s
+    return np.clip(np.searchsorted(t, truth.time_s - by_s - 0.05), 0, len(t) - 1)
+
+
 def activity_labels(analysis: Analysis, method: str, truth: Truth, by_s: float) -> np.ndarray:
     """The arg-max skill of `method`'s activity at each truth frame (the nearest analysis frame)."""
     labels = argmax_labels(np.asarray(analysis.activity[method]), analysis.skills)
     t = analysis.stream.time_s
-    index = np.clip(np.searchsorted(t, truth.time_s - by_s - 0.05), 0, len(t) - 1)
-    out = labels[index]
+    out = labels[at_truth_frames(analysis, truth, by_s)]
     out[(truth.time_s - by_s < t[0] - 0.1) | (truth.time_s - by_s > t[-1] + 0.1)] = ""
     return out
 
@@ -148,7 +155,10 @@ def score_log(analysis: Analysis, truth: Truth) -> LogScore:
     }
     keep = ~near_boundaries(truth.time_s, true_b, 1.0)
     true_labels = frame_labels(reading, truth.time_s)
-    confusion = Counter(zip(true_labels[keep], labels[keep], strict=True))
+    quiet = np.zeros(len(truth.time_s), dtype=bool)
+    if analysis.quiet is not None:
+        quiet = np.asarray(analysis.quiet, dtype=bool)[at_truth_frames(analysis, truth, by)]
+    confusion = quiet_confusion(true_labels[keep], labels[keep], quiet[keep])
     score = LogScore(truth.name, len(analysis.stream.time_s), accs[k], b.f1, b.matched,
                      len(boundaries_of(found)), len(true_b), len(found), len(reading), argmax, k,
                      confusion=confusion)  # fmt: skip
@@ -252,8 +262,11 @@ def skill_table(result: FormatScore) -> Table:
     table = Table(title=f"{result.fmt}: per true skill (frames ±1 s off boundaries)", title_justify="left")
     for col in ("skill", "frames", "right", "labelled instead as"):
         table.add_column(col, justify="left" if col != "frames" else "right")
-    for skill in sorted({t for t, _ in confusion}):
-        row = {f: n for (t, f), n in confusion.items() if t == skill}
+    for skill in sorted({t for t, _, _ in confusion}):
+        row: Counter = Counter()
+        for (t, f, _), n in confusion.items():
+            if t == skill:
+                row[f] += n
         total = sum(row.values())
         wrong = sorted(((n, f or "(uncovered)") for f, n in row.items() if f != skill), reverse=True)[:3]
         table.add_row(skill, str(total), f"{row.get(skill, 0) / total:.2f}",
@@ -306,6 +319,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.per_log:
             console.print(log_table(results[-1]))
         console.print(skill_table(results[-1]))
+        confusion = sum((log.confusion for log in results[-1].logs), Counter())
+        console.print(quiet_table(confusion, f"{results[-1].fmt}: per true skill, quiet frames and in sight"))
         console.print(summary_table(results[-1:]))
     console.print(summary_table(results))
     accs = [r.mean("accuracy") for r in results]
