@@ -29,11 +29,11 @@ sensors. A log that sees walls much nearer throughout than any demonstration did
 at the demonstrations' distances. What it cannot do: follow a response that changes within a log; tell
 apart a sensor that reads lower from a wall that is farther.
 
-The levels (the quartiles), the floor (0.05) and the least count (300) were set before measuring and not
-tuned: on 16 spaced random-domain draws, frame accuracy +0.040 ± 0.012 in counts and +0.046 ± 0.015 in
-ROS units (docs/experiments.md "Each log's in-sight levels mapped onto the library's"). Nothing here knows the
-robot: the sensors, their rest levels and the reference quantiles are the library's, learned from its
-demonstrations.
+The levels (the quartiles) and the least count (300) were set before measuring and not tuned: on 16
+spaced random-domain draws, frame accuracy +0.040 ± 0.012 in counts and +0.046 ± 0.015 in ROS units
+(docs/experiments.md "Each log's in-sight levels mapped onto the library's"). The floor was 0.05 then; it
+is 0.02 now (`DEFAULT_FLOOR` says why). Nothing here knows the robot: the sensors, their rest levels and
+the reference quantiles are the library's, learned from its demonstrations.
 """
 
 from __future__ import annotations
@@ -49,9 +49,14 @@ from brec_inspect.json_values import is_finite_number
 DEFAULT_LEVELS = (0.25, 0.5, 0.75)
 """The quantile levels of the pooled in-sight signal that are mapped onto the library's."""
 
-DEFAULT_FLOOR = 0.05
+DEFAULT_FLOOR = 0.02
 """Signals at or below this (a share of the way from rest to the end of the range) are noise round rest:
-not counted, not moved."""
+not counted, not moved. What another response curve still costs is mostly where the log's sensors reach
+less far than the demonstrations' (docs/experiments.md, "What the response curve still costs"): a wall
+they see faintly reads between the noise and a floor of 0.05, and was left there, out of sight. 0.02 is
+about three noise widths of the default library's noisiest sensor (its robust deviation is 0.007); on the
+16 spaced draws it gained +0.018 to +0.023 of frame accuracy over 0.05, at two seeds and in counts and ROS
+units alike. Libraries written with another floor keep theirs."""
 
 DEFAULT_MIN_VALUES = 300
 """The fewest in-sight signals (pooled over sensors and frames) a log needs to be aligned."""

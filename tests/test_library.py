@@ -488,10 +488,12 @@ def test_each_skill_holds_quiet_runs_as_long_as_its_demonstrations_do(library, l
     demos = {"LEFT": ("left1", "left2"), "RIGHT": ("right",)}
     # The side sensors' tolerance, the others', widened to each sensor's own noise band.
     limits = np.maximum(np.where(library.side_mask, SIDE_TOL, TOL), NOISE_WIDTH * library.sensor_noise)
+    as_trained = library.reading_logs_as_scaled()  # training measured the demonstrations as scaled
     for skill, hold in zip(library.skills, library.quiet_hold_s, strict=True):
         masks = [
             np.all(
-                np.abs(library.scale(resample(load_log(logs[k]), 10.0))[0].x - library.sensor_rest) <= limits,
+                np.abs(as_trained.scale(resample(load_log(logs[k]), 10.0))[0].x - library.sensor_rest)
+                <= limits,
                 axis=1,
             )
             for k in demos[skill]

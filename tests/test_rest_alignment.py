@@ -92,7 +92,7 @@ def test_a_wall_followed_the_whole_log_is_not_taken_for_rest(default_library, sk
 @pytest.mark.parametrize("log", ["l_demonstration", "slalom_demonstration"])
 def test_another_robots_ambient_light_leaves_the_segments_as_they_were(default_library, log):
     """The sample logs with 100–200 counts of ambient light on six of their sensors segment as the logs
-    themselves do; read as scaled, without the alignment, they do not (so this test can fail)."""
+    themselves do; read as scaled, without the alignments, they do not (so this test can fail)."""
     stream = load_log(SAMPLES / f"{log}.csv")
     brighter = dataclasses.replace(stream, x=stream.x + AMBIENT)
 
@@ -105,7 +105,10 @@ def test_another_robots_ambient_light_leaves_the_segments_as_they_were(default_l
     np.testing.assert_allclose([t for _, t in moved], [t for _, t in original], atol=0.5)
     unaligned = copy.copy(default_library)  # its in-sight levels still mapped (sight_alignment)
     unaligned.rest_alignment = None
-    assert segments(unaligned, stream) == original  # the sample log's own levels are the library's
+    own = segments(unaligned, stream)  # the sample log's own levels are the library's (moved < 0.01)
+    assert [k for k, _ in own] == [k for k, _ in original]
+    np.testing.assert_allclose([t for _, t in own], [t for _, t in original], atol=0.5)
+    unaligned.sight_alignment = None  # the in-sight map absorbs some of the light too: without both
     assert [k for k, _ in segments(unaligned, brighter)] != [k for k, _ in original]
 
 
