@@ -27,6 +27,8 @@ arg-max (bench.context_members.headline). A variant is a `+`-joined set of:
   (`SkillLibrary.sight_alignment` None; brec_inspect.sight_alignment), as before that step.
 - `unpaced`: every log's actions read as they are, not at the library's pace (`SkillLibrary.pace_alignment`
   None; brec_inspect.pace_alignment), as before that step.
+- `floor05`: the sight alignment learned with its earlier floor, 0.05 (`EARLIER_SIGHT_FLOOR`), from the
+  demonstrations as training reads them: the defaults before the floor was lowered to 0.02.
 - `net`: Context-Comparison's classifier the torch net it had before the forest
   (`ContextComparison(classifier="net")`) in place of the forest, refitted in the trained library on the
   same scaled demonstrations with the same features, augmentation and seed (with its training activity
@@ -68,6 +70,7 @@ import numpy as np
 from bench.alignments import without_alignments
 from brec_inspect.models.augment import Augmentation
 from brec_inspect.models.context import ContextComparison
+from brec_inspect.sight_alignment import SightAlignment
 from brec_inspect.stream import EventStream, resample
 from lab.simulator.domain import PARTS
 
@@ -77,12 +80,16 @@ DRAW_STEP = 1_009
 
 OPTIONS = (
     "counts", "ros", "anchor", "quantile", "net", "unaligned", "forest5", "reseeded", "operator", "falloff",
-    "unsighted", "unpaced", "demo-domain", *(f"own-{part}" for part in PARTS),
+    "unsighted", "unpaced", "floor05", "demo-domain", *(f"own-{part}" for part in PARTS),
 )  # fmt: skip
 FALLOFF = {"falloff_scale": (0.33, 3.0), "falloff_power": (0.5, 2.0)}
 """The `falloff` variant's ranges of another sensor response (Augmentation.falloff_scale, falloff_power)."""
 OPERATOR_GAIN = (0.625, 1.6)
 """The `operator` variant's range of another operator's pace (Augmentation.operator_gain)."""
+
+EARLIER_SIGHT_FLOOR = 0.05
+"""The sight alignment's floor before it was lowered to 0.02 (`floor05`; docs/experiments.md, "A lower
+floor for the in-sight levels")."""
 
 
 @dataclass(frozen=True)
@@ -101,6 +108,7 @@ class Variant:
     falloff: bool = False
     unsighted: bool = False
     unpaced: bool = False
+    floor05: bool = False
     task_parts: tuple[str, ...] | None = None
     """None: every task in its own random domain; else in the demonstrations' domain with these parts of
     its own (`demo-domain`, `own-...`; lab.simulator.domain.Domain.with_parts_of)."""
@@ -120,7 +128,7 @@ def parse_variant(text: str) -> Variant:
     return Variant(
         text, "ros" in words, "anchor" in words, "quantile" in words, "net" in words, "unaligned" in words,
         "forest5" in words, "reseeded" in words, "operator" in words, "falloff" in words,
-        "unsighted" in words, "unpaced" in words, own if shifted else None,
+        "unsighted" in words, "unpaced" in words, "floor05" in words, own if shifted else None,
     )  # fmt: skip
 
 
@@ -146,6 +154,14 @@ def demonstration_views(
     as_trained = library.reading_logs_as_scaled()
     scaled = {skill: [as_trained.prepared(s) for s in streams] for skill, streams in demos.items()}
     return on_clock, scaled
+
+
+def with_sight_floor(library, demos: Mapping[str, Sequence[EventStream]], floor: float) -> None:
+    """The library's sight alignment learned again with this floor, from its demonstrations as training
+    reads them (brec_inspect.training)."""
+    _, scaled = demonstration_views(library, demos)
+    readings = np.vstack([s.x for streams in scaled.values() for s in streams])
+    library.sight_alignment = SightAlignment.learned(readings, library.sensor_rest, floor=floor)
 
 
 def with_net(library, demos: Mapping[str, Sequence[EventStream]]) -> None:
@@ -188,6 +204,8 @@ def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
         standstill = library.scaler.zero_levels()[len(library.sensor_names) :]
         with_context(library, demos, members=5 if variant.forest5 else 1, seed=seed,
                      augmentation=Augmentation(**paced, **curve), action_standstill=standstill)  # fmt: skip
+    if variant.floor05:
+        with_sight_floor(library, demos, EARLIER_SIGHT_FLOOR)
     off = {"rest": variant.unaligned, "sight": variant.unsighted, "pace": variant.unpaced}
     without_alignments(library, [name for name, is_off in off.items() if is_off])
     domain_of = None

@@ -9,12 +9,14 @@ import pytest
 
 from bench.draws import (
     DRAW_STEP,
+    EARLIER_SIGHT_FLOOR,
     FIRST_DRAW,
     DrawFigures,
     demonstration_views,
     paired_difference,
     parse_variant,
     summary,
+    with_sight_floor,
 )
 from brec_inspect.importers import load_log
 from brec_inspect.models.library import SkillLibrary, default_library_path
@@ -30,6 +32,7 @@ def test_a_variant_joins_units_and_scaler_options():
     assert parse_variant("ros+forest5").forest5 and not parse_variant("ros").forest5
     assert parse_variant("counts+reseeded").reseeded and not parse_variant("counts+forest5").reseeded
     assert parse_variant("counts+operator").operator and parse_variant("ros+falloff").falloff
+    assert parse_variant("counts+floor05").floor05 and not parse_variant("counts").floor05
     assert parse_variant("counts").task_parts is None and parse_variant("ros+demo-domain").task_parts == ()
     assert parse_variant("counts+own-curve+own-operator").task_parts == ("curve", "operator")
     for bad in ("counts+ros", "metres", "ros+", "counts+net+forest5", "counts+own-wheels"):
@@ -84,6 +87,19 @@ def test_a_refit_reads_the_demonstrations_as_training_did_and_leaves_the_library
     np.testing.assert_array_equal(scaled["FLW"][0].x, as_trained.x)
     assert library.aligns_logs  # restored
     assert not np.allclose(library.prepared(brighter).x, as_trained.x, atol=0.02)  # a log is moved
+
+
+def test_the_sight_alignment_is_learned_again_as_training_learned_it():
+    """`floor05` learns the library's sight alignment again from its demonstrations: at the library's own
+    floor that gives back the very quantiles training stored, so at 0.05 it is the earlier default."""
+    library = SkillLibrary.load(default_library_path())
+    demos = {skill: [load_log(path)] for skill, path in sample_skill_paths().items()}
+    shipped = library.sight_alignment
+    with_sight_floor(library, demos, shipped.floor)
+    assert library.sight_alignment == shipped
+    with_sight_floor(library, demos, EARLIER_SIGHT_FLOOR)
+    assert library.sight_alignment.floor == 0.05 != shipped.floor
+    assert library.sight_alignment.quantiles != shipped.quantiles
 
 
 def test_tasks_are_simulated_in_the_domain_asked_for():
