@@ -39,7 +39,7 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.alignments import add_alignment_switches, switched_off, without_alignments
-from bench.quiet_breakdown import quiet_confusion, quiet_table
+from bench.quiet_breakdown import UNCOVERED, quiet_confusion, quiet_table
 from brec_inspect.analysis import analyse
 from brec_inspect.api import train_library
 from brec_inspect.importers import load_log
@@ -191,6 +191,10 @@ class FormatScore:
     def mean(self, key: str) -> float:
         return float(np.mean([getattr(s, key) for s in self.logs]))
 
+    def confusion(self) -> Counter:
+        """(true skill, found skill, quiet) → frames, over every log."""
+        return sum((s.confusion for s in self.logs), Counter())
+
     def mean_argmax(self, method: str) -> float:
         return float(np.mean([s.argmax[method] for s in self.logs if method in s.argmax]))
 
@@ -256,9 +260,7 @@ def log_table(result: FormatScore) -> Table:
 
 def skill_table(result: FormatScore) -> Table:
     """Per true skill: the share of its frames the segments label right, and the two commonest errors."""
-    confusion: Counter = Counter()
-    for s in result.logs:
-        confusion.update(s.confusion)
+    confusion = result.confusion()
     table = Table(title=f"{result.fmt}: per true skill (frames ±1 s off boundaries)", title_justify="left")
     for col in ("skill", "frames", "right", "labelled instead as"):
         table.add_column(col, justify="left" if col != "frames" else "right")
@@ -268,7 +270,7 @@ def skill_table(result: FormatScore) -> Table:
             if t == skill:
                 row[f] += n
         total = sum(row.values())
-        wrong = sorted(((n, f or "(uncovered)") for f, n in row.items() if f != skill), reverse=True)[:3]
+        wrong = sorted(((n, f or UNCOVERED) for f, n in row.items() if f != skill), reverse=True)[:3]
         table.add_row(skill, str(total), f"{row.get(skill, 0) / total:.2f}",
                       ", ".join(f"{f} {n / total:.2f}" for n, f in wrong))  # fmt: skip
     return table
@@ -319,8 +321,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.per_log:
             console.print(log_table(results[-1]))
         console.print(skill_table(results[-1]))
-        confusion = sum((log.confusion for log in results[-1].logs), Counter())
-        console.print(quiet_table(confusion, f"{results[-1].fmt}: per true skill, quiet frames and in sight"))
+        title = f"{results[-1].fmt}: per true skill, quiet frames and in sight"
+        console.print(quiet_table(results[-1].confusion(), title))
         console.print(summary_table(results[-1:]))
     console.print(summary_table(results))
     accs = [r.mean("accuracy") for r in results]

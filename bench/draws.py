@@ -70,8 +70,8 @@ import numpy as np
 from bench.alignments import without_alignments
 from brec_inspect.models.augment import Augmentation
 from brec_inspect.models.context import ContextComparison
-from brec_inspect.sight_alignment import SightAlignment
 from brec_inspect.stream import EventStream, resample
+from brec_inspect.training import learned_sight_alignment
 from lab.simulator.domain import PARTS
 
 FIRST_DRAW = 11_001
@@ -160,8 +160,7 @@ def with_sight_floor(library, demos: Mapping[str, Sequence[EventStream]], floor:
     """The library's sight alignment learned again with this floor, from its demonstrations as training
     reads them (brec_inspect.training)."""
     _, scaled = demonstration_views(library, demos)
-    readings = np.vstack([s.x for streams in scaled.values() for s in streams])
-    library.sight_alignment = SightAlignment.learned(readings, library.sensor_rest, floor=floor)
+    library.sight_alignment = learned_sight_alignment(scaled, library.sensor_rest, floor)
 
 
 def with_net(library, demos: Mapping[str, Sequence[EventStream]]) -> None:

@@ -18,7 +18,7 @@ from brec_inspect.pace_alignment import PaceAlignment
 from brec_inspect.rest_alignment import DEFAULT_BAND
 from brec_inspect.scaling import ChannelScaler
 from brec_inspect.segmentation.quiet import quiet_statistics
-from brec_inspect.sight_alignment import SightAlignment
+from brec_inspect.sight_alignment import DEFAULT_FLOOR, SightAlignment
 from brec_inspect.stream import EventStream, resample
 
 if TYPE_CHECKING:
@@ -69,12 +69,20 @@ def train_skill_library(
     library.sensor_rest, library.quiet_hold_s = statistics.rest, statistics.hold_s
     library.sensor_noise = statistics.noise
     library.rest_alignment = DEFAULT_BAND if rest_alignment else None
-    if sight_alignment:  # the demonstrations as scaled, as the recognizers were trained on them
-        readings = np.vstack([s.x for streams in scaled.values() for s in streams])
-        library.sight_alignment = SightAlignment.learned(readings, statistics.rest)
+    if sight_alignment:
+        library.sight_alignment = learned_sight_alignment(scaled, statistics.rest)
     if pace_alignment:  # the demonstrations on the library's clock and channels, as `scale` reads a log
         rate = library.params.rate_hz
         on_clock = [library.align(resample(s, rate)) for streams in demos.values() for s in streams]
         events = np.vstack([s.events for s in on_clock])
         library.pace_alignment = PaceAlignment.learned(library.scaler, events, len(library.sensor_names))
     return library
+
+
+def learned_sight_alignment(
+    scaled: Mapping[str, Sequence[EventStream]], rest: np.ndarray, floor: float = DEFAULT_FLOOR
+) -> SightAlignment | None:
+    """The sight alignment onto the demonstrations' in-sight quantiles, learned from them as scaled (as
+    the recognizers were trained on them), pooled over every skill."""
+    readings = np.vstack([s.x for streams in scaled.values() for s in streams])
+    return SightAlignment.learned(readings, rest, floor=floor)

@@ -95,9 +95,8 @@ onto the library's quantiles (`SkillLibrary.sight_alignment`, brec_inspect.sight
 library without it reads them as they are, as every library written before it did)."""
 PACE_ALIGNMENT = "pace_alignment"
 """Manifest section {"reference", "moving_floor", "min_frames", "bounds", "tolerance"}: each log's actions
-are read at
-the library's pace (`SkillLibrary.pace_alignment`, brec_inspect.pace_alignment; optional, a library
-without it reads them as they are, as every library written before it did)."""
+are read at the library's pace (`SkillLibrary.pace_alignment`, brec_inspect.pace_alignment; optional, a
+library without it reads them as they are, as every library written before it did)."""
 SCALER_KNOTS = "scaler/knots"
 """Array: the quantile scaler's knots (n_channels × knots); libraries without it scale min–max."""
 SCALER_ANCHOR = "scaler/anchor"
