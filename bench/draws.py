@@ -19,6 +19,9 @@ arg-max (bench.context_members.headline). A variant is a `+`-joined set of:
 - `counts` or `ros`: the logs and demonstrations as the simulator writes them (IR counts, wheel speeds)
   or as a ROS driver publishes them (ranges in metres, a twist; lab.simulator.ros_units). Two variants
   that differ only here measure the formats' gap on our own family of robots.
+- `rangenoise` (with `ros`): every range in metres, of the demonstrations and of each task, with a
+  ranger's own noise on top of what the driver's inversion makes of the counts' (a share of the distance
+  drawn per stream, lab.simulator.ros_units.with_range_noise).
 - `anchor`: sensors anchored at rest (`SkillLibrary.train(rest_anchoring=True)`).
 - `quantile`: the quantile scaler (`SkillLibrary.train(quantile_scaling=True)`).
 - `unaligned`: every log read as scaled, its sensors' rest levels not moved onto the library's
@@ -80,7 +83,7 @@ DRAW_STEP = 1_009
 
 OPTIONS = (
     "counts", "ros", "anchor", "quantile", "net", "unaligned", "forest5", "reseeded", "operator", "falloff",
-    "unsighted", "unpaced", "floor05", "demo-domain", *(f"own-{part}" for part in PARTS),
+    "unsighted", "unpaced", "floor05", "demo-domain", "rangenoise", *(f"own-{part}" for part in PARTS),
 )  # fmt: skip
 FALLOFF = {"falloff_scale": (0.33, 3.0), "falloff_power": (0.5, 2.0)}
 """The `falloff` variant's ranges of another sensor response (Augmentation.falloff_scale, falloff_power)."""
@@ -109,6 +112,7 @@ class Variant:
     unsighted: bool = False
     unpaced: bool = False
     floor05: bool = False
+    range_noise: bool = False
     task_parts: tuple[str, ...] | None = None
     """None: every task in its own random domain; else in the demonstrations' domain with these parts of
     its own (`demo-domain`, `own-...`; lab.simulator.domain.Domain.with_parts_of)."""
@@ -118,17 +122,21 @@ def parse_variant(text: str) -> Variant:
     """`counts`, `ros+anchor`, ...: see the module docstring."""
     words = text.split("+")
     unknown = [w for w in words if w not in OPTIONS]
-    if unknown or ("counts" in words and "ros" in words) or ("net" in words and "forest5" in words):
+    if (
+        unknown or ("counts" in words and "ros" in words) or ("net" in words and "forest5" in words)
+        or ("rangenoise" in words and "ros" not in words)
+    ):  # fmt: skip
         raise argparse.ArgumentTypeError(
             f"a variant joins {', '.join(OPTIONS)} with '+' (counts or ros, not both; net or forest5, not "
-            f"both); got {text!r}"
+            f"both; rangenoise only with ros); got {text!r}"
         )
     own = tuple(w.removeprefix("own-") for w in words if w.startswith("own-"))
     shifted = own or "demo-domain" in words
     return Variant(
         text, "ros" in words, "anchor" in words, "quantile" in words, "net" in words, "unaligned" in words,
         "forest5" in words, "reseeded" in words, "operator" in words, "falloff" in words,
-        "unsighted" in words, "unpaced" in words, "floor05" in words, own if shifted else None,
+        "unsighted" in words, "unpaced" in words, "floor05" in words, "rangenoise" in words,
+        own if shifted else None,
     )  # fmt: skip
 
 
@@ -189,10 +197,13 @@ def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
     """One draw in one variant, end to end (library training, simulation, scoring)."""
     from bench.accuracy import build_tasks, random_domain, randomized_demos, score_tasks, trained_on
     from bench.context_members import headline
-    from lab.simulator.ros_units import in_ros_units
+    from lab.simulator.ros_units import in_ros_units, with_range_noise
 
     started = time.perf_counter()
     demos = randomized_demos(draw, variant.ros_units)
+    if variant.range_noise:
+        rng = np.random.default_rng([draw, 0])
+        demos = {skill: [with_range_noise(s, rng) for s in streams] for skill, streams in demos.items()}
     library = trained_on(demos, variant.quantile, variant.rest_anchor)
     seed = library.params.seed + variant.reseeded
     if variant.net:
@@ -215,6 +226,11 @@ def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
     task_list = build_tasks(draw, tasks, paper_seeds, randomized=True, domain_of=domain_of)
     if variant.ros_units:
         task_list = [dataclasses.replace(t, stream=in_ros_units(t.stream)) for t in task_list]
+    if variant.range_noise:  # each task's ranger its own
+        task_list = [
+            dataclasses.replace(t, stream=with_range_noise(t.stream, np.random.default_rng([draw, 1 + i])))
+            for i, t in enumerate(task_list)
+        ]
     scored = score_tasks(task_list, library)
     argmax, accuracy, f1 = headline(scored)
     seconds = time.perf_counter() - started

@@ -33,9 +33,13 @@ def test_a_variant_joins_units_and_scaler_options():
     assert parse_variant("counts+reseeded").reseeded and not parse_variant("counts+forest5").reseeded
     assert parse_variant("counts+operator").operator and parse_variant("ros+falloff").falloff
     assert parse_variant("counts+floor05").floor05 and not parse_variant("counts").floor05
+    assert parse_variant("ros+rangenoise").range_noise and not parse_variant("ros").range_noise
     assert parse_variant("counts").task_parts is None and parse_variant("ros+demo-domain").task_parts == ()
     assert parse_variant("counts+own-curve+own-operator").task_parts == ("curve", "operator")
-    for bad in ("counts+ros", "metres", "ros+", "counts+net+forest5", "counts+own-wheels"):
+    bad_variants = (
+        "counts+ros", "metres", "ros+", "counts+net+forest5", "counts+own-wheels", "counts+rangenoise",
+    )  # fmt: skip
+    for bad in bad_variants:
         with pytest.raises(argparse.ArgumentTypeError):
             parse_variant(bad)
 

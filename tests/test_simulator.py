@@ -263,3 +263,18 @@ def test_a_domain_takes_only_the_named_parts_of_another():
     assert everything.sensors == other.sensors and everything.operator == base.operator
     with pytest.raises(ValueError, match="not wheels"):
         base.with_parts_of(other, ("wheels",))
+
+
+def test_a_rangers_own_noise_grows_with_the_distance_and_stays_within_the_range(composite):
+    from lab.simulator.ros_units import MAX_RANGE_M, RANGE_NOISE, in_ros_units, with_range_noise
+
+    metres = in_ros_units(composite.to_stream())
+    noisy = with_range_noise(metres, np.random.default_rng(5))
+    assert noisy.x.shape == metres.x.shape and np.all((noisy.x >= 0) & (noisy.x <= MAX_RANGE_M))
+    error = noisy.x - metres.x
+    near = (metres.x > 0) & (metres.x < MAX_RANGE_M / 2)
+    far = (metres.x > MAX_RANGE_M / 2) & (metres.x < 0.9 * MAX_RANGE_M)  # not clipped at the top
+    assert np.std(error[far]) > 1.5 * np.std(error[near])  # a share of the distance, not a fixed width
+    share = np.std(error[far] / metres.x[far])
+    assert RANGE_NOISE[0] * 0.8 <= share <= RANGE_NOISE[1] * 1.2
+    np.testing.assert_array_equal(noisy.y, metres.y)  # the twist is left alone

@@ -48,6 +48,21 @@ def body_twist(wheels: np.ndarray) -> np.ndarray:
     return np.column_stack([linear, angular])
 
 
+RANGE_NOISE = (0.01, 0.05)
+"""The relative error of a range in metres (its standard deviation as a share of the distance) that
+`with_range_noise` draws from: the order IR and time-of-flight rangers are specified to (a few per cent
+of the distance). The counts' own noise reaches the metres through the driver's inversion as well."""
+
+
+def with_range_noise(stream: EventStream, rng: np.random.Generator) -> EventStream:
+    """The stream's ranges (in metres, `in_ros_units`) with a ranger's own noise: Gaussian, its standard
+    deviation a share of the distance drawn once for the stream from `RANGE_NOISE`, clipped to
+    [0, MAX_RANGE_M] as the driver clips."""
+    share = rng.uniform(*RANGE_NOISE)
+    noisy = stream.x + rng.normal(0.0, 1.0, stream.x.shape) * share * stream.x
+    return dataclasses.replace(stream, x=np.clip(noisy, 0.0, MAX_RANGE_M))
+
+
 def in_ros_units(stream: EventStream) -> EventStream:
     """The simulated stream (IR counts, wheel commands) in ROS units: ranges and a twist."""
     channels = {n: n for n in (*stream.sensor_names, *ACTION_NAMES)}
