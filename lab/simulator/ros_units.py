@@ -57,7 +57,8 @@ of the distance). The counts' own noise reaches the metres through the driver's 
 def with_range_noise(stream: EventStream, rng: np.random.Generator) -> EventStream:
     """The stream's ranges (in metres, `in_ros_units`) with a ranger's own noise: Gaussian, its standard
     deviation a share of the distance drawn once for the stream from `RANGE_NOISE`, clipped to
-    [0, MAX_RANGE_M] as the driver clips."""
+    [0, MAX_RANGE_M] as the driver clips. A reading at the maximum (nothing in sight) spreads below it
+    too, as a ranger's readings do at the far end of its range."""
     share = rng.uniform(*RANGE_NOISE)
     noisy = stream.x + rng.normal(0.0, 1.0, stream.x.shape) * share * stream.x
     return dataclasses.replace(stream, x=np.clip(noisy, 0.0, MAX_RANGE_M))
