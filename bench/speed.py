@@ -53,11 +53,12 @@ SAMPLES = ROOT / "sample_logs"
 
 
 def reference_s_activity(model: SComparison, events: np.ndarray) -> np.ndarray:
-    """The plain definition: at every t, every pattern against its |ρ| most recent events, summed."""
-    sigma = model.error_tolerance
+    """The plain definition: at every t, every pattern against its |ρ| most recent events, summed (each
+    dimension over its own σ where the library holds one per sensor)."""
     d = events.shape[1]
     out = np.zeros((len(events), len(model.libraries_)))
     for j, lib in enumerate(model.libraries_):
+        sigma = model.error_tolerance if lib.tolerance is None else lib.tolerance
         patterns = [lib.pattern(i) for i in range(lib.n_patterns)]
         for t in range(len(events)):
             best = -np.inf

@@ -270,6 +270,10 @@ def _tampered() -> Iterator[tuple[str, Callable[[], bytes]]]:
         lambda: with_array("aann/error_scale", np.zeros_like(arrays["aann/error_scale"])),
     )
     yield (
+        "zero S tolerance",
+        lambda: with_array(f"s/{first}/tolerances", np.zeros_like(arrays[f"s/{first}/tolerances"])),
+    )
+    yield (
         "weights 1e300",
         lambda: with_array(f"beta/{first}/w1", np.full(arrays[f"beta/{first}/w1"].shape, 1e300)),
     )

@@ -641,6 +641,42 @@ def test_a_library_written_before_the_sight_features_loads_and_scores_as_it_was_
     np.testing.assert_array_equal(loaded.score(probe)["context"], trained.score(probe)["context"])
 
 
+def test_a_library_written_before_per_sensor_tolerances_loads_and_matches_with_one_sigma(
+    library, logs, tmp_path
+):
+    import copy
+
+    from brec_inspect.models.s_comparison import SComparison
+
+    path = _save(library, tmp_path / "with_tolerances.brec")
+    with zipfile.ZipFile(path) as z:
+        manifest = json.loads(z.read("manifest.json"))
+        with np.load(io.BytesIO(z.read("arrays.npz")), allow_pickle=False) as npz:
+            arrays = {k: npz[k] for k in npz.files if not k.endswith("/tolerances")}
+    assert len(arrays) < len(manifest["arrays"])  # the library held them
+    manifest["arrays"] = [k for k in manifest["arrays"] if k in arrays]
+    older = tmp_path / "before_tolerances.brec"
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    with zipfile.ZipFile(older, "w") as z:
+        z.writestr("manifest.json", json.dumps(manifest))
+        z.writestr("arrays.npz", buffer.getvalue())
+    loaded = SkillLibrary.load(older)
+    assert all(lib.tolerance is None for lib in loaded.recognizers["s"].libraries_)
+    # it matches the same patterns with σ on every channel, as S-Comparison did before
+    params = library.params
+    one_sigma = copy.copy(library)
+    stripped = {
+        k: v for k, v in library.recognizers["s"].state_arrays().items() if not k.endswith("/tolerances")
+    }
+    model = SComparison.from_state(
+        library.skills, stripped, params.creation_threshold, params.error_tolerance
+    )
+    one_sigma.recognizers = {**library.recognizers, "s": model}
+    probe = _probe(logs)
+    np.testing.assert_array_equal(loaded.score(probe)["s"], one_sigma.score(probe)["s"])
+
+
 def test_an_ensemble_library_and_a_one_net_library_of_the_older_layout_load_and_score_as_trained(
     library, logs, tmp_path
 ):

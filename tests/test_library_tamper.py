@@ -52,6 +52,7 @@ REASONS = {
     "scaler 1e308": "the number 1e+308 is outside ±1e+12",
     "negative aann/error_scale": "'aann/error_scale' must hold positive numbers",
     "zero aann/error_scale": "'aann/error_scale' must hold positive numbers",
+    "zero S tolerance": "a pattern library's tolerances (σ per dimension) must be positive",
     "weights 1e300": "'beta/FLW/w1' holds values outside ±1e+12",
     "recognizers.beta.hidden 10^6": "'recognizers.beta.hidden' is 1e+06, outside 1 … 1024",
     "recognizers.beta.learning_rate -1": "'recognizers.beta.learning_rate' is -1, outside",

@@ -39,7 +39,8 @@ def test_the_registry_lists_every_array_a_library_keeps(library: SkillLibrary) -
     shapes = registry.array_shapes(library.skills, len(library.sensor_names), len(library.action_names),
                                    library.params)  # fmt: skip
     # every array it keeps; beyond them only arrays a library may go without (an ensemble's further members)
-    assert set(arrays) <= set(shapes) and set(shapes) - set(arrays) <= registry.later_arrays()
+    later = registry.later_arrays(skills=library.skills)
+    assert set(arrays) <= set(shapes) and set(shapes) - set(arrays) <= later
     for name, shape in shapes.items():
         if name not in arrays:
             continue

@@ -106,6 +106,22 @@ def test_vectorized_recognition_equals_the_definition(chunk):
     np.testing.assert_allclose(fast, slow, atol=1e-9)
 
 
+def test_recognition_with_one_sigma_per_dimension_equals_the_definition():
+    rng = np.random.default_rng(4)
+    walk = np.clip(0.5 + np.cumsum(rng.normal(0, 0.08, (400, 3)), axis=0) * 0.3, 0, 1)
+    sigma = np.array([0.3, 0.9, 0.3])  # the middle dimension three times as loose
+    lib = train_pattern_library([walk[:300]], creation_threshold=0.5, error_tolerance=0.3, tolerances=sigma)
+    np.testing.assert_array_equal(lib.tolerance, sigma)
+    assert lib.depth.max() >= 3
+    # the patterns are stored in the scaled units of the events, not in the tolerances' units
+    nearest = np.abs(lib.element[:, None, :] - walk[None, :300, :]).max(axis=2).min(axis=1)
+    assert nearest.max() < 1e-12
+    events = walk[250:]
+    np.testing.assert_allclose(
+        similarity_max(lib, events, 0.3), reference_similarity_max(lib, events, sigma), atol=1e-9
+    )
+
+
 def _stream(events: np.ndarray) -> EventStream:
     n = len(events)
     return EventStream(
@@ -178,3 +194,48 @@ def test_compiled_recognition_is_bit_identical_to_the_distance_matrices():
     for lib in model.libraries_:
         ours = similarity_max(lib, events, model.error_tolerance, chunk=100)
         assert np.array_equal(ours, distance_matrix_similarity_max(lib, events, model.error_tolerance))
+
+
+def noisy_range_stream(n: int, seed: int, turn: tuple[float, float]) -> EventStream:
+    """Sensors a, b: ranges in metres with nothing in sight, resting at 0.9 of their scale with a noise of
+    0.08 (as a driver's inversion makes of an IR count's ambient light); the actions one steady turn."""
+    rng = np.random.default_rng(seed)
+    x = 0.9 + rng.normal(0, 0.08, (n, 2))
+    y = np.tile(turn, (n, 1)) + rng.normal(0, 0.01, (n, 2))
+    return _stream(np.clip(np.hstack([x, y]), 0, 1))
+
+
+def test_a_noisy_sensor_gets_its_own_tolerance_and_the_skills_still_match():
+    left, right = (0.3, 0.7), (0.7, 0.3)
+    demos = {"LEFT": [noisy_range_stream(400, 1, left)], "RIGHT": [noisy_range_stream(400, 2, right)]}
+    model = SComparison(creation_threshold=0.0, error_tolerance=0.025).fit(demos)
+    tolerance = model.libraries_[0].tolerance
+    np.testing.assert_allclose(tolerance[:2], 3 * 0.08, rtol=0.2)  # three noise widths of each range
+    np.testing.assert_array_equal(tolerance[2:], 0.025)  # the actions keep σ
+    probe = noisy_range_stream(200, 3, left)
+    on_left = model.activity(probe)
+    assert on_left[:, 0].mean() > 0.5 and on_left[:, 0].mean() > on_left[:, 1].mean() + 0.2
+    # the paper's one σ on every dimension: the ranges' noise costs much of what the actions match
+    events = {k: [v[0].events] for k, v in demos.items()}
+    one_sigma = [train_pattern_library(events[k], 0.0, 0.025) for k in model.skills_]
+    alike = [activity_from_similarity(similarity_max(lib, probe.events, 0.025), 4) for lib in one_sigma]
+    assert alike[0].mean() < on_left[:, 0].mean() - 0.3
+
+
+def test_per_dimension_tolerances_round_trip_and_are_checked():
+    demos = {
+        "LEFT": [noisy_range_stream(200, 1, (0.3, 0.7))],
+        "RIGHT": [noisy_range_stream(200, 2, (0.7, 0.3))],
+    }
+    model = SComparison(creation_threshold=0.0, error_tolerance=0.025).fit(demos)
+    arrays = model.state_arrays()
+    assert {"s/LEFT/tolerances", "s/RIGHT/tolerances"} <= set(arrays)
+    restored = SComparison.from_state(model.skills_, arrays, 0.0, 0.025)
+    probe = noisy_range_stream(100, 9, (0.3, 0.7))
+    np.testing.assert_array_equal(restored.activity(probe), model.activity(probe))
+    for bad, message in (
+        (arrays["s/LEFT/tolerances"][:3], "needs as many tolerances"),
+        (np.r_[0.0, arrays["s/LEFT/tolerances"][1:]], "must be positive"),
+    ):
+        with pytest.raises(BrecError, match=message):
+            SComparison.from_state(model.skills_, {**arrays, "s/LEFT/tolerances": bad}, 0.0, 0.025)

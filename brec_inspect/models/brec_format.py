@@ -322,7 +322,7 @@ def _from_parts(manifest: dict, arrays: dict[str, np.ndarray], where: str) -> Li
         raise LibraryError(f"{where}: array {unlisted[0]!r} is not listed in the manifest")
     methods = registry.held(arrays)
     expected = registry.array_shapes(skills, len(sensors), len(actions), params, methods)
-    later = registry.later_arrays(methods)
+    later = registry.later_arrays(methods, skills)
     for name, shape in expected.items():
         if name not in arrays and name in later:
             continue  # a file written before this array existed

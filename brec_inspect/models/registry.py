@@ -122,10 +122,16 @@ def array_shapes(
     return shapes
 
 
-def later_arrays(names: Sequence[str] = NAMES) -> frozenset[str]:
+def later_arrays(names: Sequence[str] = NAMES, skills: Sequence[str] = ()) -> frozenset[str]:
     """Arrays of the recognizers `names` that files written before them lack (a recognizer's
-    `later_arrays`): such a file loads, and the recognizer goes without what they hold."""
-    return frozenset(a for e in ENTRIES if e.name in names for a in getattr(e.load(), "later_arrays", ()))
+    `later_arrays`, where "{skill}" stands for each of `skills`): such a file loads, and the recognizer
+    goes without what they hold."""
+    patterns = [a for e in ENTRIES if e.name in names for a in getattr(e.load(), "later_arrays", ())]
+    return frozenset(
+        a.format(skill=skill) if "{skill}" in a else a
+        for a in patterns
+        for skill in (skills if "{skill}" in a else ("",))
+    )
 
 
 def restored(

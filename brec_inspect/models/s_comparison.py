@@ -23,6 +23,26 @@ dimensions of e_t. A pattern needs |ρ| events of history, so it is not compared
 
 Defaults H = 5 and σ = 0.025 were chosen by measurement; the table and the reasoning are in
 brec_inspect.models.defaults (`bench/tune_recognizers.py` reproduces them).
+
+**One σ per sensor, at least the paper's (beyond the paper).** The paper has one σ for every dimension,
+which reads the same on every channel only where the channels are equally noisy. Scaled to [0, 1], an IR
+count's noise at rest is a few thousandths of its range, a range in metres spreads up to a tenth or more
+(a driver turns a few counts of ambient light into centimetres): with σ = 0.025 two readings of the same
+empty floor in metres differ by more than σ, no pattern matches, and S reads every skill as absent (its
+arg-max on independent_sim's ROS2 logs 0.23, on the same logs in IR counts 0.47). So each sensor's σ_d
+is the larger of σ and `NOISE_WIDTH` (3) times that sensor's noise at rest in the demonstrations, the
+noise the quiet frames are judged with (brec_inspect.segmentation.quiet.noise_level: a robust standard
+deviation round its rest level, in the skill that keeps it quietest). Two readings then count as alike
+where they differ by no more than their sensor's noise, in whatever unit it was logged; every term is
+1 − |Δ_d| / σ_d, and eq. 7 is unchanged. The actions keep σ: they are commands, and measured that way
+the spread of an action whose skills drive at different steady levels would be read as noise. Where no
+sensor is that noisy (the default library's IR counts) every σ_d is σ and S is the paper's, bit for bit.
+
+What it costs: a sensor that sees something in every skill (one never at rest) has its spread in its
+steadiest skill taken for noise, so S compares it more loosely. The σ_d are stored per skill with its
+patterns (`s/<skill>/tolerances`); a library written before them matches with σ everywhere, as it did.
+Measured on 16 random-domain draws and checked on independent_sim in docs/experiments.md ("One σ per
+sensor for S-Comparison").
 """
 
 from __future__ import annotations
@@ -38,6 +58,7 @@ import numpy as np
 from brec_inspect.errors import BrecError
 from brec_inspect.models import defaults
 from brec_inspect.models.base import ProgressFn, TrainingProgress, demonstration_events, events_of, stage
+from brec_inspect.segmentation.quiet import NOISE_WIDTH, noise_level, rest_level
 from brec_inspect.stream import EventStream
 
 if TYPE_CHECKING:
@@ -59,11 +80,13 @@ class PatternLibrary:
     """λ for one skill, as a tree: pattern i is pattern parent[i] followed by element[i].
 
     parent[i] = -1 marks a pattern of one element (its parent is the empty pattern); parents always
-    come before their children, and depth[i] = |ρ_i|.
+    come before their children, and depth[i] = |ρ_i|. `tolerance`: σ_d per dimension, or None for the
+    recognizer's one σ on every dimension (libraries written before per-sensor tolerances).
     """
 
     parent: np.ndarray  # (n,) int64
     element: np.ndarray  # (n, d) float64
+    tolerance: np.ndarray | None = None  # (d,) float64
 
     def __post_init__(self) -> None:
         if self.parent.ndim != 1 or self.element.ndim != 2 or len(self.parent) != len(self.element):
@@ -73,6 +96,13 @@ class PatternLibrary:
             )
         if len(self.parent) and np.any(self.parent >= np.arange(len(self.parent))):
             raise BrecError("a pattern library lists a pattern before its parent")
+        if self.tolerance is not None and self.tolerance.shape != (self.element.shape[1],):
+            raise BrecError(
+                f"a pattern library over {self.element.shape[1]} dimensions needs as many tolerances, got "
+                f"shape {self.tolerance.shape}"
+            )
+        if self.tolerance is not None and not np.all(self.tolerance > 0):
+            raise BrecError("a pattern library's tolerances (σ per dimension) must be positive")
 
     @property
     def n_patterns(self) -> int:
@@ -107,16 +137,44 @@ class PatternLibrary:
         return out
 
 
+def sensor_tolerances(
+    demonstrations: Mapping[str, Sequence[EventStream]], error_tolerance: float
+) -> np.ndarray:
+    """(d,) σ_d for the events (sensors, then actions) of these scaled demonstrations ({skill: [stream,
+    ...]}): each sensor's the larger of σ and NOISE_WIDTH times its noise at rest, each action's σ (see
+    the module docstring)."""
+    streams = [s for items in demonstrations.values() for s in items]
+    noise = noise_level(demonstrations, rest_level(streams))
+    n_actions = streams[0].y.shape[1] if streams else 0
+    return np.concatenate(
+        [np.maximum(float(error_tolerance), NOISE_WIDTH * noise), np.full(n_actions, float(error_tolerance))]
+    )
+
+
+def tolerance_weights(tolerance: np.ndarray | None, error_tolerance: float) -> np.ndarray | None:
+    """(d,) σ / σ_d: scaled by these, values compare with the one σ as they would with each σ_d
+    (|Δ_d| / σ_d = |w_d Δ_d| / σ); exactly 1 where σ_d = σ. None without per-dimension tolerances."""
+    return None if tolerance is None else float(error_tolerance) / tolerance
+
+
 def train_pattern_library(
-    demonstrations: Sequence[np.ndarray], creation_threshold: float, error_tolerance: float
+    demonstrations: Sequence[np.ndarray],
+    creation_threshold: float,
+    error_tolerance: float,
+    tolerances: np.ndarray | None = None,
 ) -> PatternLibrary:
     """Algorithm 1 over every demonstration (events (N, d), scaled) in turn, one shared λ.
 
     A pattern never spans two demonstrations. Patterns are compared in the order they were created and
     the first one with the highest δ wins, exactly as the algorithm's loop over λ does. The empty pattern
-    of step 1 has δ = 0, so H < 0 behaves as H = 0.
+    of step 1 has δ = 0, so H < 0 behaves as H = 0. `tolerances`: σ_d per dimension (None: σ on every
+    one), kept with the library; the events are compared on the scale of `tolerance_weights`.
     """
     _check_tolerance(error_tolerance)
+    tolerance = None if tolerances is None else np.asarray(tolerances, dtype=np.float64)
+    weights = tolerance_weights(tolerance, error_tolerance)
+    if weights is not None:
+        demonstrations = [theta * weights for theta in demonstrations]
     d = demonstrations[0].shape[1]
     capacity = 256
     parent = np.empty(capacity, dtype=np.int64)
@@ -166,7 +224,8 @@ def train_pattern_library(
             path[n, new_depth - 1] = n
             n += 1
             pos += new_depth
-    return PatternLibrary(parent[:n].copy(), element[:n].copy())
+    elements = element[:n].copy() if weights is None else element[:n] / weights  # back in scaled units
+    return PatternLibrary(parent[:n].copy(), elements, tolerance)
 
 
 def similarity_max(
@@ -176,7 +235,8 @@ def similarity_max(
 
     -inf where no pattern fits into the history yet (only before the first event). One compiled pass
     over t (`pattern_match.similarity_rows`): δ_ρ(t) = δ_parent(ρ)(t − 1) + term(t) for every pattern,
-    `chunk` samples per call with δ(t − 1) carried between calls.
+    `chunk` samples per call with δ(t − 1) carried between calls. With the library's per-dimension
+    tolerances, events and elements are compared on the scale of `tolerance_weights`.
     """
     from brec_inspect.models.pattern_match import similarity_rows
 
@@ -185,9 +245,11 @@ def similarity_max(
     out = np.full(n_t, -np.inf)
     if library.n_patterns == 0 or n_t == 0:
         return out
-    elements_by_dim = np.ascontiguousarray(library.element.T, dtype=np.float64)
+    weights = tolerance_weights(library.tolerance, error_tolerance)
+    elements = library.element if weights is None else library.element * weights
+    elements_by_dim = np.ascontiguousarray(elements.T, dtype=np.float64)
     parent = np.ascontiguousarray(library.parent, dtype=np.int64)
-    events = np.ascontiguousarray(events, dtype=np.float64)
+    events = np.ascontiguousarray(events if weights is None else events * weights, dtype=np.float64)
     previous = np.full(library.n_patterns, -np.inf)
     scale = -1.0 / error_tolerance
     step = max(int(chunk), 1)
@@ -209,6 +271,9 @@ class SComparison:
 
     name = "s"
     training_group = "s"
+    later_arrays: tuple[str, ...] = ("s/{skill}/tolerances",)
+    """Arrays that files written before per-sensor tolerances lack ({skill}: each skill's name); those
+    match with σ on every channel."""
 
     def __init__(
         self,
@@ -236,13 +301,15 @@ class SComparison:
     def fit(
         self, demonstrations: Mapping[str, Sequence[EventStream]], progress: ProgressFn | None = None
     ) -> SComparison:
-        """Algorithm 1 per skill on its (scaled) demonstrations."""
+        """Algorithm 1 per skill on its (scaled) demonstrations, with σ per sensor learned from all of
+        them (`sensor_tolerances`)."""
         self.skills_ = tuple(demonstrations)
         self.libraries_ = []
+        tolerances = sensor_tolerances(demonstrations, self.error_tolerance)
         for i, skill in enumerate(self.skills_):
             events = demonstration_events(demonstrations[skill])
             self.libraries_.append(
-                train_pattern_library(events, self.creation_threshold, self.error_tolerance)
+                train_pattern_library(events, self.creation_threshold, self.error_tolerance, tolerances)
             )
             if progress is not None:
                 progress(i + 1, len(self.skills_))
@@ -266,6 +333,8 @@ class SComparison:
         for skill, lib in zip(self.skills_, self.libraries_, strict=True):
             arrays[f"s/{skill}/parent"] = lib.parent
             arrays[f"s/{skill}/element"] = lib.element
+            if lib.tolerance is not None:
+                arrays[f"s/{skill}/tolerances"] = lib.tolerance
         return arrays
 
     def manifest_entry(self) -> dict:
@@ -281,7 +350,10 @@ class SComparison:
     ) -> dict[str, tuple[int | None, ...]]:
         shapes: dict[str, tuple[int | None, ...]] = {}
         for s in skills:
-            shapes |= {f"s/{s}/parent": (None,), f"s/{s}/element": (None, n_sensors + n_actions)}
+            shapes |= {
+                f"s/{s}/parent": (None,), f"s/{s}/element": (None, n_sensors + n_actions),
+                f"s/{s}/tolerances": (n_sensors + n_actions,),
+            }  # fmt: skip
         return shapes
 
     @classmethod
@@ -306,10 +378,17 @@ class SComparison:
             PatternLibrary(
                 np.asarray(arrays[f"s/{s}/parent"], dtype=np.int64),
                 np.asarray(arrays[f"s/{s}/element"], dtype=np.float64),
+                _stored_tolerances(arrays, s),
             )
             for s in skills
         ]
         return model
+
+
+def _stored_tolerances(arrays: Mapping[str, np.ndarray], skill: str) -> np.ndarray | None:
+    """A skill's σ per dimension from a library's arrays; None in files written before them."""
+    name = f"s/{skill}/tolerances"
+    return np.asarray(arrays[name], dtype=np.float64).reshape(-1) if name in arrays else None
 
 
 def _check_tolerance(error_tolerance: float) -> None:
