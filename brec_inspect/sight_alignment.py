@@ -54,10 +54,9 @@ DEFAULT_FLOOR = 0.02
 not counted, not moved. What another response curve still costs is mostly where the log's sensors reach
 less far than the demonstrations' (docs/experiments.md, "What the response curve still costs"): a wall
 they see faintly can read between the noise and a floor of 0.05, where it was left, below every level the
-recognizers count as in sight. 0.02 is
-about three noise widths of the default library's noisiest sensor (its robust deviation is 0.007); on the
-16 spaced draws it gained +0.018 to +0.023 of frame accuracy over 0.05, at two seeds and in counts and ROS
-units alike. Libraries written with another floor keep theirs."""
+recognizers count as in sight. 0.02 is about three noise widths of the default library's noisiest sensor
+(its robust deviation is 0.007); on the 16 spaced draws it gained +0.018 to +0.023 of frame accuracy over
+0.05, at two seeds and in counts and ROS units alike. Libraries written with another floor keep theirs."""
 
 DEFAULT_MIN_VALUES = 300
 """The fewest in-sight signals (pooled over sensors and frames) a log needs to be aligned."""

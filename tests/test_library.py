@@ -648,20 +648,17 @@ def test_a_library_written_before_per_sensor_tolerances_loads_and_matches_with_o
 
     from brec_inspect.models.s_comparison import SComparison
 
-    path = _save(library, tmp_path / "with_tolerances.brec")
-    with zipfile.ZipFile(path) as z:
-        manifest = json.loads(z.read("manifest.json"))
-        with np.load(io.BytesIO(z.read("arrays.npz")), allow_pickle=False) as npz:
-            arrays = {k: npz[k] for k in npz.files if not k.endswith("/tolerances")}
-    assert len(arrays) < len(manifest["arrays"])  # the library held them
-    manifest["arrays"] = [k for k in manifest["arrays"] if k in arrays]
-    older = tmp_path / "before_tolerances.brec"
-    buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
-    with zipfile.ZipFile(older, "w") as z:
-        z.writestr("manifest.json", json.dumps(manifest))
-        z.writestr("arrays.npz", buffer.getvalue())
-    loaded = SkillLibrary.load(older)
+    def without_tolerances(arrays: dict) -> None:
+        for name in [k for k in arrays if k.endswith("/tolerances")]:
+            del arrays[name]
+
+    members = _with_arrays(library, without_tolerances)
+    manifest = json.loads(members["manifest.json"])
+    kept = [k for k in manifest["arrays"] if not k.endswith("/tolerances")]
+    assert len(kept) < len(manifest["arrays"])  # the library held them
+    manifest["arrays"] = kept
+    members["manifest.json"] = json.dumps(manifest).encode()
+    loaded = SkillLibrary.load(_write_zip(tmp_path / "before_tolerances.brec", members))
     assert all(lib.tolerance is None for lib in loaded.recognizers["s"].libraries_)
     # it matches the same patterns with σ on every channel, as S-Comparison did before
     params = library.params

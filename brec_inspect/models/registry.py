@@ -126,12 +126,12 @@ def later_arrays(names: Sequence[str] = NAMES, skills: Sequence[str] = ()) -> fr
     """Arrays of the recognizers `names` that files written before them lack (a recognizer's
     `later_arrays`, where "{skill}" stands for each of `skills`): such a file loads, and the recognizer
     goes without what they hold."""
-    patterns = [a for e in ENTRIES if e.name in names for a in getattr(e.load(), "later_arrays", ())]
-    return frozenset(
-        a.format(skill=skill) if "{skill}" in a else a
-        for a in patterns
-        for skill in (skills if "{skill}" in a else ("",))
-    )
+    names_of: set[str] = set()
+    for e in ENTRIES:
+        if e.name in names:
+            for a in getattr(e.load(), "later_arrays", ()):
+                names_of |= {a.format(skill=skill) for skill in skills} if "{skill}" in a else {a}
+    return frozenset(names_of)
 
 
 def restored(

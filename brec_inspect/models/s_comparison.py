@@ -145,7 +145,7 @@ def sensor_tolerances(
     the module docstring)."""
     streams = [s for items in demonstrations.values() for s in items]
     noise = noise_level(demonstrations, rest_level(streams))
-    n_actions = streams[0].y.shape[1] if streams else 0
+    n_actions = streams[0].y.shape[1]
     return np.concatenate(
         [np.maximum(float(error_tolerance), NOISE_WIDTH * noise), np.full(n_actions, float(error_tolerance))]
     )
