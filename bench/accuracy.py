@@ -43,6 +43,7 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.alignments import add_alignment_switches, switched_off, without_alignments
+from bench.label_errors import LabelSplit, task_split
 from bench.quiet_breakdown import quiet_confusion, quiet_table
 from brec_inspect.analysis import (
     analyse,
@@ -359,6 +360,7 @@ def report(scored: Sequence[Scored], console: Console) -> None:
     per_method: dict[str, list[Figures]] = {m: [] for m in methods}
     argmax_right: dict[str, list[tuple[int, int]]] = {m: [] for m in (*methods, "combined")}
     by_sight: Counter = Counter()
+    labels = LabelSplit()
     for s in scored:
         if s.task.kind == "slalom":
             continue
@@ -367,6 +369,7 @@ def report(scored: Sequence[Scored], console: Console) -> None:
         quiet = quiet_at(s, SegmentationParams())
         row = figures(ranked[0].segments, truth, s.time_s)
         composite_rows.append(row)
+        labels += task_split(ranked[0].segments, truth, s.time_s)
         offsets += boundary_offsets(ranked[0].segments, truth)
         if quiet is not None:
             keep = ~near_boundaries(s.time_s, boundaries_of(truth), 1.0)
@@ -406,6 +409,7 @@ def report(scored: Sequence[Scored], console: Console) -> None:
     console.print(f"95 % bootstrap interval over these {len(composite_rows)} tasks: frame accuracy "
                   f"{acc_low:.1%}–{acc_high:.1%}, boundary F1 {f1_low:.2f}–{f1_high:.2f}")  # fmt: skip
     console.print(offset_table(offsets))
+    console.print(f"label and boundary errors: {labels.summary()}")
     if by_sight:
         console.print(quiet_table(by_sight, "Composite tasks per true skill: quiet frames, frames in sight"))
     console.print(f"target frame accuracy ≥ 95 %: {'met' if acc >= 0.95 else 'NOT met'} ({acc:.1%}); "

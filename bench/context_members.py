@@ -55,6 +55,7 @@ from bench.accuracy import (
     score_tasks,
     trained_on,
 )
+from bench.label_errors import LabelSplit, task_split
 from brec_inspect.models.context import ContextComparison
 from brec_inspect.stream import DEFAULT_MAX_GAP_S, EventStream, resample
 
@@ -96,20 +97,38 @@ def context_training_activity(library, on_clock: Mapping[str, Sequence[EventStre
     )  # fmt: skip
 
 
-def headline(scored: Sequence[Scored]) -> tuple[float, float, float]:
-    """Context-Comparison's arg-max, the default segmentation's frame accuracy and F1, pooled over the
-    L- and composite tasks (as `bench.accuracy.report` pools them)."""
-    rows, right, counted = [], 0, 0
+@dataclass(frozen=True)
+class Headline:
+    """What `bench.draws` reports of one draw's scored tasks (`headline_figures`)."""
+
+    context_argmax: float
+    accuracy: float
+    f1: float
+    labels: LabelSplit  # the frames read wrong, split into label and boundary errors (bench.label_errors)
+
+
+def headline_figures(scored: Sequence[Scored]) -> Headline:
+    """Context-Comparison's arg-max, the default segmentation's frame accuracy and F1, and its frames'
+    label split, pooled over the L- and composite tasks (as `bench.accuracy.report` pools them)."""
+    rows, right, counted, labels = [], 0, 0, LabelSplit()
     for s in scored:
         if s.task.kind == "slalom":
             continue
         activity, ranked = default_reading(s)
-        row = figures(ranked[0].segments, s.task.readings[0][1], s.time_s)
+        truth = s.task.readings[0][1]
+        row = figures(ranked[0].segments, truth, s.time_s)
         rows.append(row)
+        labels += task_split(ranked[0].segments, truth, s.time_s)
         r, n = argmax_frames(activity["context"], s, row.frames_counted)
         right, counted = right + r, counted + n
     accuracy, f1 = pooled(rows)
-    return right / max(counted, 1), accuracy, f1
+    return Headline(right / max(counted, 1), accuracy, f1, labels)
+
+
+def headline(scored: Sequence[Scored]) -> tuple[float, float, float]:
+    """Context-Comparison's arg-max, the default segmentation's frame accuracy and F1 (`headline_figures`)."""
+    h = headline_figures(scored)
+    return h.context_argmax, h.accuracy, h.f1
 
 
 def refitted_tasks(

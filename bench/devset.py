@@ -39,6 +39,7 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.alignments import add_alignment_switches, switched_off, without_alignments
+from bench.label_errors import LabelSplit, label_split, segment_index
 from bench.quiet_breakdown import UNCOVERED, quiet_confusion, quiet_table
 from brec_inspect.analysis import analyse
 from brec_inspect.api import train_library
@@ -87,6 +88,7 @@ class LogScore:
     other_matched: bool | None = None  # slalom_demo: any interpretation matches the other reading
     reading_ranks: tuple[int | None, ...] = ()  # slalom_demo: each reading's rank among the interpretations
     confusion: Counter = field(default_factory=Counter)  # (true skill, found skill, quiet) -> frames
+    labels: LabelSplit = field(default_factory=LabelSplit)  # its wrong frames: label or boundary errors
 
 
 def read_truth(path: Path, name: str) -> Truth:
@@ -159,9 +161,11 @@ def score_log(analysis: Analysis, truth: Truth) -> LogScore:
     if analysis.quiet is not None:
         quiet = np.asarray(analysis.quiet, dtype=bool)[at_truth_frames(analysis, truth, by)]
     confusion = quiet_confusion(true_labels[keep], labels[keep], quiet[keep])
+    segment = segment_index(found, truth.time_s, run_on=False)  # covered_labels: no run-on
+    split = label_split(true_labels[keep], labels[keep], segment[keep])
     score = LogScore(truth.name, len(analysis.stream.time_s), accs[k], b.f1, b.matched,
                      len(boundaries_of(found)), len(true_b), len(found), len(reading), argmax, k,
-                     confusion=confusion)  # fmt: skip
+                     confusion=confusion, labels=split)  # fmt: skip
     if len(truth.readings) > 1:
         other = truth.readings[1 - k] if len(truth.readings) == 2 else truth.readings[0]
         per_interpretation = [
@@ -194,6 +198,10 @@ class FormatScore:
     def confusion(self) -> Counter:
         """(true skill, found skill, quiet) → frames, over every log."""
         return sum((s.confusion for s in self.logs), Counter())
+
+    def label_split(self) -> LabelSplit:
+        """Every log's frames read wrong, split into label and boundary errors (bench.label_errors)."""
+        return sum((s.labels for s in self.logs), LabelSplit())
 
     def mean_argmax(self, method: str) -> float:
         return float(np.mean([s.argmax[method] for s in self.logs if method in s.argmax]))
@@ -323,6 +331,7 @@ def main(argv: list[str] | None = None) -> int:
         console.print(skill_table(results[-1]))
         title = f"{results[-1].fmt}: per true skill, quiet frames and in sight"
         console.print(quiet_table(results[-1].confusion(), title))
+        console.print(f"{results[-1].fmt}: label and boundary errors: {results[-1].label_split().summary()}")
         console.print(summary_table(results[-1:]))
     console.print(summary_table(results))
     accs = [r.mean("accuracy") for r in results]

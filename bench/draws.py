@@ -13,8 +13,12 @@ differences: their mean, its standard error (sd / sqrt(draws)) and how many draw
 A draw is what `bench.accuracy --randomized DRAW --tasks N` measures: a library trained on the five skills
 demonstrated in the random domain of DRAW, the draw's three L- and slalom-demonstrations and N composite
 tasks, each in a never-seen random domain of its own. Figures per draw: the default segmentation's frame
-accuracy and boundary F1 pooled over the L- and composite tasks, and Context-Comparison's frame-wise
-arg-max (bench.context_members.headline). A variant is a `+`-joined set of:
+accuracy and boundary F1 pooled over the L- and composite tasks, Context-Comparison's frame-wise arg-max
+(bench.context_members.headline_figures), the share of the slalom tasks with both readings in the top
+three, and how the frames read wrong split into label and boundary errors (bench.label_errors): the frame
+accuracy with every found segment given the skill most of its frames truly are ("best labels"), and the
+share of the wrong frames in segments labelled otherwise ("wrong in mislabelled"). A variant is a
+`+`-joined set of:
 
 - `counts` or `ros`: the logs and demonstrations as the simulator writes them (IR counts, wheel speeds)
   or as a ROS driver publishes them (ranges in metres, a twist; lab.simulator.ros_units). Two variants
@@ -149,6 +153,8 @@ class DrawFigures:
     context_argmax: float  # Context-Comparison's frame-wise arg-max accuracy
     seconds: float
     slaloms: float = math.nan  # share of the draw's slalom tasks with both readings among the top three
+    best_labels: float = math.nan  # frame accuracy with every found segment given its commonest true skill
+    mislabelled: float = math.nan  # share of the frames read wrong that lie in mislabelled segments
 
 
 def demonstration_views(
@@ -196,7 +202,7 @@ def with_context(library, demos: Mapping[str, Sequence[EventStream]], **settings
 def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
     """One draw in one variant, end to end (library training, simulation, scoring)."""
     from bench.accuracy import build_tasks, random_domain, randomized_demos, score_tasks, trained_on
-    from bench.context_members import headline
+    from bench.context_members import headline_figures
     from lab.simulator.ros_units import in_ros_units, with_range_noise
 
     started = time.perf_counter()
@@ -232,9 +238,10 @@ def measure(draw: int, variant: Variant, tasks: int) -> DrawFigures:
             for i, t in enumerate(task_list)
         ]
     scored = score_tasks(task_list, library)
-    argmax, accuracy, f1 = headline(scored)
+    h = headline_figures(scored)
     seconds = time.perf_counter() - started
-    return DrawFigures(draw, variant.text, accuracy, f1, argmax, seconds, slalom_share(scored))
+    return DrawFigures(draw, variant.text, h.accuracy, h.f1, h.context_argmax, seconds, slalom_share(scored),
+                       h.labels.best_accuracy, h.labels.mislabelled_share)  # fmt: skip
 
 
 def slalom_share(scored) -> float:
@@ -274,7 +281,8 @@ def paired_difference(variant: Sequence[float], baseline: Sequence[float]) -> Pa
 
 METRICS = (
     ("frame accuracy", "accuracy"), ("boundary F1", "f1"), ("context arg-max", "context_argmax"),
-    ("slaloms, both readings", "slaloms"),
+    ("slaloms, both readings", "slaloms"), ("best labels", "best_labels"),
+    ("wrong in mislabelled", "mislabelled"),
 )  # fmt: skip
 
 
@@ -282,7 +290,7 @@ def summary(rows: Sequence[DrawFigures], variants: Sequence[Variant]) -> str:
     """Per draw, per variant mean and sd, and every variant's paired difference from the first."""
     draws = sorted({r.draw for r in rows})
     by = {(r.draw, r.variant): r for r in rows}
-    lines = ["per draw: frame accuracy / boundary F1 / context arg-max / slaloms with both readings"]
+    lines = ["per draw: " + " / ".join(name for name, _ in METRICS)]
     for draw in draws:
         cells = [f"{v.text}: " + " / ".join(f"{getattr(by[draw, v.text], k):.3f}" for _, k in METRICS)
                  for v in variants]  # fmt: skip
@@ -329,7 +337,8 @@ def main(argv: list[str] | None = None) -> int:
             r = future.result()
             rows.append(r)
             print(f"[{done}/{len(jobs)}] draw {r.draw} {r.variant}: frame accuracy {r.accuracy:.3f}, "
-                  f"F1 {r.f1:.3f}, context arg-max {r.context_argmax:.3f}, slaloms {r.slaloms:.2f} "
+                  f"F1 {r.f1:.3f}, context arg-max {r.context_argmax:.3f}, slaloms {r.slaloms:.2f}, "
+                  f"best labels {r.best_labels:.3f}, wrong in mislabelled {r.mislabelled:.2f} "
                   f"({r.seconds:.0f} s)",
                   flush=True)  # fmt: skip
     print("\n" + summary(rows, args.variants))
