@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import socket
 import subprocess
 import time
 from collections import defaultdict
@@ -384,6 +385,50 @@ def test_native_viewer_path_streams_the_whole_recording(tmp_path: Path) -> None:
     np.testing.assert_array_equal(entities[recording.SENSORS].scalars(), analysis.stream.x)
     np.testing.assert_array_equal(entities["/activity/combined"].scalars(), analysis.activity["combined"])
     assert recording.LABELS in entities and "/segments/2_coarse" in entities
+
+
+class _RepeatingPorts:
+    """A stand-in for socket.socket whose bound port is the next of `ports`, as an OS may hand a port
+    that was just released out again."""
+
+    def __init__(self, ports: list[int]) -> None:
+        self.ports = iter(ports)
+
+    def __call__(self, *_args: object) -> _RepeatingPorts:
+        return self
+
+    def __enter__(self) -> _RepeatingPorts:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        return None
+
+    def bind(self, _address: object) -> None:
+        self.port = next(self.ports)
+
+    def getsockname(self) -> tuple[str, int]:
+        return ("127.0.0.1", self.port)
+
+
+def test_the_web_viewer_gets_two_different_ports_even_where_a_released_port_comes_back(monkeypatch) -> None:
+    """Its page and data ports both on one port would not start ("already used by the server we're
+    connecting to"), which is what two separate asks for a free port could give."""
+    monkeypatch.setattr(launch.socket, "socket", _RepeatingPorts([5000, 5000, 5001]))
+    assert launch.viewer_ports() == (5000, 5001)
+    monkeypatch.setattr(launch.socket, "socket", _RepeatingPorts([5000, 5002]))
+    assert launch.viewer_ports(web_port=5000) == (5000, 5002)
+    monkeypatch.setattr(launch.socket, "socket", _RepeatingPorts([5003]))
+    assert launch.viewer_ports(grpc_port=5001) == (5003, 5001)
+    with pytest.raises(BrecError, match="two ports"):
+        launch.viewer_ports(5000, 5000)
+
+
+def test_free_ports_are_distinct_and_really_free() -> None:
+    ports = launch.free_ports(8)
+    assert len(set(ports)) == 8
+    for port in ports:
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+            s.bind(("127.0.0.1", port))  # nothing holds it any more
 
 
 def test_web_viewer_listens_on_localhost_only(saved) -> None:

@@ -21,7 +21,7 @@ import sys
 import tempfile
 import time
 import urllib.parse
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -202,9 +202,38 @@ def rerun_executable() -> str:
 
 
 def free_port(host: str = LOCALHOST) -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind((host, 0))
-        return int(s.getsockname()[1])
+    """A port free on `host` now (`free_ports`)."""
+    return free_ports(1, host)[0]
+
+
+def free_ports(count: int, host: str = LOCALHOST, taken: Collection[int] = ()) -> list[int]:
+    """`count` distinct ports free on `host` now, none of them in `taken`.
+
+    Every probing socket stays bound until all are chosen: a port asked for once and released can be
+    handed out again by the next ask, and a web viewer whose two ports came out the same does not start
+    ("this port is already used by the server we're connecting to")."""
+    ports: list[int] = []
+    with contextlib.ExitStack() as held:
+        while len(ports) < count:
+            probe = held.enter_context(socket.socket(socket.AF_INET, socket.SOCK_STREAM))
+            probe.bind((host, 0))
+            port = int(probe.getsockname()[1])
+            if port not in taken and port not in ports:
+                ports.append(port)
+    return ports
+
+
+def viewer_ports(web_port: int | None = None, grpc_port: int | None = None) -> tuple[int, int]:
+    """The web viewer's page and data ports: the given ones, the others free and different from them.
+
+    Raises:
+        BrecError: both given and the same.
+    """
+    if web_port is not None and web_port == grpc_port:
+        raise BrecError(f"the web viewer needs two ports, got {web_port} for both")
+    given = {port for port in (web_port, grpc_port) if port is not None}
+    chosen = iter(free_ports(2 - len(given), taken=given))
+    return web_port or next(chosen), grpc_port or next(chosen)
 
 
 @dataclass
@@ -244,8 +273,7 @@ def start_web_viewer(rrd: Path, web_port: int | None = None, grpc_port: int | No
     Raises:
         BrecError: the viewer exited or did not come up in time (with the last line it printed).
     """
-    web_port = web_port or free_port()
-    grpc_port = grpc_port or free_port()
+    web_port, grpc_port = viewer_ports(web_port, grpc_port)
     child_process.remove_stale()
     output = Path(tempfile.mkstemp(prefix=f"{child_process.own_prefix()}rerun-", suffix=".log")[1])
     command = [
