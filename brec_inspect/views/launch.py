@@ -229,9 +229,9 @@ def viewer_ports(web_port: int | None = None, grpc_port: int | None = None) -> t
     Raises:
         BrecError: both given and the same.
     """
-    if web_port is not None and web_port == grpc_port:
+    if web_port and web_port == grpc_port:
         raise BrecError(f"the web viewer needs two ports, got {web_port} for both")
-    given = {port for port in (web_port, grpc_port) if port is not None}
+    given = {port for port in (web_port, grpc_port) if port}  # None or 0: to be chosen
     chosen = iter(free_ports(2 - len(given), taken=given))
     return web_port or next(chosen), grpc_port or next(chosen)
 
